@@ -1,0 +1,161 @@
+"""The three co-simulation blocks as plain models: state, derivatives, outputs (MODEL.md §7.1).
+
+Each block integrates its own states over a communication step with the inputs held, by RK4 with
+equal substeps. The FMU shells (``fmus/slaves``) are thin wrappers over these classes; the
+monolithic reference solver assembles the same derivative functions into one ODE.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+from . import governor as gov
+from . import penstock, turbine
+from .formulation import DEVIATION, Formulation, check_formulation, rated_value, speed_deviation
+from .initial_state import rated_shaft_state
+from .integrators import rk4_integrate
+from .shafting import ShaftingModel, ShaftingParameters
+
+
+class PenstockTurbineModel:
+    """Block A: rigid penstock and surface-cluster turbine.
+
+    State: flow q (or Q). Discrete state: the torque offset D and the active opening region.
+    Inputs: speed x (X), opening y (Y). Outputs: torque, flow, head (direct feedthrough).
+    """
+
+    def __init__(self, T_w: float, formulation: Formulation = DEVIATION):
+        if not T_w > 0.0:
+            raise ValueError(f"T_w must be > 0 s, got {T_w}")
+        self.T_w = T_w
+        self.formulation = check_formulation(formulation)
+        rated = rated_value(self.formulation)
+        self.flow = rated
+        self.offset = 0.0
+        self.region_opening = rated
+        """Opening at which the offset D was last brought up to date."""
+
+    def head(self, flow: float, speed: float, opening: float) -> float:
+        """Relative head h (H) from the repaired Eq. 3."""
+        return turbine.turbine_head(flow, speed, opening, self.formulation)
+
+    def flow_derivative(self, flow: float, speed: float, opening: float) -> float:
+        """dq/dt = -h/T_w (Eq. 4/8)."""
+        return penstock.flow_derivative(self.head(flow, speed, opening), self.T_w,
+                                        self.formulation)
+
+    def update_region(self, speed: float, opening: float) -> None:
+        """State event: if the opening entered another region of Eq. 2, shift D so that the
+        torque stays continuous (MODEL.md §3.4)."""
+        if turbine.opening_region(opening) != turbine.opening_region(self.region_opening):
+            self.offset = turbine.region_switch_offset(self.offset, speed, self.region_opening,
+                                                       opening, self.formulation)
+        self.region_opening = opening
+
+    def outputs(self, speed: float, opening: float) -> tuple[float, float, float]:
+        """(torque, flow, head) at the current state for the given inputs."""
+        self.update_region(speed, opening)
+        h = self.head(self.flow, speed, opening)
+        m = turbine.turbine_torque(speed, opening, h, self.offset, self.formulation)
+        return m, self.flow, h
+
+    def step(self, speed: float, opening: float, dt: float, substep: float) -> None:
+        """Advance the flow over ``dt`` with the inputs held."""
+        self.update_region(speed, opening)
+        [self.flow] = rk4_integrate(
+            lambda _t, s: (self.flow_derivative(s[0], speed, opening),), 0.0, [self.flow], dt,
+            substep)
+
+
+class GovernorServoModel:
+    """Block B: PID governor (integrated form) and servomotor, or a prescribed closure law.
+
+    States (mode ``pid``): z = integral of x, y = opening deviation. Inputs: speed, angular
+    acceleration dx/dt. Output: opening y (deviation) or Y = 1 + y (per-unit). In mode ``law``
+    the opening is the closure law Y(t) (Y(t) - 1 in the deviation formulation) and the inputs
+    are unused (Eq. 28 has no governor).
+    """
+
+    MODES = ("pid", "law")
+
+    def __init__(self, k_p: float, k_i: float, k_d: float, T_y: float,
+                 formulation: Formulation = DEVIATION, mode: str = "pid",
+                 closure_law: gov.ClosureLaw | None = None):
+        if mode not in self.MODES:
+            raise ValueError(f"unknown governor mode {mode!r}; expected 'pid' or 'law'")
+        if not T_y > 0.0:
+            raise ValueError(f"T_y must be > 0 s, got {T_y}")
+        if mode == "law" and closure_law is None:
+            raise ValueError("governor mode 'law' needs a closure law")
+        self.k_p, self.k_i, self.k_d, self.T_y = k_p, k_i, k_d, T_y
+        self.formulation = check_formulation(formulation)
+        self.mode = mode
+        self.law = closure_law
+        self.state = [0.0, 0.0]  # z, y (deviation)
+        self.time = 0.0
+
+    def derivatives(self, state: Sequence[float], speed: float,
+                    acceleration: float) -> tuple[float, float]:
+        """(dz/dt, dy/dt) of the PID integral and the servo (Eq. 6-7)."""
+        return gov.governor_derivatives(state[0], state[1],
+                                        speed_deviation(speed, self.formulation), acceleration,
+                                        self.k_p, self.k_i, self.k_d, self.T_y)
+
+    def opening_at(self, t: float, y_deviation: float) -> float:
+        """Opening output at time t for the servo state y."""
+        if self.mode == "law":
+            assert self.law is not None
+            y = self.law.opening(t)
+            return y - 1.0 if self.formulation == DEVIATION else y
+        return y_deviation if self.formulation == DEVIATION else 1.0 + y_deviation
+
+    def opening(self) -> float:
+        """Opening output y (Y) at the current time and state."""
+        return self.opening_at(self.time, self.state[1])
+
+    def step(self, speed: float, acceleration: float, dt: float, substep: float,
+             t_end: float | None = None) -> None:
+        """Advance over ``dt`` with inputs held; ``t_end`` sets the time exactly (grid)."""
+        if self.mode == "pid":
+            self.state = rk4_integrate(lambda _t, s: self.derivatives(s, speed, acceleration),
+                                       0.0, self.state, dt, substep)
+        self.time = self.time + dt if t_end is None else t_end
+
+
+class ShaftingBlock:
+    """Block C: rotor dynamics and speed equation (wraps :class:`ShaftingModel`).
+
+    State: (speed, theta, x1, y1, dx1/dt, dy1/dt), starting on the rated orbit.
+    Inputs: torque, load torque, flow, head. Outputs: speed, angular acceleration, omega, rotor
+    and runner displacements, reaction torque.
+    """
+
+    def __init__(self, values: Mapping[str, float], formulation: Formulation = DEVIATION,
+                 start_on_rated_orbit: bool = True, substep: float = 5e-3):
+        self.model = ShaftingModel(ShaftingParameters.from_mapping(values), formulation)
+        if start_on_rated_orbit:
+            self.state = rated_shaft_state(self.model.params, self.model.formulation, substep)
+        else:
+            self.state = [rated_value(self.model.formulation), 0.0, 0.0, 0.0, 0.0, 0.0]
+
+    def per_unit(self, value: float) -> float:
+        """Flow or head input as per-unit of rated (1 + deviation in ``deviation``)."""
+        return value + self.model.speed_offset
+
+    def accelerations(self, torque: float, load_torque: float, flow: float,
+                      head: float) -> tuple[float, float, float]:
+        """(theta'', x1'', y1'') at the current state."""
+        return self.model.accelerations(self.state, torque, load_torque, self.per_unit(flow),
+                                        self.per_unit(head))
+
+    def step(self, torque: float, load_torque: float, flow: float, head: float, dt: float,
+             substep: float) -> None:
+        """Advance over ``dt`` with inputs held; wraps theta into [0, 2 pi) at the end."""
+        qpu, hpu = self.per_unit(flow), self.per_unit(head)
+        model = self.model
+        state = rk4_integrate(lambda _t, s: model.derivatives(s, torque, load_torque, qpu, hpu),
+                              0.0, self.state, dt, substep)
+        # keep theta small so that cos/sin stay exact over long runs
+        state[1] = math.fmod(state[1], 2.0 * math.pi)
+        self.state = state

@@ -1,0 +1,211 @@
+"""The coupled model as one ODE: the three blocks' equations assembled without co-simulation
+(MODEL.md §3, §7.2). Used as the monolithic reference and by the tests.
+
+State vector: (q, z, y, speed, theta, x1, y1, dx1/dt, dy1/dt), with q the flow (Q), z the PID
+integral, y the servo opening deviation, then the Shafting state. Discrete states: the turbine's
+torque offset D and active region, changed only at region-switch events. The output order at a
+communication point is the block dependency order: opening (state or law) -> torque, head
+(turbine) -> angular acceleration (shafting).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import turbine
+from .blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
+from .formulation import Formulation, rated_value
+from .governor import ClosureLaw
+
+#: Output names of the coupled model, as ``Block.variable`` (the co-simulation's result columns).
+OUTPUTS = (
+    "PenstockTurbine.torque", "PenstockTurbine.flow", "PenstockTurbine.head",
+    "GovernorServo.opening",
+    "Shafting.speed", "Shafting.angular_acceleration", "Shafting.omega", "Shafting.theta",
+    "Shafting.x1", "Shafting.y1", "Shafting.x2", "Shafting.y2", "Shafting.r1", "Shafting.r2",
+    "Shafting.reaction_torque",
+)
+
+
+@dataclass
+class LoadSchedule:
+    """Load torque m_g(t) (M_g): piecewise linear through (time, value) knots, constant outside.
+
+    A step is two knots at the same time (value before, value after); the value at the step time
+    itself is the value after.
+    """
+
+    knots: list[tuple[float, float]]
+
+    @classmethod
+    def from_changes(cls, initial: float, changes: Sequence[tuple[float, float, float]]
+                     ) -> LoadSchedule:
+        """From an initial value and (time, value, ramp) changes; ramp 0 is a step."""
+        knots = [(-math.inf, initial)]
+        value = initial
+        for time, new, ramp in sorted(changes):
+            knots.append((time, value))
+            knots.append((time + ramp, new))
+            value = new
+        return cls(knots)
+
+    def value(self, t: float) -> float:
+        """m_g at time t."""
+        out = self.knots[0][1]
+        for (t0, v0), (t1, v1) in zip(self.knots, self.knots[1:], strict=False):
+            if t >= t1:
+                out = v1
+            elif t >= t0:
+                out = v0 + (v1 - v0) * (t - t0) / (t1 - t0) if t1 > t0 else v1
+                break
+        return out
+
+    def breakpoints(self) -> list[float]:
+        """Times where the schedule is not smooth."""
+        return sorted({t for t, _ in self.knots if math.isfinite(t)})
+
+
+class CoupledSystem:
+    """Right-hand side of the whole unit, built from the same block models as the FMUs."""
+
+    def __init__(self, values: Mapping[str, float], formulation: Formulation,
+                 governor_mode: str, closure_law: ClosureLaw | None, load: LoadSchedule,
+                 substep: float = 5e-3):
+        self.formulation = formulation
+        self.turbine = PenstockTurbineModel(values["T_w"], formulation)
+        self.governor = GovernorServoModel(values["k_p"], values["k_i"], values["k_d"],
+                                           values["T_y"], formulation, governor_mode,
+                                           closure_law)
+        self.shafting = ShaftingBlock(values, formulation, True, substep)
+        self.load = load
+        self.offset = 0.0
+        self.region = turbine.opening_region(rated_value(formulation))
+
+    def initial_state(self) -> list[float]:
+        """Rated steady state: (q, z, y) = rated and the shaft on its rated orbit."""
+        return [self.turbine.flow, 0.0, 0.0, *self.shafting.state]
+
+    def opening(self, t: float, s: Sequence[float]) -> float:
+        """Guide-vane opening at t (servo state or closure law)."""
+        return self.governor.opening_at(t, s[2])
+
+    def evaluate(self, t: float, s: Sequence[float]) -> tuple[list[float], dict[str, float]]:
+        """Derivatives and the outputs of the three blocks at (t, s)."""
+        q, z, y = s[0], s[1], s[2]
+        shaft = s[3:9]
+        speed = shaft[0]
+        opening = self.governor.opening_at(t, y)
+        head = self.turbine.head(q, speed, opening)
+        torque = turbine.turbine_torque(speed, opening, head, self.offset, self.formulation,
+                                        self.region)
+        dq = self.turbine.flow_derivative(q, speed, opening)
+        sm = self.shafting.model
+        qpu, hpu = self.shafting.per_unit(q), self.shafting.per_unit(head)
+        load = self.load.value(t)
+        thdd, xdd, ydd = sm.accelerations(shaft, torque, load, qpu, hpu)
+        accel = thdd / sm.params.omega_r
+        if self.governor.mode == "pid":
+            dz, dy = self.governor.derivatives((z, y), speed, accel)
+        else:
+            dz, dy = 0.0, 0.0
+        deriv = [dq, dz, dy, accel, sm.omega(speed), shaft[4], shaft[5], xdd, ydd]
+        x2, y2 = sm.runner_position(shaft[1], shaft[2], shaft[3])
+        out = {
+            "PenstockTurbine.torque": torque, "PenstockTurbine.flow": q,
+            "PenstockTurbine.head": head, "GovernorServo.opening": opening,
+            "Shafting.speed": speed, "Shafting.angular_acceleration": accel,
+            "Shafting.omega": sm.omega(speed), "Shafting.theta": math.fmod(shaft[1], 2 * math.pi),
+            "Shafting.x1": shaft[2], "Shafting.y1": shaft[3], "Shafting.x2": x2,
+            "Shafting.y2": y2, "Shafting.r1": math.hypot(shaft[2], shaft[3]),
+            "Shafting.r2": math.hypot(x2, y2),
+            "Shafting.reaction_torque": sm.reaction_torque(shaft, xdd, ydd) / sm.params.M_gB,
+        }
+        return deriv, out
+
+    def rhs(self, t: float, s: Sequence[float]) -> list[float]:
+        """d/dt of the state vector."""
+        return self.evaluate(t, s)[0]
+
+    def region_event(self, limit_index: int) -> Callable[[float, Sequence[float]], float]:
+        """Event function: opening minus a region limit (0.6 or 0.85)."""
+        limit = turbine.REGION_LIMITS[limit_index]
+        return lambda t, s: self.opening(t, s) - limit
+
+    def switch_region(self, t: float, s: Sequence[float]) -> None:
+        """At a region-switch event or a restart: bring the region and offset D up to date.
+
+        At an event the opening sits on the limit, so the new region is that of the opening a
+        moment (1 ns) ahead along the solution; D changes so the torque stays continuous.
+        """
+        dt = 1e-9
+        ds = self.rhs(t, s)
+        ahead = self.opening(t + dt, [si + dt * di for si, di in zip(s, ds, strict=True)])
+        new_region = turbine.opening_region(ahead)
+        if new_region != self.region:
+            self.offset = turbine.region_change_offset(self.offset, s[3], self.region,
+                                                       new_region, self.formulation)
+            self.region = new_region
+
+
+def solve_monolithic(system: CoupledSystem, t_end: float, output_times: np.ndarray,
+                     rtol: float = 1e-10, atol: float = 1e-13, max_step: float = 0.01,
+                     method: str = "DOP853") -> dict[str, np.ndarray]:
+    """Integrate the coupled system with scipy ``solve_ivp`` and dense output.
+
+    The integration restarts at every load and closure-law breakpoint (discontinuities of the
+    right-hand side) and at every turbine region-switch event, where D is updated. Returns the
+    outputs of :data:`OUTPUTS` (and ``time``) on ``output_times``.
+    """
+    from scipy.integrate import solve_ivp
+
+    breaks = set(system.load.breakpoints())
+    if system.governor.law is not None:
+        breaks.update(system.governor.law.times)
+    breaks = sorted(b for b in breaks if 0.0 < b < t_end)
+    events = [system.region_event(0), system.region_event(1)]
+    for ev in events:
+        ev.terminal = True  # type: ignore[attr-defined]
+
+    segments: list[tuple[float, float, object, float, int]] = []
+    t0, s0 = 0.0, system.initial_state()
+    edges = [*breaks, t_end]
+    while t0 < t_end - 1e-12:
+        t1 = next(b for b in edges if b > t0 + 1e-12)
+        system.switch_region(t0, s0)
+        sol = solve_ivp(system.rhs, (t0, t1), s0, method=method, rtol=rtol, atol=atol,
+                        max_step=max_step, dense_output=True, events=events)
+        if sol.status == -1:
+            raise ArithmeticError(f"monolithic solver failed at t = {sol.t[-1]:.6g} s: "
+                                  f"{sol.message}")
+        segments.append((t0, float(sol.t[-1]), sol.sol, system.offset, system.region))
+        t_stop = float(sol.t[-1])
+        s0 = list(sol.y[:, -1])
+        if sol.status == 1:  # region-switch event: new D, then step just past the event
+            system.switch_region(t_stop, s0)
+            t_nudge = min(t_stop + 1e-9, t1)
+            if t_nudge > t_stop:
+                nudge = solve_ivp(system.rhs, (t_stop, t_nudge), s0, method=method, rtol=rtol,
+                                  atol=atol, dense_output=True)
+                segments.append((t_stop, t_nudge, nudge.sol, system.offset, system.region))
+                s0 = list(nudge.y[:, -1])
+                t_stop = t_nudge
+        t0 = t_stop
+
+    out = {name: np.empty(len(output_times)) for name in OUTPUTS}
+    saved = system.offset, system.region
+    seg = 0
+    for i, t in enumerate(output_times):
+        while seg < len(segments) - 1 and t > segments[seg][1]:
+            seg += 1
+        start, _, dense, offset, region = segments[seg]
+        system.offset, system.region = offset, region
+        _, values = system.evaluate(float(t), dense(t))  # type: ignore[operator]
+        for name in OUTPUTS:
+            out[name][i] = values[name]
+    system.offset, system.region = saved
+    out["time"] = np.asarray(output_times, dtype=float)
+    return out

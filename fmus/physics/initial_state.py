@@ -1,0 +1,81 @@
+"""Steady initial state at rated conditions: the shaft on its rated synchronous orbit (MODEL.md §6).
+
+At rated speed, flow and head the lateral motion is periodic with the rotation period
+T = 2 pi/omega_r (1x unbalance, hydraulic and misalignment forcing; 0x and 2x from the pulsation).
+Instead of rolling the full model forward for ~127 revolutions until the free whirl has decayed,
+the periodic orbit is found directly: Newton iteration (shooting) on the lateral state at
+theta = 0, with the rotation held at rated speed, integrating one revolution with RK4.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from .integrators import rk4_step
+from .shafting import ShaftingModel, ShaftingParameters
+from .formulation import Formulation
+
+LateralState = tuple[float, float, float, float]
+
+
+def _one_revolution(model: ShaftingModel, s0: LateralState, n: int) -> list[float]:
+    """Lateral state after one revolution at constant rated speed (theta from 0 to 2 pi)."""
+    w = model.params.omega_r
+    rated = 0.0 if model.formulation == "deviation" else 1.0
+    h = 2.0 * math.pi / w / n
+
+    def f(t: float, s: list[float]) -> list[float]:
+        theta = w * t
+        full = (rated, theta, s[0], s[1], s[2], s[3])
+        fx, fy = model.external_force(theta, w, s[0], s[1], s[2], s[3], 1.0, 1.0)
+        ct, st = math.cos(theta), math.sin(theta)
+        ue_w2 = model.Ue * w * w
+        rx = fx + ue_w2 * ct - model.k12 * full[2] - model.k2r * ct
+        ry = fy + ue_w2 * st - model.k12 * full[3] - model.k2r * st
+        # rotation held at rated speed: theta'' = 0
+        return [s[2], s[3], rx / model.Ms, ry / model.Ms]
+
+    s = list(s0)
+    for i in range(n):
+        s = rk4_step(f, i * h, s, h)
+    return s
+
+
+def periodic_orbit(model: ShaftingModel, max_substep: float = 5e-3, tol: float = 1e-13,
+                   max_iterations: int = 12) -> LateralState:
+    """Lateral state (x1, y1, dx1/dt, dy1/dt) at theta = 0 on the rated periodic orbit.
+
+    Shooting with a finite-difference Jacobian of the one-revolution map; converges in a few
+    iterations because the lateral dynamics are nearly linear and damped.
+    """
+    w = model.params.omega_r
+    n = max(8, math.ceil(2.0 * math.pi / w / max_substep))
+    s = np.zeros(4)
+    scale = np.array([1e-4, 1e-4, 1e-4 * w, 1e-4 * w])
+    for _ in range(max_iterations):
+        fs = np.array(_one_revolution(model, tuple(s), n)) - s
+        if np.max(np.abs(fs / scale)) < tol:
+            break
+        jac = np.empty((4, 4))
+        for j in range(4):
+            ds = np.zeros(4)
+            ds[j] = 1e-6 * scale[j]
+            jac[:, j] = (np.array(_one_revolution(model, tuple(s + ds), n)) - (s + ds) - fs) / ds[j]
+        s = s - np.linalg.solve(jac, fs)
+    return float(s[0]), float(s[1]), float(s[2]), float(s[3])
+
+
+@lru_cache(maxsize=32)
+def _cached_orbit(params: ShaftingParameters, formulation: Formulation,
+                  max_substep: float) -> LateralState:
+    return periodic_orbit(ShaftingModel(params, formulation), max_substep)
+
+
+def rated_shaft_state(params: ShaftingParameters, formulation: Formulation,
+                      max_substep: float = 5e-3) -> list[float]:
+    """Full Shafting state (speed, theta, x1, y1, dx1/dt, dy1/dt) on the rated orbit at theta=0."""
+    speed = 0.0 if formulation == "deviation" else 1.0
+    return [speed, 0.0, *_cached_orbit(params, formulation, max_substep)]

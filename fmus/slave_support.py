@@ -1,0 +1,64 @@
+"""Helpers shared by the three FMU shells: catalogue parameters and common variables."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+from pythonfmu import Fmi2Causality, Fmi2Variability, String
+from pythonfmu.enums import Fmi2Initial
+
+from .fmi2_units import Fmi2SlaveWithUnits, RealWithUnit
+from .physics.parameters import catalogue
+
+#: Default RK4 substep inside every FMU [s] (MODEL.md §8: h <= 5 ms is safe for every case).
+DEFAULT_SUBSTEP = 5e-3
+
+
+def register_catalogue_parameters(slave: Fmi2SlaveWithUnits, block: str) -> list[str]:
+    """Give ``slave`` an attribute and an FMU parameter for every catalogue entry of ``block``."""
+    names = []
+    for p in catalogue().values():
+        if p.block != block:
+            continue
+        setattr(slave, p.name, p.value)
+        slave.register_variable(RealWithUnit(
+            p.name, p.unit, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed,
+            description=f"{p.description} [{p.unit}; {p.source}]"))
+        names.append(p.name)
+    return names
+
+
+def register_common_parameters(slave: Fmi2SlaveWithUnits) -> None:
+    """``formulation`` (String) and ``substep`` [s], common to the three blocks."""
+    slave.formulation = "deviation"
+    slave.substep = DEFAULT_SUBSTEP
+    slave.register_variable(String(
+        "formulation", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+        description="'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
+                    "'per-unit' (large-signal per-unit values, section 5, Eq. 28)"))
+    slave.register_variable(RealWithUnit(
+        "substep", "s", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+        description="Maximum internal RK4 substep; each communication step is split into "
+                    "equal substeps no larger than this"))
+
+
+def register_inputs(slave: Fmi2SlaveWithUnits, spec: Iterable[tuple[str, str, float, str]]) -> None:
+    """Inputs (name, unit, start, description); the start value is also the attribute value."""
+    for name, unit, start, description in spec:
+        setattr(slave, name, start)
+        slave.register_variable(RealWithUnit(name, unit, causality=Fmi2Causality.input,
+                                             description=description))
+
+
+def register_outputs(slave: Fmi2SlaveWithUnits, spec: Iterable[tuple[str, str, str]]) -> None:
+    """Outputs (name, unit, description), read through properties of the slave class."""
+    for name, unit, description in spec:
+        slave.register_variable(RealWithUnit(name, unit, causality=Fmi2Causality.output,
+                                             initial=Fmi2Initial.exact, description=description))
+
+
+def non_finite(values: Iterable[float]) -> bool:
+    """True if any value is NaN or infinite."""
+    return not all(math.isfinite(v) for v in values)
