@@ -38,7 +38,8 @@ UNITS: dict[str, dict[str, Any]] = {
 
 
 class RealWithUnit(Real):
-    """pythonfmu ``Real`` that also writes ``unit`` on its ``<Real>`` element."""
+    """pythonfmu ``Real`` that also writes ``unit`` on its ``<Real>`` element, and its start
+    value with 17 significant digits (pythonfmu writes 16, which does not round-trip)."""
 
     def __init__(self, name: str, unit: str, **kwargs: Any):
         if unit not in UNITS:
@@ -51,6 +52,8 @@ class RealWithUnit(Real):
         real = node.find("Real")
         assert real is not None
         real.set("unit", self.unit)
+        if self.start is not None:
+            real.set("start", repr(float(self.start)))
         return node
 
 

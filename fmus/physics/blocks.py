@@ -116,10 +116,17 @@ class GovernorServoModel:
 
     def step(self, speed: float, acceleration: float, dt: float, substep: float,
              t_end: float | None = None) -> None:
-        """Advance over ``dt`` with inputs held; ``t_end`` sets the time exactly (grid)."""
+        """Advance over ``dt`` with inputs held; ``t_end`` sets the time exactly (grid).
+
+        The governor and servo are linear under held inputs, so the step is the exact solution
+        (:func:`~fmus.physics.governor.governor_exact_step`); ``substep`` is not needed.
+        """
         if self.mode == "pid":
-            self.state = rk4_integrate(lambda _t, s: self.derivatives(s, speed, acceleration),
-                                       0.0, self.state, dt, substep)
+            z, y = gov.governor_exact_step(self.state[0], self.state[1],
+                                           speed_deviation(speed, self.formulation),
+                                           acceleration, self.k_p, self.k_i, self.k_d,
+                                           self.T_y, dt)
+            self.state = [z, y]
         self.time = self.time + dt if t_end is None else t_end
 
 

@@ -54,13 +54,16 @@ class LoadSchedule:
         return cls(knots)
 
     def value(self, t: float) -> float:
-        """m_g at time t."""
+        """m_g at time t (after a step at the step time itself)."""
         out = self.knots[0][1]
         for (t0, v0), (t1, v1) in zip(self.knots, self.knots[1:], strict=False):
             if t >= t1:
                 out = v1
             elif t >= t0:
-                out = v0 + (v1 - v0) * (t - t0) / (t1 - t0) if t1 > t0 else v1
+                # inside a ramp (a step has t1 == t0 and never gets here)
+                out = v0 if math.isinf(t0) else v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+                break
+            else:
                 break
         return out
 
@@ -127,8 +130,12 @@ class CoupledSystem:
         return deriv, out
 
     def rhs(self, t: float, s: Sequence[float]) -> list[float]:
-        """d/dt of the state vector."""
-        return self.evaluate(t, s)[0]
+        """d/dt of the state vector; raises ``ArithmeticError`` on a non-finite derivative
+        (otherwise an adaptive solver shrinks its step without end)."""
+        deriv = self.evaluate(t, s)[0]
+        if not math.isfinite(sum(deriv)):
+            raise ArithmeticError(f"non-finite derivative {deriv} at t = {t:.9g} s")
+        return deriv
 
     def region_event(self, limit_index: int) -> Callable[[float, Sequence[float]], float]:
         """Event function: opening minus a region limit (0.6 or 0.85)."""
@@ -201,7 +208,7 @@ def solve_monolithic(system: CoupledSystem, t_end: float, output_times: np.ndarr
     for i, t in enumerate(output_times):
         while seg < len(segments) - 1 and t > segments[seg][1]:
             seg += 1
-        start, _, dense, offset, region = segments[seg]
+        _start, _, dense, offset, region = segments[seg]
         system.offset, system.region = offset, region
         _, values = system.evaluate(float(t), dense(t))  # type: ignore[operator]
         for name in OUTPUTS:

@@ -5,6 +5,7 @@ and the prescribed guide-vane closure laws of section 5 (MODEL.md §6).
 from __future__ import annotations
 
 import bisect
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -32,6 +33,23 @@ def governor_derivatives(z: float, y: float, speed_deviation: float, acceleratio
     """Time derivatives (dz/dt, dy/dt) of the PID integral and the servo opening deviation."""
     u = pid_output(speed_deviation, z, acceleration, k_p, k_i, k_d)
     return speed_deviation, servo_rate(u, y, T_y)
+
+
+def governor_exact_step(z: float, y: float, speed_deviation: float, acceleration: float,
+                        k_p: float, k_i: float, k_d: float, T_y: float,
+                        dt: float) -> tuple[float, float]:
+    """(z, y) after ``dt`` with speed and acceleration held: the exact solution of Eq. 6-7.
+
+    With x and dx/dt constant, z grows linearly, u(s) = u0 + u1 s with u0 = u(0) and
+    u1 = -k_i x, and the servo lag has the closed form
+    y(s) = u0 + u1 (s - T_y) + (y0 - u0 + u1 T_y) exp(-s/T_y)
+    (an exponential integrator: exact for any step, so no substep is needed).
+    """
+    u0 = pid_output(speed_deviation, z, acceleration, k_p, k_i, k_d)
+    u1 = -k_i * speed_deviation
+    decay = math.exp(-dt / T_y)
+    y_new = u0 + u1 * (dt - T_y) + (y - u0 + u1 * T_y) * decay
+    return z + speed_deviation * dt, y_new
 
 
 @dataclass(frozen=True)

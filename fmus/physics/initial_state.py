@@ -14,9 +14,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from .formulation import Formulation
 from .integrators import rk4_step
 from .shafting import ShaftingModel, ShaftingParameters
-from .formulation import Formulation
 
 LateralState = tuple[float, float, float, float]
 

@@ -2,7 +2,8 @@
 (paper Eq. 21-27; MODEL.md §3.7-3.10).
 
 Generalised coordinates: the generator-rotor centre (x1, y1) [m] and the rotation angle theta
-[rad]. The runner centre is (x2, y2) = (x1, y1) + r (cos theta, sin theta), r = d - l sin a (Fig. 2).
+[rad]. The runner centre is (x2, y2) = (x1, y1) + r (cos theta, sin theta), with
+r = d - l sin a (Fig. 2).
 With M_s = m1 + m2 + m_f and U_e = m1 e1 + m2 (e2 + r), Lagrange's equations are
 
     M_s x1'' - U_e sin(theta) theta'' = R_x
@@ -207,5 +208,6 @@ class ShaftingModel:
         kinetic = (0.5 * self.Ms * (vx * vx + vy * vy)
                    + self.Ue * w * (-vx * math.sin(theta) + vy * math.cos(theta))
                    + 0.5 * self.J * w * w)
-        potential = 0.5 * self.params.k1 * (x * x + y * y) + 0.5 * self.params.k2 * (x2 * x2 + y2 * y2)
+        p = self.params
+        potential = 0.5 * p.k1 * (x * x + y * y) + 0.5 * p.k2 * (x2 * x2 + y2 * y2)
         return kinetic + potential
