@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,53 +30,15 @@ OUTPUTS = (
 )
 
 
-@dataclass
-class LoadSchedule:
-    """Load torque m_g(t) (M_g): piecewise linear through (time, value) knots, constant outside.
-
-    A step is two knots at the same time (value before, value after); the value at the step time
-    itself is the value after.
-    """
-
-    knots: list[tuple[float, float]]
-
-    @classmethod
-    def from_changes(cls, initial: float, changes: Sequence[tuple[float, float, float]]
-                     ) -> LoadSchedule:
-        """From an initial value and (time, value, ramp) changes; ramp 0 is a step."""
-        knots = [(-math.inf, initial)]
-        value = initial
-        for time, new, ramp in sorted(changes):
-            knots.append((time, value))
-            knots.append((time + ramp, new))
-            value = new
-        return cls(knots)
-
-    def value(self, t: float) -> float:
-        """m_g at time t (after a step at the step time itself)."""
-        out = self.knots[0][1]
-        for (t0, v0), (t1, v1) in zip(self.knots, self.knots[1:], strict=False):
-            if t >= t1:
-                out = v1
-            elif t >= t0:
-                # inside a ramp (a step has t1 == t0 and never gets here)
-                out = v0 if math.isinf(t0) else v0 + (v1 - v0) * (t - t0) / (t1 - t0)
-                break
-            else:
-                break
-        return out
-
-    def breakpoints(self) -> list[float]:
-        """Times where the schedule is not smooth."""
-        return sorted({t for t, _ in self.knots if math.isfinite(t)})
-
-
 class CoupledSystem:
     """Right-hand side of the whole unit, built from the same block models as the FMUs."""
 
     def __init__(self, values: Mapping[str, float], formulation: Formulation,
-                 governor_mode: str, closure_law: ClosureLaw | None, load: LoadSchedule,
+                 governor_mode: str, closure_law: ClosureLaw | None,
+                 load: Callable[[float], float], load_breakpoints: Sequence[float] = (),
                  substep: float = 5e-3):
+        """``load`` gives the load torque m_g(t) (M_g) [pu]; ``load_breakpoints`` are the times
+        where it is not smooth (steps, ends of ramps), where the integration restarts."""
         self.formulation = formulation
         self.turbine = PenstockTurbineModel(values["T_w"], formulation)
         self.governor = GovernorServoModel(values["k_p"], values["k_i"], values["k_d"],
@@ -85,6 +46,7 @@ class CoupledSystem:
                                            closure_law)
         self.shafting = ShaftingBlock(values, formulation, True, substep)
         self.load = load
+        self.load_breakpoints = tuple(load_breakpoints)
         self.offset = 0.0
         self.region = turbine.opening_region(rated_value(formulation))
 
@@ -108,7 +70,7 @@ class CoupledSystem:
         dq = self.turbine.flow_derivative(q, speed, opening)
         sm = self.shafting.model
         qpu, hpu = self.shafting.per_unit(q), self.shafting.per_unit(head)
-        load = self.load.value(t)
+        load = self.load(t)
         thdd, xdd, ydd = sm.accelerations(shaft, torque, load, qpu, hpu)
         accel = thdd / sm.params.omega_r
         if self.governor.mode == "pid":
@@ -169,7 +131,7 @@ def solve_monolithic(system: CoupledSystem, t_end: float, output_times: np.ndarr
     """
     from scipy.integrate import solve_ivp
 
-    breaks = set(system.load.breakpoints())
+    breaks = set(system.load_breakpoints)
     if system.governor.law is not None:
         breaks.update(system.governor.law.times)
     breaks = sorted(b for b in breaks if 0.0 < b < t_end)
