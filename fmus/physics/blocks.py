@@ -35,6 +35,8 @@ class PenstockTurbineModel:
         self.offset = 0.0
         self.region_opening = rated
         """Opening at which the offset D was last brought up to date."""
+        self.region_speed = rated
+        """Speed at that moment (to interpolate the speed at a crossing)."""
 
     def head(self, flow: float, speed: float, opening: float) -> float:
         """Relative head h (H) from the repaired Eq. 3."""
@@ -47,11 +49,24 @@ class PenstockTurbineModel:
 
     def update_region(self, speed: float, opening: float) -> None:
         """State event: if the opening entered another region of Eq. 2, shift D so that the
-        torque stays continuous (MODEL.md §3.4)."""
-        if turbine.opening_region(opening) != turbine.opening_region(self.region_opening):
-            self.offset = turbine.region_switch_offset(self.offset, speed, self.region_opening,
-                                                       opening, self.formulation)
-        self.region_opening = opening
+        torque stays continuous (MODEL.md §3.4).
+
+        The inputs change only at communication points, so the crossing lies between the last
+        inputs and these: the speed at each limit crossed is interpolated linearly between the
+        two, which keeps the offset, and hence the torque, second-order accurate in the step.
+        """
+        old_opening, old_speed = self.region_opening, self.region_speed
+        region = turbine.opening_region(old_opening)
+        new_region = turbine.opening_region(opening)
+        while region != new_region:
+            nxt = region + (1 if new_region > region else -1)
+            limit = turbine.REGION_LIMITS[min(region, nxt)]
+            frac = (limit - old_opening) / (opening - old_opening)
+            speed_at_limit = old_speed + frac * (speed - old_speed)
+            self.offset = turbine.region_change_offset(self.offset, speed_at_limit, region, nxt,
+                                                       self.formulation)
+            region = nxt
+        self.region_opening, self.region_speed = opening, speed
 
     def outputs(self, speed: float, opening: float) -> tuple[float, float, float]:
         """(torque, flow, head) at the current state for the given inputs."""
@@ -130,6 +145,11 @@ class GovernorServoModel:
         self.time = self.time + dt if t_end is None else t_end
 
 
+#: RK4 step of the rated-orbit shooting [s]: fixed, so the initial state does not depend on the
+#: integration substep and is the same in every FMU and in the monolithic reference.
+ORBIT_SUBSTEP = 1e-3
+
+
 class ShaftingBlock:
     """Block C: rotor dynamics and speed equation (wraps :class:`ShaftingModel`).
 
@@ -139,10 +159,11 @@ class ShaftingBlock:
     """
 
     def __init__(self, values: Mapping[str, float], formulation: Formulation = DEVIATION,
-                 start_on_rated_orbit: bool = True, substep: float = 5e-3):
+                 start_on_rated_orbit: bool = True):
         self.model = ShaftingModel(ShaftingParameters.from_mapping(values), formulation)
         if start_on_rated_orbit:
-            self.state = rated_shaft_state(self.model.params, self.model.formulation, substep)
+            self.state = rated_shaft_state(self.model.params, self.model.formulation,
+                                           ORBIT_SUBSTEP)
         else:
             self.state = [rated_value(self.model.formulation), 0.0, 0.0, 0.0, 0.0, 0.0]
 

@@ -36,7 +36,7 @@ class CoupledSystem:
     def __init__(self, values: Mapping[str, float], formulation: Formulation,
                  governor_mode: str, closure_law: ClosureLaw | None,
                  load: Callable[[float], float], load_breakpoints: Sequence[float] = (),
-                 substep: float = 5e-3):
+                 start_on_rated_orbit: bool = True):
         """``load`` gives the load torque m_g(t) (M_g) [pu]; ``load_breakpoints`` are the times
         where it is not smooth (steps, ends of ramps), where the integration restarts."""
         self.formulation = formulation
@@ -44,7 +44,7 @@ class CoupledSystem:
         self.governor = GovernorServoModel(values["k_p"], values["k_i"], values["k_d"],
                                            values["T_y"], formulation, governor_mode,
                                            closure_law)
-        self.shafting = ShaftingBlock(values, formulation, True, substep)
+        self.shafting = ShaftingBlock(values, formulation, start_on_rated_orbit)
         self.load = load
         self.load_breakpoints = tuple(load_breakpoints)
         self.offset = 0.0
@@ -120,14 +120,43 @@ class CoupledSystem:
             self.region = new_region
 
 
-def solve_monolithic(system: CoupledSystem, t_end: float, output_times: np.ndarray,
-                     rtol: float = 1e-10, atol: float = 1e-13, max_step: float = 0.01,
-                     method: str = "DOP853") -> dict[str, np.ndarray]:
+class MonolithicSolution:
+    """Dense solution of the coupled system: :meth:`outputs` at any times in [0, t_end]."""
+
+    def __init__(self, system: CoupledSystem,
+                 segments: list[tuple[float, float, Callable, float, int]]):
+        self.system = system
+        self.segments = segments
+        """(t_start, t_end, dense interpolant, offset D, region) per integration segment."""
+        self.t_end = segments[-1][1]
+
+    def outputs(self, times: np.ndarray) -> dict[str, np.ndarray]:
+        """The outputs of :data:`OUTPUTS` and ``time`` at ``times`` (increasing) [s]."""
+        system = self.system
+        times = np.asarray(times, dtype=float)
+        out = {name: np.empty(len(times)) for name in OUTPUTS}
+        saved = system.offset, system.region
+        seg = 0
+        for i, t in enumerate(times):
+            while seg < len(self.segments) - 1 and t > self.segments[seg][1]:
+                seg += 1
+            _, _, dense, offset, region = self.segments[seg]
+            system.offset, system.region = offset, region
+            _, values = system.evaluate(float(t), dense(t))
+            for name in OUTPUTS:
+                out[name][i] = values[name]
+        system.offset, system.region = saved
+        out["time"] = times
+        return out
+
+
+def integrate_monolithic(system: CoupledSystem, t_end: float, rtol: float = 1e-10,
+                         atol: float = 1e-13, max_step: float = 0.01,
+                         method: str = "DOP853") -> MonolithicSolution:
     """Integrate the coupled system with scipy ``solve_ivp`` and dense output.
 
     The integration restarts at every load and closure-law breakpoint (discontinuities of the
-    right-hand side) and at every turbine region-switch event, where D is updated. Returns the
-    outputs of :data:`OUTPUTS` (and ``time``) on ``output_times``.
+    right-hand side) and at every turbine region-switch event, where D is updated.
     """
     from scipy.integrate import solve_ivp
 
@@ -139,7 +168,7 @@ def solve_monolithic(system: CoupledSystem, t_end: float, output_times: np.ndarr
     for ev in events:
         ev.terminal = True  # type: ignore[attr-defined]
 
-    segments: list[tuple[float, float, object, float, int]] = []
+    segments: list[tuple[float, float, Callable, float, int]] = []
     t0, s0 = 0.0, system.initial_state()
     edges = [*breaks, t_end]
     while t0 < t_end - 1e-12:
@@ -163,18 +192,10 @@ def solve_monolithic(system: CoupledSystem, t_end: float, output_times: np.ndarr
                 s0 = list(nudge.y[:, -1])
                 t_stop = t_nudge
         t0 = t_stop
+    return MonolithicSolution(system, segments)
 
-    out = {name: np.empty(len(output_times)) for name in OUTPUTS}
-    saved = system.offset, system.region
-    seg = 0
-    for i, t in enumerate(output_times):
-        while seg < len(segments) - 1 and t > segments[seg][1]:
-            seg += 1
-        _start, _, dense, offset, region = segments[seg]
-        system.offset, system.region = offset, region
-        _, values = system.evaluate(float(t), dense(t))  # type: ignore[operator]
-        for name in OUTPUTS:
-            out[name][i] = values[name]
-    system.offset, system.region = saved
-    out["time"] = np.asarray(output_times, dtype=float)
-    return out
+
+def solve_monolithic(system: CoupledSystem, t_end: float, output_times: np.ndarray,
+                     **options: float | str) -> dict[str, np.ndarray]:
+    """:func:`integrate_monolithic`, then the outputs on ``output_times``."""
+    return integrate_monolithic(system, t_end, **options).outputs(output_times)  # type: ignore[arg-type]

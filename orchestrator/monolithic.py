@@ -1,0 +1,69 @@
+"""Monolithic reference: the scenario's coupled model as one ODE, solved by scipy ``solve_ivp``
+(DOP853, tight tolerances, dense output), from the same physics functions the FMUs use.
+
+The result has the co-simulation's format: ``time`` and ``<Block>.<variable>`` columns.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from fmus.physics.coupled import CoupledSystem, MonolithicSolution, integrate_monolithic
+from fmus.physics.parameters import ParameterError, catalogue, parameter_values
+
+from .errors import ScenarioError
+from .scenario import Scenario
+
+#: Solver settings of the reference (MODEL.md §8: agrees with DOP853 1e-12 to 4e-15 m).
+REFERENCE_OPTIONS: dict[str, float | str] = {"rtol": 1e-10, "atol": 1e-13, "max_step": 0.01,
+                                             "method": "DOP853"}
+
+
+def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> CoupledSystem:
+    """The scenario's unit as a :class:`CoupledSystem`."""
+    cat = catalogue()
+    overrides = {n: float(v) for n, v in scenario.parameters.items() if n in cat}
+    unknown = [n for n in scenario.parameters if n not in cat and n != "start_on_rated_orbit"]
+    if unknown:
+        raise ScenarioError(str(scenario_file), f"parameters.{unknown[0]}",
+                            "expected a model parameter of the catalogue for the monolithic "
+                            "reference")
+    try:
+        values = parameter_values(scenario.scenario.parameter_set, overrides)
+    except ParameterError as exc:
+        raise ScenarioError(str(scenario_file), "parameters", str(exc)) from None
+    schedule = scenario.load.schedule()
+    breakpoints = sorted({t for c in schedule.changes for t in (c.time, c.time + c.ramp)})
+    law = scenario.governor.closure_law() if scenario.is_closure_law else None
+    start = bool(scenario.parameters.get("start_on_rated_orbit", True))
+    return CoupledSystem(values, scenario.scenario.formulation, scenario.governor.mode, law,
+                         schedule.value, breakpoints, start)
+
+
+def reference_solution(scenario: Scenario, scenario_file: Path | str = "",
+                       **options: float | str) -> MonolithicSolution:
+    """Dense monolithic solution of the scenario over [0, end_time]."""
+    system = coupled_system(scenario, scenario_file)
+    return integrate_monolithic(system, scenario.scenario.end_time,
+                                **{**REFERENCE_OPTIONS, **options})  # type: ignore[arg-type]
+
+
+def output_times(scenario: Scenario) -> np.ndarray:
+    """The co-simulation's output grid: t_k = k * interval (never accumulated)."""
+    interval = scenario.coupling.step * scenario.output_steps
+    n = round(scenario.scenario.end_time / interval)
+    return np.arange(n + 1) * interval
+
+
+def monolithic_frame(scenario: Scenario, scenario_file: Path | str = "",
+                     times: np.ndarray | None = None) -> pd.DataFrame:
+    """Results of the monolithic reference on ``times`` (default: the scenario's output grid),
+    with the co-simulation's columns (restricted to ``[output] variables`` if given)."""
+    solution = reference_solution(scenario, scenario_file)
+    grid = output_times(scenario) if times is None else np.asarray(times, dtype=float)
+    values = solution.outputs(grid)
+    columns = ["time", *(scenario.output.variables or [n for n in values if n != "time"])]
+    return pd.DataFrame({c: values[c] for c in columns})
