@@ -1,0 +1,243 @@
+"""Command line ``hydrocosim`` (argparse): ``run``, ``suite`` and ``build``.
+
+Exit status: 0 success, 1 a run stopped early (FMU failure, NaN/Inf, Ctrl-C), 2 bad input
+(scenario file, override, FMU file, connection). Errors are one line on stderr; ``--debug``
+adds the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from .errors import EXIT_OK, EXIT_RUN_FAILURE, HydrocosimError, ScenarioError
+
+PROG = "hydrocosim"
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """Dotted scenario overrides from ``--step``, ``--scheme``, ``--end``, ``--extrapolation``
+    and ``--set NAME=VALUE``."""
+    from .scenario import parse_value
+
+    out: dict[str, Any] = {}
+    if args.step is not None:
+        out["coupling.step"] = args.step
+    if args.scheme is not None:
+        out["coupling.scheme"] = args.scheme
+    if args.extrapolation is not None:
+        out["coupling.extrapolation"] = args.extrapolation
+    if args.end is not None:
+        out["scenario.end_time"] = args.end
+    for item in args.set or []:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise ScenarioError("command line", "--set", f"expected NAME=VALUE, got {item!r}")
+        try:
+            out[f"parameters.{name.strip()}"] = parse_value(text)
+        except ValueError:
+            raise ScenarioError("command line", f"--set {name.strip()}",
+                                f"expected a number or true/false, got {text!r}") from None
+    return out
+
+
+def _fmt(v: Any, spec: str = ".4f") -> str:
+    return "n/a" if v is None else format(v, spec)
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """Human-readable lines of a run summary, with the paper's values where given."""
+    p = s.get("paper", {})
+
+    def vs(key: str, pkey: str | None = None, spec: str = ".4f") -> str:
+        ref = p.get(pkey or key)
+        return _fmt(s.get(key), spec) + (f" (paper {ref:g})" if ref is not None else "")
+
+    lines = [f"case {s['case']} ({s['parameter_set']}, {s['formulation']}): "
+             + ("complete" if s["complete"] else f"INCOMPLETE, stopped at t = "
+                f"{_fmt(s.get('last_time'), '.4g')} s: {s.get('error')}")]
+    window = f" over [0, {s['closing_time']:g}] s" if s.get("closing_time") else ""
+    lines.append(f"  max speed {vs('speed_max')} at {vs('speed_max_time', spec='.2f')} s"
+                 f"{window}")
+    lines.append(f"  max head  {vs('head_max')} at {vs('head_max_time', spec='.2f')} s")
+    lines.append(f"  rotor  max |x1| {vs('rotor_x_max_mm', spec='.3f')} mm, max |y1| "
+                 f"{vs('rotor_y_max_mm', spec='.3f')} mm, radial "
+                 f"{_fmt(s.get('rotor_radial_max_mm'), '.3f')} mm")
+    lines.append(f"  runner max |x2| {_fmt(s.get('runner_x_max_mm'), '.3f')} mm, max |y2| "
+                 f"{_fmt(s.get('runner_y_max_mm'), '.3f')} mm, radial "
+                 f"{_fmt(s.get('runner_radial_max_mm'), '.3f')} mm")
+    if "load_change_time" in s:
+        lines.append(f"  steady |x1| {vs('steady_x_max_mm', 'steady_x_mm', '.3f')} mm; settled "
+                     f"|x1| {vs('settled_x_max_mm', 'settled_x_mm', '.3f')} mm, change "
+                     f"{vs('settled_change_x', spec='+.3f')}; response time "
+                     f"{vs('response_time', spec='.2f')} s")
+    if s.get("guarantee_pass") is not None:
+        verdict = "PASS" if s["guarantee_pass"] else "FAIL"
+        ref = p.get("guarantee_pass")
+        lines.append(f"  NB/T 10342-2019: {verdict} (speed rise {100 * s['speed_rise']:.2f} % "
+                     f"<= 45 %, head rise {100 * s['head_rise']:.2f} % <= 30 %)"
+                     + ("" if ref is None else f" (paper {'pass' if ref else 'fail'})"))
+    return "\n".join(lines)
+
+
+def _progress_bar(disable: bool):
+    from tqdm import tqdm
+
+    bar = None
+
+    def update(k: int, n: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=n, unit="step", file=sys.stderr, disable=disable, leave=False)
+        bar.update(k - bar.n)
+
+    def close() -> None:
+        if bar is not None:
+            bar.close()
+
+    return update, close
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``hydrocosim run SCENARIO``."""
+    from .results import write_json
+    from .runner import run_scenario
+
+    update, close = _progress_bar(args.no_progress)
+    try:
+        out = run_scenario(Path(args.scenario), _overrides(args),
+                           Path(args.out) if args.out else None, progress=update,
+                           plots=not args.no_plots)
+    finally:
+        close()
+    print(f"results written to {out.out_dir}")
+    print(format_summary(out.summary))
+    if args.json:
+        write_json(Path(args.json), [out.record])
+        print(f"JSON record written to {args.json}")
+    return EXIT_OK if out.result.complete else EXIT_RUN_FAILURE
+
+
+def cmd_suite(args: argparse.Namespace) -> int:
+    """``hydrocosim suite [FOLDER]``."""
+    from tqdm import tqdm
+
+    from . import suite
+    from .plotting import plot_comparison, save_figure
+    from .results import write_json
+
+    folder = Path(args.folder)
+    paths = suite.discover(folder)
+    if not paths:
+        raise ScenarioError(str(folder), "(folder)", "expected scenario files (*.toml)")
+    overrides = _overrides(args)
+    out_root = Path(args.out) if args.out else Path("results")
+    bar = tqdm(total=len(paths), unit="case", file=sys.stderr, disable=args.no_progress)
+    try:
+        summaries = suite.run_suite(paths, overrides, out_root, args.jobs,
+                                    plots=not args.no_plots, on_done=lambda s: bar.update(1))
+    finally:
+        bar.close()
+    closure, load = suite.closure_table(summaries), suite.load_table(summaries)
+    print("Closure laws (maxima over [0, T_close]; verdict NB/T 10342-2019: speed rise <= 45 %,"
+          " head rise <= 30 %):")
+    print(suite.format_table(closure))
+    print("\nSteady operation and load steps (rotor amplitudes in mm):")
+    print(suite.format_table(load))
+    for s in summaries:
+        if s.get("error"):
+            print(f"\n{s.get('scenario')}: {s['error']}")
+    suite_dir = out_root / "suite"
+    from .results import atomic_write
+
+    for name, table in (("closure.csv", closure), ("load.csv", load)):
+        atomic_write(suite_dir / name, lambda p, t=table: t.to_csv(p, index=False))
+    if not args.no_plots and not closure.empty:
+        save_figure(plot_comparison(summaries), suite_dir / "comparison.png")
+    print(f"\nsuite tables and figure written to {suite_dir}")
+    if args.json:
+        write_json(Path(args.json), suite.records(summaries))
+        print(f"JSON records written to {args.json}")
+    return suite.suite_exit_code(summaries)
+
+
+def cmd_build(args: argparse.Namespace) -> int:
+    """``hydrocosim build [--out DIR]``."""
+    from fmus.build import build_fmus
+
+    paths = build_fmus(Path(args.out) if args.out else None)
+    folder = Path(next(iter(paths.values()))).parent
+    print(folder)
+    return EXIT_OK
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--step", type=float, help="coupling step [s] (coupling.step)")
+    p.add_argument("--scheme", choices=["jacobi", "gauss-seidel"], help="coupling scheme")
+    p.add_argument("--extrapolation", choices=["none", "linear"], help="input option")
+    p.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override one parameter (repeatable)")
+    p.add_argument("--json", metavar="FILE", help="write the machine-readable records (a list)")
+    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``hydrocosim``."""
+    debug = argparse.ArgumentParser(add_help=False)
+    debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="show tracebacks")
+    parser = argparse.ArgumentParser(prog=PROG, parents=[debug], description=(
+        "Transient co-simulation of a hydropower unit: PenstockTurbine, GovernorServo and "
+        "Shafting FMUs coupled by a fixed-step master."))
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_run = sub.add_parser("run", parents=[debug], help="run one scenario")
+    p_run.add_argument("scenario", help="scenario file (TOML)")
+    p_run.add_argument("--out", metavar="DIR",
+                       help="output folder (default results/<parameter_set>/<scenario>)")
+    _add_run_options(p_run)
+    p_run.set_defaults(func=cmd_run)
+    p_suite = sub.add_parser("suite", parents=[debug], help="run every scenario of a folder")
+    p_suite.add_argument("folder", nargs="?", default="scenarios",
+                         help="folder searched recursively for *.toml (default scenarios/)")
+    p_suite.add_argument("--out", metavar="DIR", help="results root (default results/)")
+    p_suite.add_argument("--jobs", type=int, default=1, metavar="N",
+                         help="run N cases in parallel processes")
+    _add_run_options(p_suite)
+    p_suite.set_defaults(func=cmd_suite)
+    p_build = sub.add_parser("build", parents=[debug], help="build the three FMUs")
+    p_build.add_argument("--out", metavar="DIR", help="output folder (default: the FMU cache)")
+    p_build.set_defaults(func=cmd_build)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    debug = getattr(args, "debug", False)
+    try:
+        return int(args.func(args))
+    except HydrocosimError as exc:
+        if debug:
+            traceback.print_exc()
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_RUN_FAILURE
+    except Exception as exc:
+        if debug:
+            traceback.print_exc()
+        print(f"{PROG}: internal error: {type(exc).__name__}: {exc}"
+              + ("" if debug else " (use --debug for the traceback)"), file=sys.stderr)
+        return EXIT_RUN_FAILURE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,137 @@
+"""Connections between blocks, and their checks before a run starts.
+
+A connection sends one real output of a block to one real input of another. Before stepping,
+:func:`check_connections` verifies every connection: both ends exist, the source is an output
+and the target an input, both are real-valued, the declared units agree, and no input is driven
+twice. Each failure names the block, the variable and what was expected; all failures are
+collected and raised once as :class:`InvalidConnectionError`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+from .errors import InvalidConnectionError
+from .model import ModelInfo
+
+PENSTOCK_TURBINE = "PenstockTurbine"
+GOVERNOR_SERVO = "GovernorServo"
+SHAFTING = "Shafting"
+BLOCKS: tuple[str, str, str] = (PENSTOCK_TURBINE, GOVERNOR_SERVO, SHAFTING)
+"""The three blocks of the hydropower unit (MODEL.md §7)."""
+DEFAULT_ORDER: tuple[str, str, str] = (PENSTOCK_TURBINE, SHAFTING, GOVERNOR_SERVO)
+"""Dependency order of the direct-feedthrough outputs (MODEL.md §7.2): states → torque (A)
+→ angular acceleration (C) → governor (B)."""
+
+LOAD_TORQUE_INPUT = (SHAFTING, "load_torque")
+"""The master-driven input: load torque m_g (deviation) or M_g (per-unit) [pu]."""
+
+
+@dataclass(frozen=True)
+class VariableRef:
+    """A variable of a block: ``Block.variable``."""
+
+    block: str
+    """Block name, e.g. ``Shafting``."""
+    variable: str
+    """Variable name, e.g. ``speed``."""
+
+    def __str__(self) -> str:
+        return f"{self.block}.{self.variable}"
+
+    @classmethod
+    def parse(cls, text: str) -> VariableRef:
+        """``"Block.variable"`` → :class:`VariableRef` (``ValueError`` if no dot)."""
+        block, sep, variable = text.partition(".")
+        if not sep or not block or not variable:
+            raise ValueError(f"{text!r} is not of the form Block.variable")
+        return cls(block, variable)
+
+
+@dataclass(frozen=True)
+class Connection:
+    """Output ``source`` drives input ``target`` at every communication point."""
+
+    source: VariableRef
+    """The output that gives the value."""
+    target: VariableRef
+    """The input that receives it."""
+
+    def __str__(self) -> str:
+        return f"{self.source} -> {self.target}"
+
+    @classmethod
+    def parse(cls, source: str, target: str) -> Connection:
+        """Connection from two ``Block.variable`` strings."""
+        return cls(VariableRef.parse(source), VariableRef.parse(target))
+
+
+def unit_connections() -> list[Connection]:
+    """The exchanged signals of the hydropower unit (MODEL.md §7.1).
+
+    Shafting.speed → PenstockTurbine.speed and GovernorServo.speed; Shafting.angular_acceleration
+    → GovernorServo.angular_acceleration; GovernorServo.opening → PenstockTurbine.opening;
+    PenstockTurbine.torque/flow/head → Shafting.torque/flow/head. The load torque
+    (Shafting.load_torque) is driven by the master (:mod:`orchestrator.manipulators`).
+    """
+    pairs = [
+        ("Shafting.speed", "PenstockTurbine.speed"),
+        ("GovernorServo.opening", "PenstockTurbine.opening"),
+        ("PenstockTurbine.torque", "Shafting.torque"),
+        ("PenstockTurbine.flow", "Shafting.flow"),
+        ("PenstockTurbine.head", "Shafting.head"),
+        ("Shafting.speed", "GovernorServo.speed"),
+        ("Shafting.angular_acceleration", "GovernorServo.angular_acceleration"),
+    ]
+    return [Connection.parse(s, t) for s, t in pairs]
+
+
+def _check_end(models: Mapping[str, ModelInfo], ref: VariableRef, causality: str,
+               role: str) -> tuple[str | None, str | None]:
+    """Return (problem, unit) for one end of a connection."""
+    model = models.get(ref.block)
+    if model is None:
+        return (f"{role} block {ref.block!r} does not exist; expected one of "
+                f"{', '.join(models)}", None)
+    var = model.variables.get(ref.variable)
+    if var is None:
+        choices = model.names(causality)
+        return (f"{role} {ref} does not exist; expected one of the {causality}s of "
+                f"{ref.block}: {', '.join(choices) or '(none)'}", None)
+    if var.causality != causality:
+        return (f"{role} {ref} has causality {var.causality!r}; expected {causality!r}", None)
+    if not var.is_real:
+        return f"{role} {ref} is of type {var.type}; expected a real variable", None
+    return None, var.unit
+
+
+def check_connections(models: Mapping[str, ModelInfo], connections: Iterable[Connection],
+                      driven_inputs: Iterable[VariableRef] = ()) -> None:
+    """Check every connection against the blocks' model descriptions.
+
+    ``driven_inputs`` are inputs set by the master (manipulators); they must exist, be real
+    inputs and not also be connected. Raises one :class:`InvalidConnectionError` listing every
+    problem ("; "-separated, one clause per problem).
+    """
+    problems: list[str] = []
+    targets: dict[VariableRef, str] = {}
+    for conn in connections:
+        p_src, u_src = _check_end(models, conn.source, "output", "source")
+        p_dst, u_dst = _check_end(models, conn.target, "input", "target")
+        problems += [f"connection {conn}: {p}" for p in (p_src, p_dst) if p]
+        if not p_src and not p_dst and u_src != u_dst:
+            problems.append(f"connection {conn}: unit of {conn.source} is {u_src!r} but "
+                            f"{conn.target} expects {u_dst!r}")
+        if conn.target in targets:
+            problems.append(f"connection {conn}: input {conn.target} is already driven by "
+                            f"{targets[conn.target]}")
+        targets[conn.target] = str(conn.source)
+    for ref in driven_inputs:
+        problem, _ = _check_end(models, ref, "input", "master-driven input")
+        if problem:
+            problems.append(problem)
+        elif ref in targets:
+            problems.append(f"master-driven input {ref} is also connected to {targets[ref]}")
+    if problems:
+        raise InvalidConnectionError("; ".join(problems))

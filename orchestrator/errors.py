@@ -1,0 +1,87 @@
+"""One exception hierarchy for the master, mapped to the CLI's exit codes.
+
+* :class:`HydrocosimError` — base; ``exit_code`` tells the CLI what to return.
+* Bad input (exit 2): :class:`ScenarioError` (a scenario file or override), :class:`ModelError`
+  (an FMU that cannot be loaded or lacks a variable), :class:`InvalidConnectionError`
+  (a coupling that fails its checks).
+* Run failure (exit 1): :class:`FMUError` (an FMU call failed or produced NaN/Inf),
+  :class:`RunInterrupted` (Ctrl-C).
+"""
+
+from __future__ import annotations
+
+EXIT_OK = 0
+"""Exit status of a successful command."""
+EXIT_RUN_FAILURE = 1
+"""Exit status when a run stopped early (FMU failure, NaN/Inf, interrupt)."""
+EXIT_BAD_INPUT = 2
+"""Exit status for bad input: scenario file, override, FMU file or connection."""
+
+
+class HydrocosimError(Exception):
+    """Base class of every error the master raises on purpose."""
+
+    exit_code: int = EXIT_RUN_FAILURE
+
+
+class ScenarioError(HydrocosimError):
+    """A scenario file or command-line override is invalid.
+
+    The message names the file, the field and what was expected, on one line.
+    """
+
+    exit_code = EXIT_BAD_INPUT
+
+    def __init__(self, file: str, field: str, expected: str) -> None:
+        self.file = file
+        """Scenario file (or ``"command line"`` for an override)."""
+        self.field = field
+        """Dotted field name, e.g. ``coupling.step``."""
+        self.expected = expected
+        """What was expected, and what was found."""
+        super().__init__(f"{file}: {field}: {expected}")
+
+
+class ModelError(HydrocosimError):
+    """An FMU cannot be loaded or used (missing file, not co-simulation, unknown variable)."""
+
+    exit_code = EXIT_BAD_INPUT
+
+
+class InvalidConnectionError(HydrocosimError):
+    """A connection fails its checks (unknown end, wrong causality or type, unit mismatch)."""
+
+    exit_code = EXIT_BAD_INPUT
+
+
+class FMUError(HydrocosimError):
+    """An FMU failed during the run: a call returned Discard/Error/Fatal, raised, or an output
+    became NaN/Inf. Names the block, the variable (if one) and the simulation time [s]."""
+
+    exit_code = EXIT_RUN_FAILURE
+
+    def __init__(self, block: str, time: float, reason: str, variable: str | None = None,
+                 status: str | None = None) -> None:
+        self.block = block
+        """Name of the failing block (FMU instance)."""
+        self.time = time
+        """Communication point [s] at which the failure was seen (start of the failing step)."""
+        self.reason = reason
+        """What happened, with the FMU's own last log message if it sent one."""
+        self.variable = variable
+        """Variable concerned (NaN/Inf output), or ``None`` for a failed call."""
+        self.status = status
+        """FMI status name (``"discard"``, ``"error"``, ``"fatal"``) or ``None``."""
+        where = f"{block}.{variable}" if variable else block
+        super().__init__(f"FMU {where} at t = {time:.6g} s: {reason}")
+
+
+class RunInterrupted(HydrocosimError):
+    """The run was interrupted (Ctrl-C); partial results are kept."""
+
+    exit_code = EXIT_RUN_FAILURE
+
+    def __init__(self, time: float) -> None:
+        self.time = time
+        """Last communication point reached [s]."""
+        super().__init__(f"interrupted at t = {time:.6g} s")

@@ -1,0 +1,112 @@
+"""Small typed records of what the master needs from an FMU's model description.
+
+Built from :func:`fmpy.read_model_description` for real FMUs, or directly for mock simulators.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from .errors import ModelError
+
+REAL_TYPES = frozenset({"Real", "Float64", "Float32"})
+"""fmpy type names of real-valued variables (FMI 2.0 ``Real``, FMI 3.0 ``Float64/32``)."""
+
+
+@dataclass(frozen=True)
+class VariableInfo:
+    """One model variable as seen by the master."""
+
+    name: str
+    """Variable name, e.g. ``speed``."""
+    value_reference: int
+    """FMI value reference (connect by name, never by number)."""
+    causality: str
+    """``input``, ``output``, ``parameter``, ``local``, ..."""
+    type: str
+    """fmpy type name: ``Real``/``Float64``, ``Integer``, ``Boolean``, ``String``, ..."""
+    unit: str | None = None
+    """Declared unit (own or via the declared type), ``None`` if none."""
+    variability: str | None = None
+    """``fixed``, ``tunable``, ``continuous``, ..."""
+    start: str | None = None
+    """Start value as written in the model description (text), if any."""
+
+    @property
+    def is_real(self) -> bool:
+        """True for real-valued variables."""
+        return self.type in REAL_TYPES
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What the master knows of one FMU: version, identifier and variables by name."""
+
+    model_name: str
+    """``modelName`` of the model description."""
+    fmi_version: str
+    """``"2.0"`` or ``"3.0"``."""
+    variables: dict[str, VariableInfo] = field(default_factory=dict)
+    """Variables by name."""
+    model_identifier: str = ""
+    """Co-simulation model identifier (name of the shared library)."""
+    guid: str = ""
+    """GUID (FMI 2.0) or instantiation token (FMI 3.0)."""
+    version: str | None = None
+    """The model's own ``version`` attribute, if any."""
+    generation_tool: str | None = None
+    """``generationTool`` attribute, if any."""
+
+    def names(self, causality: str) -> list[str]:
+        """Names of the variables of a causality, in model-description order."""
+        return [v.name for v in self.variables.values() if v.causality == causality]
+
+    def require(self, name: str, block: str) -> VariableInfo:
+        """The variable ``name``, or :class:`ModelError` naming the block and the choices."""
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise ModelError(f"block {block} has no variable {name!r}; it has "
+                             f"{', '.join(self.variables)}") from None
+
+
+def _unit_of(variable) -> str | None:
+    if variable.unit:
+        return str(variable.unit)
+    declared = getattr(variable, "declaredType", None)
+    if declared is not None and declared.unit:
+        return str(declared.unit)
+    return None
+
+
+def read_model_info(path: Path) -> ModelInfo:
+    """Read the model description of the FMU at ``path``.
+
+    Raises :class:`ModelError` if the file is missing, unreadable or not a co-simulation FMU.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"FMU file {path} does not exist")
+    try:
+        md = read_model_description(str(path))
+    except Exception as exc:  # fmpy raises plain exceptions for broken files
+        raise ModelError(f"cannot read the model description of {path}: {exc}") from exc
+    if md.coSimulation is None:
+        raise ModelError(f"{path} is not a co-simulation FMU (no <CoSimulation> element)")
+    if md.fmiVersion not in ("2.0",) and not str(md.fmiVersion).startswith("3."):
+        raise ModelError(f"{path}: FMI version {md.fmiVersion} is not supported; "
+                         "expected 2.0 or 3.x")
+    variables = {
+        v.name: VariableInfo(name=v.name, value_reference=int(v.valueReference),
+                             causality=str(v.causality), type=str(v.type), unit=_unit_of(v),
+                             variability=v.variability, start=v.start)
+        for v in md.modelVariables
+    }
+    return ModelInfo(model_name=str(md.modelName), fmi_version=str(md.fmiVersion),
+                     variables=variables,
+                     model_identifier=str(md.coSimulation.modelIdentifier),
+                     guid=str(md.guid), version=md.version,
+                     generation_tool=md.generationTool)

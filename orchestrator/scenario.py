@@ -1,0 +1,319 @@
+"""Scenario files: TOML (``tomllib``) validated with pydantic (``extra="forbid"``).
+
+:func:`load_scenario` reads a file, applies command-line overrides and returns a
+:class:`Scenario`, or raises :class:`ScenarioError` with one line naming the file, the field and
+what was expected. The schema is documented in ``scenarios/README.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from fmus.physics.governor import ClosureLaw
+from fmus.physics.parameters import parameter_set_names
+
+from .connections import BLOCKS, DEFAULT_ORDER, VariableRef
+from .errors import ScenarioError
+from .manipulators import LoadChange, LoadSchedule
+
+
+def _no_bool(value: Any) -> Any:
+    if isinstance(value, bool):
+        raise ValueError("expected a number, not a Boolean")
+    return value
+
+
+Number = Annotated[float, BeforeValidator(_no_bool)]
+"""A float that refuses ``true``/``false``."""
+BlockName = Literal["PenstockTurbine", "GovernorServo", "Shafting"]
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ScenarioInfo(_Section):
+    """``[scenario]``: what the case is."""
+
+    case: str = Field(min_length=1)
+    """Paper case id: ``steady``, ``load-5``, ``load+7.5``, ``1.1`` … ``4.2``."""
+    description: str = ""
+    """Free text."""
+    formulation: Literal["deviation", "per-unit"]
+    """``deviation`` (sections 3–4, rated 0) or ``per-unit`` (section 5, rated 1)."""
+    parameter_set: str = "table1"
+    """Named parameter set of ``fmus/physics/parameters.toml``."""
+    end_time: Number = Field(gt=0.0)
+    """End of the run [s] (the run starts at 0)."""
+
+    @field_validator("parameter_set")
+    @classmethod
+    def _known_set(cls, value: str) -> str:
+        names = parameter_set_names()
+        if value not in names:
+            raise ValueError(f"expected one of {', '.join(names)}, got {value!r}")
+        return value
+
+
+class CouplingConfig(_Section):
+    """``[coupling]``: communication step and scheme."""
+
+    step: Number = Field(0.01, gt=0.0)
+    """Communication step Δt [s]."""
+    scheme: Literal["jacobi", "gauss-seidel"] = "jacobi"
+    """Coupling scheme."""
+    order: tuple[BlockName, BlockName, BlockName] = DEFAULT_ORDER
+    """Transfer order (and stepping order for Gauss–Seidel)."""
+    extrapolation: Literal["none", "linear"] = "none"
+    """Input option: hold values over a step, or extrapolate to the step midpoint."""
+
+    @field_validator("order")
+    @classmethod
+    def _permutation(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        if sorted(value) != sorted(BLOCKS):
+            raise ValueError(f"expected each of {', '.join(BLOCKS)} once, got {list(value)}")
+        return value
+
+
+class LoadChangeConfig(_Section):
+    """One entry of ``load.changes``."""
+
+    time: Number = Field(ge=0.0)
+    """Start of the change [s]."""
+    value: Number
+    """Load torque after the change [pu]."""
+    ramp: Number = Field(0.0, ge=0.0)
+    """Linear ramp duration [s]; 0 = step."""
+
+
+class LoadConfig(_Section):
+    """``[load]``: load torque m_g (deviation) or M_g (per-unit) schedule [pu]."""
+
+    initial: Number = 0.0
+    """Value from t = 0 until the first change [pu]."""
+    changes: list[LoadChangeConfig] = []
+    """Changes in time order."""
+
+    @model_validator(mode="after")
+    def _ordered(self) -> LoadConfig:
+        try:
+            self.schedule()
+        except ValueError as exc:
+            raise ValueError(f"changes::{exc}") from None
+        return self
+
+    def schedule(self) -> LoadSchedule:
+        """The :class:`LoadSchedule` (``ValueError`` if changes overlap)."""
+        return LoadSchedule(self.initial, [LoadChange(c.time, c.value, c.ramp)
+                                           for c in self.changes])
+
+
+class GovernorConfig(_Section):
+    """``[governor]``: PID governor, or a prescribed guide-vane closure law."""
+
+    mode: Literal["pid", "law"] = "pid"
+    """``pid`` (Eq. 6–7) or ``law`` (section 5: opening prescribed)."""
+    law: list[tuple[Number, Number]] | None = None
+    """(time [s], opening [pu]) points of the piecewise-linear law; required for ``law``."""
+
+    @model_validator(mode="after")
+    def _law_matches_mode(self) -> GovernorConfig:
+        if self.mode == "law":
+            if not self.law:
+                raise ValueError("law::mode = 'law' needs law = [[t0, y0], [t1, y1], ...]")
+            try:
+                self.closure_law()
+            except ValueError as exc:
+                raise ValueError(f"law::{exc}") from None
+        elif self.law is not None:
+            raise ValueError("law::law is only used with mode = 'law'")
+        return self
+
+    def closure_law(self) -> ClosureLaw:
+        """The :class:`ClosureLaw` (``ValueError`` if times do not increase or openings are
+        outside [0, 1])."""
+        return ClosureLaw.from_points(self.law or [])
+
+
+class OutputConfig(_Section):
+    """``[output]``: what is recorded."""
+
+    interval: Number | None = Field(None, gt=0.0)
+    """Output interval [s], a whole multiple of the step; default: the step."""
+    variables: list[str] = []
+    """``Block.variable`` outputs to record; default: every FMU output."""
+
+    @field_validator("variables")
+    @classmethod
+    def _dotted(cls, value: list[str]) -> list[str]:
+        for v in value:
+            VariableRef.parse(v)
+        return value
+
+
+class PaperValues(_Section):
+    """``[paper]``: values the paper reports for the case (for the suite table)."""
+
+    source: str = ""
+    """Where in the paper (section, figure)."""
+    note: str = ""
+    """Remarks on the reading."""
+    speed_max: float | None = None
+    """Maximum relative speed (formulation's own value, e.g. X = 1.50)."""
+    speed_max_time: float | None = None
+    """Time of the speed maximum [s]."""
+    head_max: float | None = None
+    """Maximum relative head (e.g. H = 1.16)."""
+    head_max_time: float | None = None
+    """Time of the head maximum [s]."""
+    rotor_x_max_mm: float | None = None
+    """Generator-rotor maximum amplitude, x direction [mm]."""
+    rotor_y_max_mm: float | None = None
+    """Generator-rotor maximum amplitude, y direction [mm]."""
+    runner_x_max_mm: float | None = None
+    """Turbine-runner maximum amplitude, x direction [mm]."""
+    runner_y_max_mm: float | None = None
+    """Turbine-runner maximum amplitude, y direction [mm]."""
+    steady_x_mm: float | None = None
+    """Rotor amplitude before the load change, x [mm]."""
+    steady_y_mm: float | None = None
+    """Rotor amplitude before the load change, y [mm]."""
+    settled_x_mm: float | None = None
+    """Rotor amplitude after the unit settled, x [mm]."""
+    settled_y_mm: float | None = None
+    """Rotor amplitude after the unit settled, y [mm]."""
+    settled_change_x: float | None = None
+    """Settled amplitude change relative to steady, x (fraction, −0.141 = −14.1 %)."""
+    settled_change_y: float | None = None
+    """Settled amplitude change relative to steady, y (fraction)."""
+    response_time: float | None = None
+    """Response (settling) time after the load change [s]."""
+    guarantee_pass: bool | None = None
+    """NB/T 10342-2019 verdict (closure laws)."""
+
+
+class Scenario(_Section):
+    """A whole scenario file."""
+
+    scenario: ScenarioInfo
+    parameters: dict[str, Annotated[bool, Field(strict=True)] | Number] = {}
+    """Single-parameter overrides ``NAME = value`` on top of the parameter set."""
+    fmus: dict[BlockName, str] = {}
+    """FMU paths per block, relative to the scenario file; default: the built FMUs."""
+    coupling: CouplingConfig = CouplingConfig()
+    load: LoadConfig = LoadConfig()
+    governor: GovernorConfig = GovernorConfig()
+    output: OutputConfig = OutputConfig()
+    paper: PaperValues = PaperValues()
+
+    @model_validator(mode="after")
+    def _grid(self) -> Scenario:
+        step, end = self.coupling.step, self.scenario.end_time
+        n = round(end / step)
+        if n < 1 or not math.isclose(n * step, end, rel_tol=1e-9):
+            raise ValueError(f"scenario.end_time::{end} s is not a whole number of coupling "
+                             f"steps of {step} s")
+        if self.output.interval is not None:
+            m = round(self.output.interval / step)
+            if m < 1 or not math.isclose(m * step, self.output.interval, rel_tol=1e-9):
+                raise ValueError(f"output.interval::{self.output.interval} s is not a whole "
+                                 f"multiple of coupling.step {step} s")
+        return self
+
+    @property
+    def output_steps(self) -> int:
+        """Output interval in communication steps."""
+        if self.output.interval is None:
+            return 1
+        return round(self.output.interval / self.coupling.step)
+
+    @property
+    def is_closure_law(self) -> bool:
+        """True for a prescribed guide-vane closure (section 5 cases)."""
+        return self.governor.mode == "law"
+
+    @property
+    def is_load_step(self) -> bool:
+        """True for a governed load change (section 4 cases)."""
+        return self.governor.mode == "pid" and bool(self.load.changes)
+
+
+def _format_error(exc: ValidationError) -> tuple[str, str]:
+    err = exc.errors()[0]
+    loc = ".".join(str(p) for p in err["loc"])
+    msg = err["msg"].removeprefix("Value error, ")
+    if "::" in msg:  # model-level check naming its own field: "field::message"
+        field, _, msg = msg.partition("::")
+        loc = f"{loc}.{field}" if loc else field
+    loc = loc or "(file)"
+    if err["type"] == "extra_forbidden":
+        msg = "unknown field (not in the schema, see scenarios/README.md)"
+    elif err["type"] == "missing":
+        msg = "required field is missing"
+    elif "input" in err and not isinstance(err["input"], dict | list):
+        msg += f" (got {err['input']!r})"
+    more = len(exc.errors()) - 1
+    if more:
+        msg += f" (and {more} more error{'s' if more > 1 else ''})"
+    return loc, msg
+
+
+def parse_value(text: str) -> bool | float:
+    """Command-line value: ``true``/``false`` or a number (``ValueError`` otherwise)."""
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return low == "true"
+    return float(text)
+
+
+def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """Apply dotted overrides (``coupling.step`` = 0.005, ``parameters.T_w`` = 2.0) to the raw
+    TOML data, returning a new dict."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    for dotted, value in overrides.items():
+        section, _, key = dotted.partition(".")
+        if not key:
+            raise ValueError(f"override {dotted!r} is not section.field")
+        table = out.setdefault(section, {})
+        if not isinstance(table, dict):
+            raise ValueError(f"override {dotted!r}: {section} is not a table")
+        table[key] = value
+    return out
+
+
+def load_scenario(path: Path | str, overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """Read, override and validate a scenario file; :class:`ScenarioError` on any problem."""
+    path = Path(path)
+    name = str(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ScenarioError(name, "(file)", "file does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(name, "(syntax)", f"not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise ScenarioError(name, "(file)", f"cannot read: {exc}") from None
+    try:
+        data = apply_overrides(data, overrides or {})
+    except ValueError as exc:
+        raise ScenarioError(name, "(override)", str(exc)) from None
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        field, msg = _format_error(exc)
+        raise ScenarioError(name, field, msg) from None

@@ -1,0 +1,162 @@
+"""Run many scenarios (``hydrocosim suite``): discovery, parallel runs, the comparison table
+beside the paper's values and the Fig. 13 comparison figure."""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .errors import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILURE, HydrocosimError
+from .summary import RECORD_KEYS, record
+
+
+def discover(folder: Path) -> list[Path]:
+    """Every ``*.toml`` scenario under ``folder``, recursively, sorted."""
+    folder = Path(folder)
+    if folder.is_file():
+        return [folder]
+    return sorted(p for p in folder.rglob("*.toml") if p.is_file())
+
+
+def run_case(path: Path, overrides: Mapping[str, Any], out_root: Path,
+             fmu_paths: Mapping[str, Path] | None, plots: bool) -> dict[str, Any]:
+    """Run one scenario and return its summary; bad input gives a stub summary with
+    ``bad_input = True`` instead of raising (so the other cases still run)."""
+    from .runner import default_out_dir, run_scenario
+    from .scenario import load_scenario
+
+    try:
+        scenario = load_scenario(path, overrides)
+        out = run_scenario(path, overrides, default_out_dir(scenario, Path(path), out_root),
+                           fmu_paths=fmu_paths, plots=plots)
+        summary = dict(out.summary)
+        summary["out_dir"] = str(out.out_dir)
+        summary["bad_input"] = False
+        return summary
+    except HydrocosimError as exc:
+        stub = {k: None for k in RECORD_KEYS}
+        stub.update(case=Path(path).stem, complete=False, scenario=str(path), error=str(exc),
+                    bad_input=exc.exit_code == EXIT_BAD_INPUT, paper={})
+        return stub
+
+
+def run_suite(paths: Sequence[Path], overrides: Mapping[str, Any] | None = None,
+              out_root: Path = Path("results"), jobs: int = 1,
+              fmu_paths: Mapping[str, Path] | None = None, plots: bool = True,
+              on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+    """Run every scenario (in ``jobs`` worker processes when > 1); summaries in path order."""
+    overrides = dict(overrides or {})
+    if fmu_paths is None:
+        from fmus.build import ensure_fmus
+
+        fmu_paths = ensure_fmus()  # build once, before the workers start
+    args = [(Path(p), overrides, Path(out_root), dict(fmu_paths), plots) for p in paths]
+    results: dict[int, dict[str, Any]] = {}
+    if jobs <= 1:
+        for i, a in enumerate(args):
+            results[i] = run_case(*a)
+            if on_done:
+                on_done(results[i])
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {pool.submit(run_case, *a): i for i, a in enumerate(args)}
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                if on_done:
+                    on_done(results[futures[fut]])
+    return [results[i] for i in range(len(args))]
+
+
+def suite_exit_code(summaries: Sequence[dict[str, Any]]) -> int:
+    """2 if any scenario was bad input, else 1 if any run stopped early, else 0."""
+    if any(s.get("bad_input") for s in summaries):
+        return EXIT_BAD_INPUT
+    if any(not s.get("complete") for s in summaries):
+        return EXIT_RUN_FAILURE
+    return EXIT_OK
+
+
+def _pct(sim: float | None, ref: float | None) -> float | None:
+    if sim is None or ref is None or ref == 0:
+        return None
+    return 100.0 * (sim - ref) / ref
+
+
+def _verdict(v: bool | None) -> str:
+    return "-" if v is None else ("pass" if v else "FAIL")
+
+
+def closure_table(summaries: Sequence[dict[str, Any]]) -> pd.DataFrame:
+    """Closure-law cases: simulated maxima beside the paper's, errors in %, verdicts."""
+    rows = []
+    for s in summaries:
+        if s.get("closing_time") is None:
+            continue
+        p = s.get("paper", {})
+        rows.append({
+            "case": s["case"], "set": s["parameter_set"],
+            "X_max": s.get("speed_max"), "X_paper": p.get("speed_max"),
+            "dX_%": _pct(s.get("speed_max"), p.get("speed_max")),
+            "t_X": s.get("speed_max_time"), "t_X_paper": p.get("speed_max_time"),
+            "H_max": s.get("head_max"), "H_paper": p.get("head_max"),
+            "dH_%": _pct(s.get("head_max"), p.get("head_max")),
+            "t_H": s.get("head_max_time"), "t_H_paper": p.get("head_max_time"),
+            "x1_mm": s.get("rotor_x_max_mm"), "x1_paper": p.get("rotor_x_max_mm"),
+            "y1_mm": s.get("rotor_y_max_mm"), "y1_paper": p.get("rotor_y_max_mm"),
+            "r2_mm": s.get("runner_radial_max_mm"),
+            "verdict": _verdict(s.get("guarantee_pass")),
+            "verdict_paper": _verdict(p.get("guarantee_pass")),
+            "complete": s.get("complete"),
+        })
+    return pd.DataFrame(rows)
+
+
+def load_table(summaries: Sequence[dict[str, Any]]) -> pd.DataFrame:
+    """Steady and load-step cases: rotor amplitudes [mm] beside the paper's."""
+    rows = []
+    for s in summaries:
+        if s.get("closing_time") is not None or s.get("case") is None or "paper" not in s:
+            continue
+        if s.get("bad_input"):
+            continue
+        p = s.get("paper", {})
+        sc = s.get("settled_change_x")
+        rows.append({
+            "case": s["case"], "set": s["parameter_set"],
+            "x1_max_mm": s.get("rotor_x_max_mm"), "x1_paper": p.get("rotor_x_max_mm"),
+            "y1_max_mm": s.get("rotor_y_max_mm"), "y1_paper": p.get("rotor_y_max_mm"),
+            "settled_x1_mm": s.get("settled_x_max_mm"), "settled_paper": p.get("settled_x_mm"),
+            "settled_dx_%": None if sc is None else 100.0 * sc,
+            "settled_dx_paper_%": (None if p.get("settled_change_x") is None
+                                   else 100.0 * p["settled_change_x"]),
+            "t_resp": s.get("response_time"), "t_resp_paper": p.get("response_time"),
+            "complete": s.get("complete"),
+        })
+    return pd.DataFrame(rows)
+
+
+def format_table(frame: pd.DataFrame) -> str:
+    """Fixed-width text of a suite table (blank for missing values)."""
+    if frame.empty:
+        return "(none)"
+
+    def fmt(v: Any) -> str:
+        if v is None or (isinstance(v, float) and math.isnan(v)):
+            return ""
+        if isinstance(v, float):
+            return f"{v:.4g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.3e}"
+        return str(v)
+
+    return frame.astype(object).map(fmt).to_string(index=False)
+
+
+def records(summaries: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Machine-readable records of the suite (``--json``)."""
+    return [record(s) for s in summaries]

@@ -1,0 +1,149 @@
+"""The run summary (``summary.json``) and the machine-readable record of ``--json``.
+
+Which metrics apply follows from the scenario: closure laws (``governor.mode = "law"``) get the
+maxima over [0, T_close] and the NB/T 10342-2019 verdict; load steps get the steady, transient
+and settled rotor amplitudes and the response time; every run gets the speed/head maxima and
+the rotor (x1, y1) and runner (x2, y2) amplitudes. Amplitudes are reported in mm.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from . import metrics
+from .scenario import Scenario
+
+SPEED = "Shafting.speed"
+HEAD = "PenstockTurbine.head"
+ROTOR = ("Shafting.x1", "Shafting.y1")
+RUNNER = ("Shafting.x2", "Shafting.y2")
+MM = 1e3
+"""m → mm."""
+SETTLE_SECONDS = 5.0
+"""The settled amplitude is the maximum over the last 5 s of the run."""
+
+RECORD_KEYS = ("case", "parameter_set", "speed_max", "speed_max_time", "head_max",
+               "head_max_time", "rotor_amplitude_max", "runner_amplitude_max",
+               "settled_amplitude", "guarantee_pass", "complete")
+"""Keys of the machine-readable record (contract), in order; extra keys follow."""
+
+
+def _num(x: float | None) -> float | None:
+    """JSON-safe number: nan/inf → None."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _col(frame: pd.DataFrame, name: str) -> np.ndarray | None:
+    return frame[name].to_numpy() if name in frame.columns else None
+
+
+def _amplitudes(frame: pd.DataFrame, names: tuple[str, str], start: float | None,
+                stop: float | None, prefix: str) -> dict[str, float | None]:
+    t = frame["time"].to_numpy()
+    x, y = _col(frame, names[0]), _col(frame, names[1])
+    if x is None or y is None or t.size == 0:
+        return {f"{prefix}_x_max_mm": None, f"{prefix}_y_max_mm": None,
+                f"{prefix}_radial_max_mm": None}
+    ax, ay, ar = metrics.amplitudes(t, x, y, start, stop)
+    return {f"{prefix}_x_max_mm": _num(ax * MM), f"{prefix}_y_max_mm": _num(ay * MM),
+            f"{prefix}_radial_max_mm": _num(ar * MM)}
+
+
+def summarize(frame: pd.DataFrame, scenario: Scenario, complete: bool,
+              error: str | None = None, scenario_file: str | None = None) -> dict[str, Any]:
+    """Every metric that applies to the scenario, as a JSON-ready dict."""
+    info = scenario.scenario
+    rated = 1.0 if info.formulation == "per-unit" else 0.0
+    t = frame["time"].to_numpy() if "time" in frame.columns else np.zeros(0)
+    t_last = float(t[-1]) if t.size else None
+    out: dict[str, Any] = {
+        "case": info.case, "parameter_set": info.parameter_set,
+        "formulation": info.formulation, "scenario": scenario_file,
+        "complete": bool(complete), "error": error, "end_time": info.end_time,
+        "last_time": t_last, "step": scenario.coupling.step, "scheme": scenario.coupling.scheme,
+        "extrapolation": scenario.coupling.extrapolation,
+    }
+    start, stop = None, None
+    t_close = None
+    if scenario.is_closure_law:
+        t_close = scenario.governor.closure_law().closing_time()
+        stop = t_close
+        out["closing_time"] = t_close
+    covered = t_last is not None and ((stop is None and complete)
+                                      or (stop is not None and t_last >= stop - 1e-9))
+    for key, col in (("speed", SPEED), ("head", HEAD)):
+        x = _col(frame, col)
+        if x is None or t.size == 0:
+            out[f"{key}_max"] = out[f"{key}_max_time"] = None
+            continue
+        value, when = metrics.peak(t, x, start, stop)
+        out[f"{key}_max"], out[f"{key}_max_time"] = _num(value), _num(when)
+        low, low_t = metrics.peak(t, -x, start, stop)
+        out[f"{key}_min"], out[f"{key}_min_time"] = _num(-low), _num(low_t)
+        if stop is not None:
+            full, full_t = metrics.peak(t, x)
+            out[f"{key}_max_full"], out[f"{key}_max_full_time"] = _num(full), _num(full_t)
+    out.update(_amplitudes(frame, ROTOR, start, stop, "rotor"))
+    out.update(_amplitudes(frame, RUNNER, start, stop, "runner"))
+    out["rotor_amplitude_max"] = out["rotor_radial_max_mm"]
+    out["runner_amplitude_max"] = out["runner_radial_max_mm"]
+    out["settled_amplitude"] = None
+    out["guarantee_pass"] = None
+    if scenario.is_closure_law:
+        _closure_metrics(out, rated, covered)
+    if scenario.is_load_step:
+        _load_step_metrics(out, frame, scenario, rated, complete)
+    out["paper"] = scenario.paper.model_dump(exclude_defaults=True)
+    return out
+
+
+def _closure_metrics(out: dict[str, Any], rated: float, covered: bool) -> None:
+    if out["speed_max"] is None or out["head_max"] is None or not covered:
+        return
+    speed_rise, head_rise, passed = metrics.guarantee_check(out["speed_max"], out["head_max"],
+                                                            rated)
+    out["speed_rise"], out["head_rise"] = speed_rise, head_rise
+    out["speed_rise_limit"], out["head_rise_limit"] = (metrics.SPEED_RISE_LIMIT,
+                                                       metrics.HEAD_RISE_LIMIT)
+    out["guarantee_pass"] = passed
+
+
+def _load_step_metrics(out: dict[str, Any], frame: pd.DataFrame, scenario: Scenario,
+                       rated: float, complete: bool) -> None:
+    t = frame["time"].to_numpy()
+    t_step = scenario.load.changes[0].time
+    out["load_change_time"] = t_step
+    steady = _amplitudes(frame, ROTOR, None, t_step, "steady")
+    step = _amplitudes(frame, ROTOR, t_step, None, "step")
+    out.update(steady)
+    out.update(step)
+    if complete and t.size:
+        s0, s1 = metrics.settled_window(t, SETTLE_SECONDS)
+        settled = _amplitudes(frame, ROTOR, s0, s1, "settled")
+        out.update(settled)
+        out["settled_amplitude"] = settled["settled_radial_max_mm"]
+        for axis in ("x", "y", "radial"):
+            ref, val = steady[f"steady_{axis}_max_mm"], settled[f"settled_{axis}_max_mm"]
+            out[f"settled_change_{axis}"] = (_num(metrics.relative_change(val, ref))
+                                             if ref is not None and val is not None else None)
+    x = _col(frame, SPEED)
+    if x is not None and t.size:
+        before = x[t < t_step]
+        reference = float(before[-1]) if before.size else rated
+        out["response_time"] = _num(metrics.response_time(t, x, t_step, reference, 0.02))
+        out["response_time_1pct"] = _num(metrics.response_time(t, x, t_step, reference, 0.01))
+
+
+def record(summary: dict[str, Any]) -> dict[str, Any]:
+    """The machine-readable record of ``--json``: the contract keys, then scenario and error."""
+    rec = {k: summary.get(k) for k in RECORD_KEYS}
+    rec["scenario"] = summary.get("scenario")
+    rec["error"] = summary.get("error")
+    return rec
