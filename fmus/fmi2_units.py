@@ -7,34 +7,15 @@ here add them where pythonfmu builds the model description.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.variables import Real
 
-#: SI base-unit exponents (and factor to SI) of every unit the FMUs declare.
-UNITS: dict[str, dict[str, Any]] = {
-    "pu": {},
-    "1": {},
-    "s": {"s": 1},
-    "1/s": {"s": -1},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "deg": {"rad": 1, "factor": math.pi / 180.0},
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "kg": {"kg": 1},
-    "A": {"A": 1},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N/m": {"kg": 1, "s": -2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
-    "Pa.s": {"kg": 1, "m": -1, "s": -1},
-    "H/m": {"kg": 1, "m": 1, "s": -2, "A": -2},
-    "J": {"kg": 1, "m": 2, "s": -2},
-}
+from .interface import UNITS
+
+__all__ = ["UNITS", "Fmi2SlaveWithUnits", "RealWithUnit"]
 
 
 class RealWithUnit(Real):

@@ -9,10 +9,11 @@ from pythonfmu import Fmi2Causality, Fmi2Variability, String
 from pythonfmu.enums import Fmi2Initial
 
 from .fmi2_units import Fmi2SlaveWithUnits, RealWithUnit
+from .interface import DEFAULT_SUBSTEP
 from .physics.parameters import catalogue
 
-#: Default RK4 substep inside every FMU [s] (MODEL.md §8: h <= 5 ms is safe for every case).
-DEFAULT_SUBSTEP = 5e-3
+__all__ = ["DEFAULT_SUBSTEP", "non_finite", "register_catalogue_parameters",
+           "register_common_parameters", "register_inputs", "register_outputs"]
 
 
 def register_catalogue_parameters(slave: Fmi2SlaveWithUnits, block: str) -> list[str]:

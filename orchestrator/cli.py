@@ -59,7 +59,8 @@ def format_summary(s: dict[str, Any]) -> str:
 
     lines = [f"case {s['case']} ({s['parameter_set']}, {s['formulation']}): "
              + ("complete" if s["complete"] else f"INCOMPLETE, stopped at t = "
-                f"{_fmt(s.get('last_time'), '.4g')} s: {s.get('error')}")]
+                f"{_fmt(s.get('last_time'), '.4g')} s: {s.get('error')}")
+             + (f", ended early: {s['end_reason']}" if s.get("end_reason") else "")]
     window = f" over [0, {s['closing_time']:g}] s" if s.get("closing_time") else ""
     lines.append(f"  max speed {vs('speed_max')} at {vs('speed_max_time', spec='.2f')} s"
                  f"{window}")
@@ -77,9 +78,13 @@ def format_summary(s: dict[str, Any]) -> str:
                      f"{vs('response_time', spec='.2f')} s")
     if s.get("guarantee_pass") is not None:
         verdict = "PASS" if s["guarantee_pass"] else "FAIL"
+        if s["guarantee_pass"] != s.get("guarantee_pass_strict", s["guarantee_pass"]):
+            verdict += " (marginal: fails without rounding)"
         ref = p.get("guarantee_pass")
-        lines.append(f"  NB/T 10342-2019: {verdict} (speed rise {100 * s['speed_rise']:.2f} % "
-                     f"<= 45 %, head rise {100 * s['head_rise']:.2f} % <= 30 %)"
+        lines.append(f"  guarantee: {verdict} (speed rise {100 * s['speed_rise']:.2f} % <= "
+                     f"{100 * s['speed_rise_limit']:g} %, head rise {100 * s['head_rise']:.2f} "
+                     f"% <= {100 * s['head_rise_limit']:g} %, rises rounded to "
+                     f"{100 * s['guarantee_resolution']:g} %)"
                      + ("" if ref is None else f" (paper {'pass' if ref else 'fail'})"))
     return "\n".join(lines)
 
@@ -111,7 +116,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         out = run_scenario(Path(args.scenario), _overrides(args),
                            Path(args.out) if args.out else None, progress=update,
-                           plots=not args.no_plots)
+                           plots=not args.no_plots, monolithic=args.monolithic)
     finally:
         close()
     print(f"results written to {out.out_dir}")
@@ -165,6 +170,38 @@ def cmd_suite(args: argparse.Namespace) -> int:
     return suite.suite_exit_code(summaries)
 
 
+def cmd_steps(args: argparse.Namespace) -> int:
+    """``hydrocosim steps SCENARIO``: the coupling step-size study."""
+    from . import steps
+    from .results import atomic_write, write_json
+
+    try:
+        step_list = steps.parse_steps(args.steps)
+    except ValueError as exc:
+        raise ScenarioError("command line", "--steps", str(exc)) from None
+    schemes = [s.strip() for s in args.schemes.split(",") if s.strip()]
+    rows, orders, ref_wall = steps.run_study(Path(args.scenario), step_list, schemes,
+                                             end=args.end, progress=not args.no_progress)
+    print(steps.format_table(rows, orders))
+    print(f"monolithic reference (DOP853, rtol 1e-10): {ref_wall:.2f} s")
+    out = Path(args.out) if args.out else Path("results") / "steps" / Path(args.scenario).stem
+    frame = steps.rows_frame(rows)
+    atomic_write(out / "steps.csv", lambda p: frame.to_csv(p, index=False))
+    files = steps.plot_study(rows, out) if not args.no_plots else {}
+    print(f"table written to {out / 'steps.csv'}" + (f", plots {', '.join(files)}" if files
+                                                       else ""))
+    if args.json:
+        keys = ("scheme", "step", "speed_error_max", "head_error_max", "displacement_error_max",
+                "wall_s")
+        records = {"scenario": str(args.scenario), "reference_wall_s": ref_wall,
+                   "rows": [{k: r[k] for k in (*keys, *r.keys()) if k in r}
+                            for r in frame.to_dict("records")],
+                   "order": orders}
+        write_json(Path(args.json), records)
+        print(f"JSON written to {args.json}")
+    return EXIT_OK if all(r.complete for r in rows) else EXIT_RUN_FAILURE
+
+
 def cmd_build(args: argparse.Namespace) -> int:
     """``hydrocosim build [--out DIR]``."""
     from fmus.build import build_fmus
@@ -200,6 +237,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("scenario", help="scenario file (TOML)")
     p_run.add_argument("--out", metavar="DIR",
                        help="output folder (default results/<parameter_set>/<scenario>)")
+    p_run.add_argument("--monolithic", action="store_true",
+                       help="solve with the monolithic reference (scipy DOP853) instead")
     _add_run_options(p_run)
     p_run.set_defaults(func=cmd_run)
     p_suite = sub.add_parser("suite", parents=[debug], help="run every scenario of a folder")
@@ -210,6 +249,21 @@ def build_parser() -> argparse.ArgumentParser:
                          help="run N cases in parallel processes")
     _add_run_options(p_suite)
     p_suite.set_defaults(func=cmd_suite)
+    p_steps = sub.add_parser("steps", parents=[debug], help=(
+        "coupling step-size study against the monolithic reference"))
+    p_steps.add_argument("scenario", help="scenario file (TOML)")
+    p_steps.add_argument("--steps", default="1,2,5,10,20,50ms",
+                         help="communication steps, e.g. 1,2,5,10,20,50ms (default)")
+    p_steps.add_argument("--schemes", default=",".join(
+        ["jacobi", "gauss-seidel", "jacobi+extrapolation", "gauss-seidel+extrapolation"]),
+        help="comma-separated: jacobi, gauss-seidel, jacobi+extrapolation, "
+             "gauss-seidel+extrapolation (default: all)")
+    p_steps.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
+    p_steps.add_argument("--out", metavar="DIR", help="output folder (default results/steps/…)")
+    p_steps.add_argument("--json", metavar="FILE", help="write the rows and orders as JSON")
+    p_steps.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p_steps.add_argument("--no-progress", action="store_true", help="no per-run lines")
+    p_steps.set_defaults(func=cmd_steps)
     p_build = sub.add_parser("build", parents=[debug], help="build the three FMUs")
     p_build.add_argument("--out", metavar="DIR", help="output folder (default: the FMU cache)")
     p_build.set_defaults(func=cmd_build)

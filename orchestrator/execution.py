@@ -24,6 +24,7 @@ from .errors import FMUError, HydrocosimError, RunInterrupted
 from .manipulators import Manipulator
 from .observers import TimeSeriesObserver
 from .simulators import ParameterValue, Simulator
+from .stopping import StandstillStop
 
 ProgressCallback = Callable[[int, int], None]
 """Called as ``progress(k, n_steps)`` now and then during the run."""
@@ -57,6 +58,8 @@ class RunResult:
     """Communication steps completed."""
     messages: dict[str, list[str]] = field(default_factory=dict)
     """Last log messages of each FMU that sent any."""
+    end_reason: str | None = None
+    """Why a complete run ended before the stop time (a stop condition), if it did."""
 
     @property
     def message(self) -> str | None:
@@ -72,7 +75,8 @@ class Execution:
                  manipulators: Sequence[Manipulator] = (),
                  observer: TimeSeriesObserver | None = None,
                  parameters: Mapping[str, Mapping[str, ParameterValue]] | None = None,
-                 progress: ProgressCallback | None = None) -> None:
+                 progress: ProgressCallback | None = None,
+                 stop_conditions: Sequence[StandstillStop] = ()) -> None:
         self.simulators = dict(simulators)
         """Blocks by name."""
         self.connections = list(connections)
@@ -89,6 +93,10 @@ class Execution:
         self.n_steps = grid_steps(self.start, self.stop, self.step)
         """Number of communication steps."""
         self.progress = progress
+        self.stop_conditions = list(stop_conditions)
+        """Conditions checked at every communication point; the first that holds ends the run
+        (complete, with :attr:`RunResult.end_reason`)."""
+        self._end_reason: str | None = None
 
     def _step_all(self, interrupted: list[bool]) -> None:
         """The stepping loop; ``self._last_k`` is the last communication point recorded."""
@@ -101,6 +109,10 @@ class Execution:
             self._last_k = k
             if k == n:
                 break
+            for cond in self.stop_conditions:
+                self._end_reason = cond.check(t)
+                if self._end_reason is not None:
+                    return
             if interrupted[0]:
                 raise KeyboardInterrupt
             alg.do_step(k, t)
@@ -123,6 +135,8 @@ class Execution:
         self.algorithm.setup(self.simulators, self.connections, self.manipulators, self.step)
         for m in self.manipulators:
             m.bind(self.simulators)
+        for cond in self.stop_conditions:
+            cond.bind(self.simulators)
         self.observer.setup(self.simulators, self.n_steps)
 
     def run(self) -> RunResult:
@@ -160,10 +174,14 @@ class Execution:
                 sim.close()
         if self.progress is not None and error is None:
             self.progress(self.n_steps, self.n_steps)
-        done = self.n_steps if error is None else max(self._last_k, 0)
+        done = self.n_steps if error is None and self._end_reason is None else max(
+            self._last_k, 0)
+        if self._end_reason is not None:
+            self.observer.close_run()
         frame = self.observer.to_frame()
         return RunResult(frame=frame, complete=error is None, error=error,
-                         n_steps=self.n_steps, steps_done=done, messages=messages)
+                         n_steps=self.n_steps, steps_done=done, messages=messages,
+                         end_reason=self._end_reason)
 
 
 @contextlib.contextmanager

@@ -121,17 +121,22 @@ def response_time(t: np.ndarray, x: np.ndarray, t_step: float, reference: float,
 
 def guarantee_check(speed_max: float, head_max: float, rated: float,
                     speed_limit: float = SPEED_RISE_LIMIT,
-                    head_limit: float = HEAD_RISE_LIMIT) -> tuple[float, float, bool]:
-    """NB/T 10342-2019 load-rejection guarantee.
+                    head_limit: float = HEAD_RISE_LIMIT,
+                    resolution: float = 0.0) -> tuple[float, float, bool]:
+    """NB/T 10342-2019 load-rejection guarantee (or a plant's own limits).
 
     ``rated`` is the rated value of speed and head in the formulation (1 per-unit, 0
-    deviation). Returns (speed rise, head rise, passed) with rises as fractions of rated,
-    passed = speed rise ≤ ``speed_limit`` and head rise ≤ ``head_limit`` (no rounding of the
-    maxima: a head of 1.3028 is a 30.28 % rise and fails).
+    deviation). Returns (speed rise, head rise, passed) with rises as fractions of rated.
+    passed = speed rise <= ``speed_limit`` and head rise <= ``head_limit``, the rises first
+    rounded to ``resolution`` (0.01: whole percent, the resolution in which the standard and
+    the paper state the limits and results; 0: no rounding, a 30.06 % rise fails 30 %).
     """
     speed_rise = speed_max - rated
     head_rise = head_max - rated
-    # compare the maxima with rated + limit (1.30, not 1.30 - 1 = 0.30000000000000004)
-    passed = bool(speed_max <= rated + speed_limit + _EPS and head_max <= rated + head_limit
-                  + _EPS)
+
+    def rounded(rise: float) -> float:
+        return round(rise / resolution) * resolution if resolution > 0.0 else rise
+
+    passed = bool(rounded(speed_rise) <= speed_limit + _EPS
+                  and rounded(head_rise) <= head_limit + _EPS)
     return speed_rise, head_rise, passed

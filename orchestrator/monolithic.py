@@ -48,6 +48,7 @@ def reference_solution(scenario: Scenario, scenario_file: Path | str = "",
     """Dense monolithic solution of the scenario over [0, end_time]."""
     system = coupled_system(scenario, scenario_file)
     return integrate_monolithic(system, scenario.scenario.end_time,
+                                stop_at_standstill=scenario.scenario.stop_at_standstill,
                                 **{**REFERENCE_OPTIONS, **options})  # type: ignore[arg-type]
 
 
@@ -64,6 +65,7 @@ def monolithic_frame(scenario: Scenario, scenario_file: Path | str = "",
     with the co-simulation's columns (restricted to ``[output] variables`` if given)."""
     solution = reference_solution(scenario, scenario_file)
     grid = output_times(scenario) if times is None else np.asarray(times, dtype=float)
+    grid = grid[grid <= solution.t_end + 1e-12]  # a standstill stop ends the solution early
     values = solution.outputs(grid)
     columns = ["time", *(scenario.output.variables or [n for n in values if n != "time"])]
     return pd.DataFrame({c: values[c] for c in columns})

@@ -12,18 +12,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from fmus.physics.parameters import ParameterError, catalogue, parameter_values
 
 from . import results as results_io
 from .algorithms import make_algorithm
 from .connections import BLOCKS, GOVERNOR_SERVO, VariableRef, unit_connections
-from .errors import ModelError, ScenarioError
+from .errors import FMUError, ModelError, ScenarioError
 from .execution import Execution, ProgressCallback, RunResult
 from .manipulators import LoadTorqueManipulator
 from .model import ModelInfo
 from .observers import TimeSeriesObserver
 from .scenario import Scenario, load_scenario
 from .simulators import FMUSimulator, ParameterValue, Simulator
+from .stopping import StandstillStop
 from .summary import record, summarize
 
 SimulatorFactory = Callable[[str, Path], Simulator]
@@ -155,7 +158,8 @@ def build_execution(scenario: Scenario, scenario_file: Path, fmu_paths: Mapping[
         start=0.0, stop=scenario.scenario.end_time, step=c.step,
         manipulators=[LoadTorqueManipulator(scenario.load.schedule())],
         observer=TimeSeriesObserver(variables, scenario.output_steps),
-        parameters=params, progress=progress)
+        parameters=params, progress=progress,
+        stop_conditions=[StandstillStop()] if scenario.scenario.stop_at_standstill else [])
 
 
 def default_out_dir(scenario: Scenario, scenario_file: Path, root: Path = Path("results")
@@ -181,27 +185,64 @@ def result_metadata(scenario: Scenario, scenario_file: Path, execution: Executio
             "steps_done": result.steps_done, "n_steps": result.n_steps}
 
 
+def run_monolithic(scenario: Scenario, scenario_file: Path) -> tuple[RunResult, dict[str, Any]]:
+    """The scenario solved by the monolithic reference (:mod:`orchestrator.monolithic`), as a
+    :class:`RunResult` with the co-simulation's columns, and its metadata."""
+    from fmus.physics.coupled import OUTPUTS
+
+    from .monolithic import REFERENCE_OPTIONS, monolithic_frame
+
+    try:
+        frame = monolithic_frame(scenario, scenario_file)
+        error = None
+    except ArithmeticError as exc:  # solver failure or a shaft-model singularity
+        frame = pd.DataFrame(columns=["time", *OUTPUTS])
+        error = FMUError("monolithic", float("nan"), str(exc))
+    n = round(scenario.scenario.end_time / scenario.coupling.step)
+    t_last = float(frame["time"].iloc[-1]) if len(frame) else 0.0
+    early = error is None and t_last < scenario.scenario.end_time - 1e-9
+    result = RunResult(frame, complete=error is None, error=error, n_steps=n,
+                       steps_done=round(t_last / scenario.coupling.step),
+                       end_reason=f"unit at standstill (omega <= 0) after t = {t_last:.6g} s"
+                       if early else None)
+    meta = {"scenario": scenario.model_dump(mode="json"), "scenario_file": str(scenario_file),
+            "versions": results_io.package_versions(),
+            "solver": {"kind": "monolithic", **REFERENCE_OPTIONS},
+            "complete": result.complete, "error": result.message}
+    return result, meta
+
+
 def run_scenario(scenario_file: Path | str, overrides: Mapping[str, Any] | None = None,
                  out_dir: Path | None = None, *, fmu_paths: Mapping[str, Path] | None = None,
                  progress: ProgressCallback | None = None, plots: bool = True,
-                 write: bool = True, factory: SimulatorFactory = FMUSimulator) -> RunOutput:
+                 write: bool = True, factory: SimulatorFactory = FMUSimulator,
+                 monolithic: bool = False) -> RunOutput:
     """Run one scenario file and write its results (unless ``write`` is False).
+
+    With ``monolithic`` the scenario is solved by the monolithic reference instead of the
+    co-simulation (same results format; default folder ``<scenario>-monolithic``).
 
     Raises :class:`ScenarioError`/:class:`ModelError`/:class:`InvalidConnectionError` for bad
     input; an FMU failure or Ctrl-C gives a :class:`RunOutput` with ``complete = False``.
     """
     scenario_file = Path(scenario_file)
     scenario = load_scenario(scenario_file, overrides)
-    paths = resolve_fmu_paths(scenario, scenario_file, fmu_paths)
-    execution = build_execution(scenario, scenario_file, paths, progress, factory)
-    result = execution.run()
+    if monolithic:
+        result, meta = run_monolithic(scenario, scenario_file)
+    else:
+        paths = resolve_fmu_paths(scenario, scenario_file, fmu_paths)
+        execution = build_execution(scenario, scenario_file, paths, progress, factory)
+        result = execution.run()
     summary = summarize(result.frame, scenario, result.complete, result.message,
-                        str(scenario_file))
+                        str(scenario_file), result.end_reason)
     out = RunOutput(scenario, scenario_file, result, summary, None)
     if write:
         folder = Path(out_dir) if out_dir is not None else default_out_dir(scenario,
                                                                             scenario_file)
-        meta = result_metadata(scenario, scenario_file, execution, result)
+        if monolithic and out_dir is None:
+            folder = folder.with_name(folder.name + "-monolithic")
+        if not monolithic:
+            meta = result_metadata(scenario, scenario_file, execution, result)
         out.files.update(results_io.write_results(folder, result.frame, meta))
         out.files["summary"] = results_io.write_json(folder / "summary.json", summary)
         if plots and len(result.frame):

@@ -59,6 +59,9 @@ class ScenarioInfo(_Section):
     """Named parameter set of ``fmus/physics/parameters.toml``."""
     end_time: Number = Field(gt=0.0)
     """End of the run [s] (the run starts at 0)."""
+    stop_at_standstill: bool = False
+    """End the run (complete) when the unit comes to rest, omega <= 0: past standstill the
+    turbine and oil-film models are out of range (closure laws after full closure)."""
 
     @field_validator("parameter_set")
     @classmethod
@@ -149,6 +152,18 @@ class GovernorConfig(_Section):
         return ClosureLaw.from_points(self.law or [])
 
 
+class GuaranteeConfig(_Section):
+    """``[guarantee]``: load-rejection guarantee limits (default NB/T 10342-2019)."""
+
+    speed_rise_limit: Number = Field(0.45, gt=0.0)
+    """Maximum speed rise, fraction of rated (0.45 = 45 %)."""
+    head_rise_limit: Number = Field(0.30, gt=0.0)
+    """Maximum head rise, fraction of rated (0.30 = 30 %)."""
+    resolution: Number = Field(0.01, ge=0.0)
+    """Rises are rounded to this before the comparison (0.01: whole percent, as the limits
+    are stated; 0: strict)."""
+
+
 class OutputConfig(_Section):
     """``[output]``: what is recorded."""
 
@@ -217,6 +232,7 @@ class Scenario(_Section):
     coupling: CouplingConfig = CouplingConfig()
     load: LoadConfig = LoadConfig()
     governor: GovernorConfig = GovernorConfig()
+    guarantee: GuaranteeConfig = GuaranteeConfig()
     output: OutputConfig = OutputConfig()
     paper: PaperValues = PaperValues()
 

@@ -57,8 +57,12 @@ def _amplitudes(frame: pd.DataFrame, names: tuple[str, str], start: float | None
 
 
 def summarize(frame: pd.DataFrame, scenario: Scenario, complete: bool,
-              error: str | None = None, scenario_file: str | None = None) -> dict[str, Any]:
-    """Every metric that applies to the scenario, as a JSON-ready dict."""
+              error: str | None = None, scenario_file: str | None = None,
+              end_reason: str | None = None) -> dict[str, Any]:
+    """Every metric that applies to the scenario, as a JSON-ready dict.
+
+    ``end_reason`` says why a complete run ended before ``end_time`` (a stop condition such as
+    the unit at standstill)."""
     info = scenario.scenario
     rated = 1.0 if info.formulation == "per-unit" else 0.0
     t = frame["time"].to_numpy() if "time" in frame.columns else np.zeros(0)
@@ -66,7 +70,8 @@ def summarize(frame: pd.DataFrame, scenario: Scenario, complete: bool,
     out: dict[str, Any] = {
         "case": info.case, "parameter_set": info.parameter_set,
         "formulation": info.formulation, "scenario": scenario_file,
-        "complete": bool(complete), "error": error, "end_time": info.end_time,
+        "complete": bool(complete), "error": error, "end_reason": end_reason,
+        "end_time": info.end_time,
         "last_time": t_last, "step": scenario.coupling.step, "scheme": scenario.coupling.scheme,
         "extrapolation": scenario.coupling.extrapolation,
     }
@@ -76,8 +81,11 @@ def summarize(frame: pd.DataFrame, scenario: Scenario, complete: bool,
         t_close = scenario.governor.closure_law().closing_time()
         stop = t_close
         out["closing_time"] = t_close
+    # the closure window [0, T_close] is covered if the run got there, or ended cleanly before
+    # by a stop condition (standstill: the maxima lie long before)
     covered = t_last is not None and ((stop is None and complete)
-                                      or (stop is not None and t_last >= stop - 1e-9))
+                                      or (stop is not None and t_last >= stop - 1e-9)
+                                      or (complete and end_reason is not None))
     for key, col in (("speed", SPEED), ("head", HEAD)):
         x = _col(frame, col)
         if x is None or t.size == 0:
@@ -97,22 +105,29 @@ def summarize(frame: pd.DataFrame, scenario: Scenario, complete: bool,
     out["settled_amplitude"] = None
     out["guarantee_pass"] = None
     if scenario.is_closure_law:
-        _closure_metrics(out, rated, covered)
+        _closure_metrics(out, rated, covered, scenario)
     if scenario.is_load_step:
         _load_step_metrics(out, frame, scenario, rated, complete)
     out["paper"] = scenario.paper.model_dump(exclude_defaults=True)
     return out
 
 
-def _closure_metrics(out: dict[str, Any], rated: float, covered: bool) -> None:
+def _closure_metrics(out: dict[str, Any], rated: float, covered: bool,
+                     scenario: Scenario) -> None:
     if out["speed_max"] is None or out["head_max"] is None or not covered:
         return
-    speed_rise, head_rise, passed = metrics.guarantee_check(out["speed_max"], out["head_max"],
-                                                            rated)
+    g = scenario.guarantee
+    speed_rise, head_rise, passed = metrics.guarantee_check(
+        out["speed_max"], out["head_max"], rated, g.speed_rise_limit, g.head_rise_limit,
+        g.resolution)
+    strict = metrics.guarantee_check(out["speed_max"], out["head_max"], rated,
+                                     g.speed_rise_limit, g.head_rise_limit, 0.0)[2]
     out["speed_rise"], out["head_rise"] = speed_rise, head_rise
-    out["speed_rise_limit"], out["head_rise_limit"] = (metrics.SPEED_RISE_LIMIT,
-                                                       metrics.HEAD_RISE_LIMIT)
+    out["speed_rise_limit"], out["head_rise_limit"] = g.speed_rise_limit, g.head_rise_limit
+    out["guarantee_resolution"] = g.resolution
     out["guarantee_pass"] = passed
+    out["guarantee_pass_strict"] = strict
+    """Verdict without rounding; differs from ``guarantee_pass`` only for a marginal case."""
 
 
 def _load_step_metrics(out: dict[str, Any], frame: pd.DataFrame, scenario: Scenario,

@@ -152,11 +152,14 @@ class MonolithicSolution:
 
 def integrate_monolithic(system: CoupledSystem, t_end: float, rtol: float = 1e-10,
                          atol: float = 1e-13, max_step: float = 0.01,
-                         method: str = "DOP853") -> MonolithicSolution:
+                         method: str = "DOP853",
+                         stop_at_standstill: bool = False) -> MonolithicSolution:
     """Integrate the coupled system with scipy ``solve_ivp`` and dense output.
 
     The integration restarts at every load and closure-law breakpoint (discontinuities of the
-    right-hand side) and at every turbine region-switch event, where D is updated.
+    right-hand side) and at every turbine region-switch event, where D is updated. With
+    ``stop_at_standstill`` it ends where the shaft speed omega reaches 0
+    (:attr:`MonolithicSolution.t_end` is then that time).
     """
     from scipy.integrate import solve_ivp
 
@@ -165,6 +168,8 @@ def integrate_monolithic(system: CoupledSystem, t_end: float, rtol: float = 1e-1
         breaks.update(system.governor.law.times)
     breaks = sorted(b for b in breaks if 0.0 < b < t_end)
     events = [system.region_event(0), system.region_event(1)]
+    if stop_at_standstill:
+        events.append(lambda t, s: system.shafting.model.omega(s[3]))
     for ev in events:
         ev.terminal = True  # type: ignore[attr-defined]
 
@@ -182,6 +187,8 @@ def integrate_monolithic(system: CoupledSystem, t_end: float, rtol: float = 1e-1
         segments.append((t0, float(sol.t[-1]), sol.sol, system.offset, system.region))
         t_stop = float(sol.t[-1])
         s0 = list(sol.y[:, -1])
+        if stop_at_standstill and sol.status == 1 and len(sol.t_events[2]):
+            break
         if sol.status == 1:  # region-switch event: new D, then step just past the event
             system.switch_region(t_stop, s0)
             t_nudge = min(t_stop + 1e-9, t1)

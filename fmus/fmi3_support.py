@@ -1,0 +1,96 @@
+"""Helpers of the FMI 3.0 shells (``fmus/slaves3``, pythonfmu3): catalogue parameters, common
+variables, inputs and outputs with units, and the ``UnitDefinitions``.
+
+The same roles as :mod:`fmus.slave_support` and :mod:`fmus.fmi2_units` for pythonfmu 0.7, but
+functions instead of a base class: pythonfmu3 finds the slave class by a regular expression on
+the source line ``class Name(... Fmi3Slave ...):``, so every shell must name ``Fmi3Slave``
+itself among its bases.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from xml.etree.ElementTree import Element
+
+from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, String, Unit
+
+from .interface import DEFAULT_SUBSTEP, UNITS
+from .physics.parameters import catalogue
+
+__all__ = ["DEFAULT_SUBSTEP", "Float64WithUnit", "register_catalogue_parameters",
+           "register_common_parameters", "register_inputs", "register_outputs",
+           "register_units"]
+
+
+class Float64WithUnit(Float64):
+    """pythonfmu3 ``Float64`` with a checked unit and a 17-digit start value (pythonfmu3 writes
+    16 digits, which does not round-trip)."""
+
+    def __init__(self, name: str, unit: str, **kwargs):
+        if unit not in UNITS:
+            raise ValueError(f"variable {name!r}: unit {unit!r} not in fmus.interface.UNITS")
+        super().__init__(name, unit=unit, **kwargs)
+
+    def to_xml(self) -> Element:
+        node = super().to_xml()
+        if self.start is not None:
+            node.set("start", repr(float(self.start)))
+        return node
+
+
+def register_catalogue_parameters(slave: Fmi3Slave, block: str) -> list[str]:
+    """Give ``slave`` an attribute and an FMU parameter for every catalogue entry of ``block``."""
+    names = []
+    for p in catalogue().values():
+        if p.block != block:
+            continue
+        setattr(slave, p.name, p.value)
+        slave.register_variable(Float64WithUnit(
+            p.name, p.unit, causality=Fmi3Causality.parameter,
+            variability=Fmi3Variability.fixed,
+            description=f"{p.description} [{p.unit}; {p.source}]"))
+        names.append(p.name)
+    return names
+
+
+def register_common_parameters(slave: Fmi3Slave) -> None:
+    """``formulation`` (String) and ``substep`` [s], common to the three blocks."""
+    slave.formulation = "deviation"
+    slave.substep = DEFAULT_SUBSTEP
+    slave.register_variable(String(
+        "formulation", causality=Fmi3Causality.parameter, variability=Fmi3Variability.fixed,
+        description="'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
+                    "'per-unit' (large-signal per-unit values, section 5, Eq. 28)"))
+    slave.register_variable(Float64WithUnit(
+        "substep", "s", causality=Fmi3Causality.parameter, variability=Fmi3Variability.fixed,
+        description="Maximum internal RK4 substep; each communication step is split into "
+                    "equal substeps no larger than this"))
+
+
+def register_inputs(slave: Fmi3Slave, spec: Iterable[tuple[str, str, float, str]]) -> None:
+    """Inputs (name, unit, start, description); the start value is also the attribute value."""
+    for name, unit, start, description in spec:
+        setattr(slave, name, start)
+        slave.register_variable(Float64WithUnit(name, unit, causality=Fmi3Causality.input,
+                                                variability=Fmi3Variability.continuous,
+                                                description=description))
+
+
+def register_outputs(slave: Fmi3Slave, spec: Iterable[tuple[str, str, str]]) -> None:
+    """Outputs (name, unit, description), read through properties of the slave class; their
+    initial values are calculated (no start value)."""
+    for name, unit, description in spec:
+        slave.register_variable(Float64WithUnit(name, unit, causality=Fmi3Causality.output,
+                                                variability=Fmi3Variability.continuous,
+                                                description=description))
+
+
+def register_units(slave: Fmi3Slave) -> None:
+    """``UnitDefinitions`` for every unit the slave's Float64 variables use (call last)."""
+    used = sorted({v.unit for v in slave.vars.values() if isinstance(v, Float64WithUnit)})
+    units = []
+    for name in used:
+        spec = dict(UNITS[name])
+        factor = spec.pop("factor", 1.0)
+        units.append(Unit(name, factor=factor, **spec))
+    slave.register_units(units)

@@ -1,0 +1,32 @@
+"""Facts shared by the FMI 2.0 (pythonfmu) and FMI 3.0 (pythonfmu3) shells, free of either
+package so that both kinds of FMU can import them: the declared units and the default substep."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+#: Default RK4 substep inside every FMU [s] (MODEL.md §8: h <= 5 ms is safe for every case).
+DEFAULT_SUBSTEP = 5e-3
+
+#: SI base-unit exponents (and factor to SI) of every unit the FMUs declare.
+UNITS: dict[str, dict[str, Any]] = {
+    "pu": {},
+    "1": {},
+    "s": {"s": 1},
+    "1/s": {"s": -1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "deg": {"rad": 1, "factor": math.pi / 180.0},
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "kg": {"kg": 1},
+    "A": {"A": 1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "Pa.s": {"kg": 1, "m": -1, "s": -1},
+    "H/m": {"kg": 1, "m": 1, "s": -2, "A": -2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+}
