@@ -25,9 +25,9 @@ speed-like inputs as u + u̇·Δt/2 when the source block has the derivative out
 u_k + (u_k − u_{k−1})/2, master-driven inputs evaluated at the midpoint. With FMUs that hold
 inputs constant over a step this gives second-order accuracy in Δt (the first step, with no
 history, holds the values). In Gauss–Seidel, inputs from blocks that have already stepped use
-the mean of the values at t_k and t_k + Δt. An FMU that handles an internal event from a held
-input (e.g. the turbine's region switch, timed only to within a step) can still leave an
-O(Δt) error that no input option removes.
+the mean of the values at t_k and t_k + Δt, and a block whose outputs are read right after its
+step gets its inputs extrapolated to t_k + Δt first (its direct-feedthrough outputs would
+otherwise carry the midpoint inputs, an O(Δt) error).
 """
 
 from __future__ import annotations
@@ -240,6 +240,13 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
                 sim.write_inputs()
             sim.do_step(time, self.step)
             if self._read_after[sim.name]:
+                if linear:
+                    # direct-feedthrough outputs read now must see the inputs at t_k + Δt, not
+                    # the midpoint values the step used: end = 2·mid − start (else O(Δt))
+                    tmp = self._tmp[sim.name]
+                    np.multiply(sim.inputs, 2.0, out=tmp)
+                    np.subtract(tmp, self._cur[sim.name], out=sim.inputs)
+                    sim.write_inputs()
                 sim.read_outputs()
                 check_outputs_finite(sim, t_next)
 
