@@ -157,10 +157,14 @@ class CouplingAlgorithm(ABC):
         ``_cur`` and the previous ones in ``_prev``.
         """
         half = 0.5 * self.step
+        # a master-driven jump since the last point (a load step) makes every input's slope
+        # over the last step meaningless (the derivative kick): hold values for this step
+        fresh_start = not self._have_prev or any(
+            m.jumps_in(time - self.step, time) for m in self._manipulators)
         for sim in self._sims:
             cur, prev, tmp = self._cur[sim.name], self._prev[sim.name], self._tmp[sim.name]
             np.copyto(cur, sim.inputs)
-            if not self._have_prev:
+            if fresh_start:
                 np.copyto(prev, cur)
             np.subtract(cur, prev, out=tmp)
             tmp *= 0.5

@@ -62,6 +62,10 @@ class LoadSchedule:
             return before + (c.value - before) * (time - c.time) / c.ramp
         return c.value
 
+    def jumps_in(self, start: float, stop: float) -> bool:
+        """True if the load steps (a change with no ramp) at a time in (start, stop] [s]."""
+        return any(start < c.time <= stop and c.ramp == 0.0 for c in self.changes)
+
     def first_change_time(self) -> float | None:
         """Time of the first change [s], or ``None`` if the load is constant."""
         return self.changes[0].time if self.changes else None
@@ -82,6 +86,11 @@ class Manipulator(ABC):
     @abstractmethod
     def apply(self, time: float) -> None:
         """Write the values at ``time`` [s] into the bound input buffers."""
+
+    def jumps_in(self, start: float, stop: float) -> bool:
+        """True if a driven value is discontinuous at a time in (start, stop] [s]: the
+        coupling then restarts its input extrapolation (a slope across a jump is wrong)."""
+        return False
 
 
 class LoadTorqueManipulator(Manipulator):
@@ -105,3 +114,6 @@ class LoadTorqueManipulator(Manipulator):
 
     def apply(self, time: float) -> None:
         self._buffer[self._index] = self.schedule.value(time)
+
+    def jumps_in(self, start: float, stop: float) -> bool:
+        return self.schedule.jumps_in(start, stop)

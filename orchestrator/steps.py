@@ -143,7 +143,9 @@ def run_study(scenario_file: Path | str, steps: Sequence[float] = DEFAULT_STEPS,
             run = run_scenario(scenario_file, overrides, write=False, plots=False)
             wall = time.perf_counter() - t1
             frame = run.result.frame
-            ref = reference.outputs(np.arange(n + 1) * step)
+            # compare where both exist (a standstill stop may end either a little earlier)
+            frame = frame[frame["time"] <= reference.t_end + 1e-12]
+            ref = reference.outputs(frame["time"].to_numpy())
             errs = _errors(frame, ref)
             rows.append(StepRow(scheme=name, step=step, wall_s=wall,
                                 complete=run.result.complete, **errs))
