@@ -114,13 +114,22 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     update, close = _progress_bar(args.no_progress)
     try:
-        out = run_scenario(Path(args.scenario), _overrides(args),
-                           Path(args.out) if args.out else None, progress=update,
-                           plots=not args.no_plots, monolithic=args.monolithic)
+        if Path(args.scenario).suffix.lower() == ".ssp":  # an SSP package (orchestrator/ssp.py)
+            from .ssp_run import run_ssp
+
+            if args.monolithic:
+                raise ScenarioError(args.scenario, "--monolithic", "expected a scenario file")
+            out = run_ssp(Path(args.scenario), Path(args.out) if args.out else None,
+                          progress=update, plots=not args.no_plots, overrides=_overrides(args))
+        else:
+            out = run_scenario(Path(args.scenario), _overrides(args),
+                               Path(args.out) if args.out else None, progress=update,
+                               plots=not args.no_plots, monolithic=args.monolithic)
     finally:
         close()
     print(f"results written to {out.out_dir}")
-    print(format_summary(out.summary))
+    if out.scenario is not None:
+        print(format_summary(out.summary))
     if args.json:
         write_json(Path(args.json), [out.record])
         print(f"JSON record written to {args.json}")
@@ -132,7 +141,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from . import suite
-    from .plotting import plot_comparison, save_figure
+    from .plotting import plot_comparison, plot_windows, save_figure
     from .results import write_json
 
     folder = Path(args.folder)
@@ -153,16 +162,26 @@ def cmd_suite(args: argparse.Namespace) -> int:
     print(suite.format_table(closure))
     print("\nSteady operation and load steps (rotor amplitudes in mm):")
     print(suite.format_table(load))
+    windows = suite.window_table(summaries)
+    if not windows.empty:
+        print("\nLoad rejections (rotor amplitude in mm per window, cf. Fig. 3):")
+        print(suite.format_table(windows))
+        for s in summaries:
+            for w in s.get("validity_warnings") or []:
+                print(f"  {s['case']}: {w}")
     for s in summaries:
         if s.get("error"):
             print(f"\n{s.get('scenario')}: {s['error']}")
     suite_dir = out_root / "suite"
     from .results import atomic_write
 
-    for name, table in (("closure.csv", closure), ("load.csv", load)):
+    for name, table in (("closure.csv", closure), ("load.csv", load),
+                        ("rejections.csv", windows)):
         atomic_write(suite_dir / name, lambda p, t=table: t.to_csv(p, index=False))
     if not args.no_plots and not closure.empty:
         save_figure(plot_comparison(summaries), suite_dir / "comparison.png")
+    if not args.no_plots and not windows.empty:
+        save_figure(plot_windows(summaries), suite_dir / "rejections.png")
     print(f"\nsuite tables and figure written to {suite_dir}")
     if args.json:
         write_json(Path(args.json), suite.records(summaries))
@@ -203,12 +222,25 @@ def cmd_steps(args: argparse.Namespace) -> int:
 
 
 def cmd_build(args: argparse.Namespace) -> int:
-    """``hydrocosim build [--out DIR]``."""
+    """``hydrocosim build [--out DIR] [--fmi 3] [--c-governor]``."""
     from fmus.build import build_fmus
 
-    paths = build_fmus(Path(args.out) if args.out else None)
+    paths = build_fmus(Path(args.out) if args.out else None, fmi_version=args.fmi)
     folder = Path(next(iter(paths.values()))).parent
+    if args.c_governor:
+        from fmus.c_build import build_c_governor
+
+        build_c_governor(folder)
     print(folder)
+    return EXIT_OK
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """``hydrocosim export SCENARIO -o system.ssp``."""
+    from .ssp import export_ssp
+
+    out = export_ssp(Path(args.scenario), Path(args.output), _overrides(args))
+    print(f"SSP package written to {out}")
     return EXIT_OK
 
 
@@ -234,7 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
         "Shafting FMUs coupled by a fixed-step master."))
     sub = parser.add_subparsers(dest="command", required=True)
     p_run = sub.add_parser("run", parents=[debug], help="run one scenario")
-    p_run.add_argument("scenario", help="scenario file (TOML)")
+    p_run.add_argument("scenario", help="scenario file (TOML) or SSP package (.ssp)")
     p_run.add_argument("--out", metavar="DIR",
                        help="output folder (default results/<parameter_set>/<scenario>)")
     p_run.add_argument("--monolithic", action="store_true",
@@ -266,7 +298,21 @@ def build_parser() -> argparse.ArgumentParser:
     p_steps.set_defaults(func=cmd_steps)
     p_build = sub.add_parser("build", parents=[debug], help="build the three FMUs")
     p_build.add_argument("--out", metavar="DIR", help="output folder (default: the FMU cache)")
+    p_build.add_argument("--fmi", type=int, choices=[2, 3], default=2,
+                         help="FMI version: 2 (pythonfmu, default) or 3 (pythonfmu3)")
+    p_build.add_argument("--c-governor", action="store_true",
+                         help="also compile CGovernorServo.fmu (C, needs a C compiler)")
     p_build.set_defaults(func=cmd_build)
+    p_export = sub.add_parser("export", parents=[debug],
+                              help="write a scenario's coupled system as an SSP 1.0 package")
+    p_export.add_argument("scenario", help="scenario file (TOML)")
+    p_export.add_argument("-o", "--output", required=True, metavar="FILE.ssp",
+                          help="the SSP package to write")
+    p_export.add_argument("--step", type=float, help="coupling step [s] (coupling.step)")
+    p_export.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
+    p_export.add_argument("--set", action="append", metavar="NAME=VALUE",
+                          help="override one parameter (repeatable)")
+    p_export.set_defaults(func=cmd_export, scheme=None, extrapolation=None)
     return parser
 
 

@@ -114,6 +114,29 @@ def plot_comparison(records: Sequence[dict[str, Any]], fig: Figure | None = None
     return fig
 
 
+def plot_windows(summaries: Sequence[dict[str, Any]], fig: Figure | None = None) -> Figure:
+    """Rotor displacement x1, y1 over time of the cases with metric windows, one row each, with
+    the windows shaded (the load rejections of Fig. 3). Reads each run's results.parquet."""
+    from .results import read_parquet
+
+    rows = [s for s in summaries if s.get("out_dir") and any(
+        k.startswith("window_") for k in s)]
+    if fig is None:
+        fig = Figure(figsize=(10.0, 2.6 * max(1, len(rows))), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(max(1, len(rows)), 1, sharex=True))
+    for ax, s in zip(axes, rows, strict=False):
+        frame, _ = read_parquet(Path(s["out_dir"]) / "results.parquet")
+        t = frame["time"].to_numpy()
+        ax.plot(t, frame["Shafting.x1"].to_numpy() * 1e3, lw=0.5, label="x1")
+        ax.plot(t, frame["Shafting.y1"].to_numpy() * 1e3, lw=0.5, label="y1", alpha=0.7)
+        ax.set_ylabel(f"{s['case']}\n[mm]")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper left", fontsize="small")
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle("Generator-rotor displacement at load rejection (cf. Fig. 3)")
+    return fig
+
+
 def _case_key(case: str) -> tuple:
     try:
         return (0, tuple(int(p) for p in case.split(".")))

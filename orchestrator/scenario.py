@@ -164,6 +164,22 @@ class GuaranteeConfig(_Section):
     are stated; 0: strict)."""
 
 
+class MetricsConfig(_Section):
+    """``[metrics]``: extra time windows for the rotor amplitudes."""
+
+    windows: dict[str, tuple[Number, Number]] = {}
+    """Named windows [start, stop] [s]: the summary gets ``window_<name>_{x,y,radial}_max_mm``
+    (Fig. 3: before = [0, 20], during = [20, 42], after = [42, 60])."""
+
+    @field_validator("windows")
+    @classmethod
+    def _ordered(cls, value: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
+        for name, (a, b) in value.items():
+            if not (0.0 <= a < b):
+                raise ValueError(f"window {name!r} needs 0 <= start < stop, got [{a}, {b}]")
+        return value
+
+
 class OutputConfig(_Section):
     """``[output]``: what is recorded."""
 
@@ -233,6 +249,7 @@ class Scenario(_Section):
     load: LoadConfig = LoadConfig()
     governor: GovernorConfig = GovernorConfig()
     guarantee: GuaranteeConfig = GuaranteeConfig()
+    metrics: MetricsConfig = MetricsConfig()
     output: OutputConfig = OutputConfig()
     paper: PaperValues = PaperValues()
 

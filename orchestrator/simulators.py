@@ -18,6 +18,7 @@ import ctypes
 import importlib
 import shutil
 import sys
+import weakref
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Mapping, Sequence
@@ -37,6 +38,12 @@ STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
 
 _KEPT_LOADED: list[tuple[object, object]] = []
 """FMUs (and their callbacks) that failed with Error/Fatal: kept alive, library loaded."""
+
+_LOG_TARGETS: weakref.WeakValueDictionary[int, FMUSimulator] = weakref.WeakValueDictionary()
+"""FMI 2.0 simulators by the key passed as ``componentEnvironment``: fmpy's logger proxy keeps
+one callback for the whole process (the last one registered), so every FMU's messages arrive
+there and are sent on to the simulator they belong to by this key."""
+_LOG_KEYS = iter(range(1, 1 << 62))
 
 
 class Simulator(ABC):
@@ -116,7 +123,10 @@ class FMUSimulator(Simulator):
         self.path = path
         """The ``.fmu`` file."""
         self.messages: deque[str] = deque(maxlen=log_lines)
-        """The FMU's last log messages (``[STATUS] category: text``)."""
+        """The FMU's last log messages (``[STATUS] category: text``, one line each)."""
+        self._n_logged = 0  # messages received so far
+        self._mark = 0  # ... when the current FMU call began
+        self._log_key = next(_LOG_KEYS)
         self._fmi3 = self.model.fmi_version.startswith("3.")
         self._unzipdir: str | None = None
         self._fmu = None
@@ -146,7 +156,9 @@ class FMUSimulator(Simulator):
         label = STATUS_NAMES[status].upper() if 0 <= status < len(STATUS_NAMES) else str(status)
         text = message.decode("utf-8", "replace") if message else ""
         cat = category.decode("utf-8", "replace") if category else ""
-        self.messages.append(f"[{label}] {cat}: {text.strip()}")
+        # one line: a pythonfmu exception report spans two, a traceback more
+        self.messages.append(" ".join(f"[{label}] {cat}: {text}".split()))
+        self._n_logged += 1
 
     def _make_callbacks(self):
         if self._fmi3:
@@ -164,10 +176,13 @@ class FMUSimulator(Simulator):
             fmi2CallbackLoggerTYPE,
         )
 
-        def log2(_env, _instance, status, category, message) -> None:
-            self._log(status, category, message)
+        def log2(env, _instance, status, category, message) -> None:
+            target = _LOG_TARGETS.get(env) if env else None
+            (target or self)._log(status, category, message)
 
+        _LOG_TARGETS[self._log_key] = self
         callbacks = fmi2CallbackFunctions()
+        callbacks.componentEnvironment = self._log_key
         callbacks.logger = fmi2CallbackLoggerTYPE(log2)
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
@@ -183,6 +198,11 @@ class FMUSimulator(Simulator):
         """The FMU's most recent log message, if any."""
         return self.messages[-1] if self.messages else None
 
+    def call_messages(self) -> list[str]:
+        """The messages the FMU logged during its current (or last) call."""
+        n = min(self._n_logged - self._mark, len(self.messages))
+        return list(self.messages)[len(self.messages) - n:] if n > 0 else []
+
     def _fail(self, what: str, exc: Exception) -> FMUError:
         status = None
         if isinstance(exc, FMICallException):
@@ -192,9 +212,11 @@ class FMUSimulator(Simulator):
         else:
             reason = f"{what} raised {type(exc).__name__}: {exc}"
             self._worst = max(self._worst, 3)
-        msg = self.last_message()
-        if msg:
-            reason += f" (FMU log: {msg})"
+        # every message of the failing call: pythonfmu may log the reason, then a bare
+        # "Fatal py exception encountered ... unknown error" for the exception itself
+        msgs = self.call_messages() or ([self.last_message()] if self.messages else [])
+        if msgs:
+            reason += f" (FMU log: {' | '.join(msgs[-3:])})"
         return FMUError(self.name, self._time, reason, status=status)
 
     # -- life cycle ------------------------------------------------------------------------
@@ -204,6 +226,7 @@ class FMUSimulator(Simulator):
         from fmpy.fmi3 import FMU3Slave
 
         self._time = start_time
+        self._mark = self._n_logged
         try:
             self._unzipdir = extract(str(self.path))
         except Exception as exc:
@@ -262,6 +285,7 @@ class FMUSimulator(Simulator):
                                f"setting parameters {', '.join(names)} failed ({exc})") from exc
 
     def exit_initialization(self) -> None:
+        self._mark = self._n_logged
         try:
             # FMI 3.0 co-simulation without event mode is in step mode after this call
             self._fmu.exitInitializationMode()
@@ -297,6 +321,7 @@ class FMUSimulator(Simulator):
 
     def do_step(self, time: float, step: float) -> None:
         self._time = time
+        self._mark = self._n_logged
         try:
             result = self._fmu.doStep(time, step)
         except Exception as exc:

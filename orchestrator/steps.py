@@ -5,8 +5,10 @@ monolithic reference (same physics, one ODE, DOP853 at tight tolerance) on the r
 grid, estimates the observed order of convergence per scheme, and times each run.
 
 Errors are absolute maxima and RMS over the run: speed [pu], head [pu], torque [pu] and rotor
-displacement max(|dx1|, |dy1|) [m]. Relative errors divide by the peak-to-peak range of the
-reference signal (a scale that means the same in both formulations).
+displacement max(|dx1|, |dy1|) [m]. Relative errors (``*_error_rel``) divide by the largest
+per-unit value of the reference (1 + deviation in the deviation formulation), i.e. they are
+relative to the quantity itself; ``*_error_rel_excursion`` divide by the peak-to-peak range of
+the reference, the stricter scale for a small transient.
 """
 
 from __future__ import annotations
@@ -55,6 +57,8 @@ class StepRow:
     displacement_error_rms: float
     speed_error_rel: float
     head_error_rel: float
+    speed_error_rel_excursion: float
+    head_error_rel_excursion: float
     wall_s: float
     """Wall time of the co-simulation run [s]."""
     complete: bool
@@ -92,15 +96,19 @@ def observed_order(steps: Sequence[float], errors: Sequence[float], floor: float
     return float(np.polyfit(x, y, 1)[0])
 
 
-def _errors(frame: pd.DataFrame, ref: dict[str, np.ndarray]) -> dict[str, float]:
+def _errors(frame: pd.DataFrame, ref: dict[str, np.ndarray], rated: float) -> dict[str, float]:
+    """Errors of a run against the reference on the same times; ``rated`` is 0 (deviation) or
+    1 (per-unit), to form per-unit values."""
     out: dict[str, float] = {}
     for key, col in SIGNALS.items():
         d = frame[col].to_numpy() - ref[col][: len(frame)]
         out[f"{key}_error_max"] = float(np.max(np.abs(d)))
         out[f"{key}_error_rms"] = float(np.sqrt(np.mean(d * d)))
-        scale = float(np.ptp(ref[col])) or 1.0
         if key != "torque":
-            out[f"{key}_error_rel"] = out[f"{key}_error_max"] / scale
+            per_unit = ref[col] + (1.0 - rated)
+            out[f"{key}_error_rel"] = out[f"{key}_error_max"] / float(np.max(np.abs(per_unit)))
+            out[f"{key}_error_rel_excursion"] = (out[f"{key}_error_max"]
+                                                 / (float(np.ptp(ref[col])) or 1.0))
     dx = frame["Shafting.x1"].to_numpy() - ref["Shafting.x1"][: len(frame)]
     dy = frame["Shafting.y1"].to_numpy() - ref["Shafting.y1"][: len(frame)]
     dmax = np.maximum(np.abs(dx), np.abs(dy))
@@ -127,6 +135,7 @@ def run_study(scenario_file: Path | str, steps: Sequence[float] = DEFAULT_STEPS,
     reference = reference_solution(scenario, scenario_file)
     reference_wall = time.perf_counter() - t0
     end_time = scenario.scenario.end_time
+    rated = 1.0 if scenario.scenario.formulation == "per-unit" else 0.0
     rows: list[StepRow] = []
     for name in schemes:
         scheme, extrapolation = SCHEMES[name]
@@ -146,7 +155,7 @@ def run_study(scenario_file: Path | str, steps: Sequence[float] = DEFAULT_STEPS,
             # compare where both exist (a standstill stop may end either a little earlier)
             frame = frame[frame["time"] <= reference.t_end + 1e-12]
             ref = reference.outputs(frame["time"].to_numpy())
-            errs = _errors(frame, ref)
+            errs = _errors(frame, ref, rated)
             rows.append(StepRow(scheme=name, step=step, wall_s=wall,
                                 complete=run.result.complete, **errs))
             if progress:

@@ -142,6 +142,31 @@ def load_table(summaries: Sequence[dict[str, Any]]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def window_table(summaries: Sequence[dict[str, Any]]) -> pd.DataFrame:
+    """Cases with ``[metrics] windows`` (the Fig. 3 rejections): rotor amplitudes [mm] per
+    window in x and y, beside the paper's steady values, and the validity verdict."""
+    rows = []
+    for s in summaries:
+        names = [k[len("window_"):-len("_x_max_mm")] for k in s
+                 if k.startswith("window_") and k.endswith("_x_max_mm")]
+        if not names:
+            continue
+        p = s.get("paper", {})
+        row: dict[str, Any] = {"case": s["case"], "set": s["parameter_set"]}
+        for n in names:
+            row[f"{n}_x"] = s.get(f"window_{n}_x_max_mm")
+            row[f"{n}_y"] = s.get(f"window_{n}_y_max_mm")
+        row["steady_x_paper"] = p.get("steady_x_mm")
+        row["steady_y_paper"] = p.get("steady_y_mm")
+        warnings = s.get("validity_warnings") or []
+        row["valid"] = "yes" if not warnings else f"no ({len(warnings)} limit"
+        if warnings:
+            row["valid"] += "s)" if len(warnings) > 1 else ")"
+        row["complete"] = s.get("complete")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def format_table(frame: pd.DataFrame) -> str:
     """Fixed-width text of a suite table (blank for missing values)."""
     if frame.empty:

@@ -18,6 +18,7 @@ from . import metrics
 from .scenario import Scenario
 
 SPEED = "Shafting.speed"
+OPENING = "GovernorServo.opening"
 HEAD = "PenstockTurbine.head"
 ROTOR = ("Shafting.x1", "Shafting.y1")
 RUNNER = ("Shafting.x2", "Shafting.y2")
@@ -108,8 +109,45 @@ def summarize(frame: pd.DataFrame, scenario: Scenario, complete: bool,
         _closure_metrics(out, rated, covered, scenario)
     if scenario.is_load_step:
         _load_step_metrics(out, frame, scenario, rated, complete)
+    for name, (w0, w1) in scenario.metrics.windows.items():
+        out.update(_amplitudes(frame, ROTOR, w0, w1, f"window_{name}"))
+    if info.formulation == "deviation":
+        out["validity_warnings"] = deviation_validity(frame)
     out["paper"] = scenario.paper.model_dump(exclude_defaults=True)
     return out
+
+
+def deviation_validity(frame: pd.DataFrame) -> list[str]:
+    """Where a deviation-formulation run leaves the range of its linearisation.
+
+    The deviation model (Eq. 8) keeps the turbine coefficients of the rated region; the surface
+    cluster (Eq. 2) changes them where the absolute opening Y = 1 + y (rated = full opening)
+    passes 0.85 and 0.6. Returns one message per limit crossed, with the time (empty: valid).
+    """
+    from fmus.physics.turbine import REGION_LIMITS
+
+    y = _col(frame, OPENING)
+    if y is None or not y.size:
+        return []
+    t = frame["time"].to_numpy()
+    warnings = []
+    for limit in sorted(REGION_LIMITS, reverse=True):
+        below = np.nonzero(1.0 + y < limit)[0]
+        if below.size:
+            i = int(below[0])
+            warnings.append(
+                f"opening Y = 1 + y = {1.0 + float(y.min()):.3f} falls below the turbine region "
+                f"limit {limit} at t = {t[i]:.3f} s: the deviation model keeps the rated-region "
+                f"coefficients of Eq. 2 (c = 1.548) and extrapolates past it")
+    a_min = 0.17 + 0.4 * float(y.min())
+    if a_min < 0.5 * 0.17:
+        i = int(np.argmin(y))
+        warnings.append(
+            f"flow-head coefficient e_qh = 0.17 + 0.4 y falls to {a_min:.4f} at t = {t[i]:.3f} s"
+            f" (rated 0.17): the head is {0.17 / max(a_min, 1e-12):.0f} times as sensitive to "
+            f"flow as at rated, near the singularity e_qh = 0 (y = -0.425) of the deviation "
+            f"model; results there depend strongly on the coupling step")
+    return warnings
 
 
 def _closure_metrics(out: dict[str, Any], rated: float, covered: bool,

@@ -76,7 +76,7 @@ def test_bad_input_exits_2_with_one_line_and_no_traceback(argv, capsys):
 def test_bad_scenario_file_names_file_and_field(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text((ROOT / "load" / "steady.toml").read_text().replace(
-        'scheme = "jacobi"', 'scheme = "jacobbi"'))
+        'scheme = "gauss-seidel"', 'scheme = "jacobbi"'))
     assert cli.main(["run", str(bad)]) == 2
     err = capsys.readouterr().err
     assert f"{bad}: coupling.scheme: " in err and "'jacobbi'" in err
@@ -101,7 +101,9 @@ def test_run_failure_exits_1_and_writes_partial_results(tmp_path, capsys):
     assert code == 1
     assert "INCOMPLETE" in capsys.readouterr().out
     rec = json.loads((tmp_path / "r.json").read_text())[0]
-    assert rec["complete"] is False and "Shafting" in rec["error"]
+    # the absurd load drives the turbine's head equation or the shaft out of range first
+    assert rec["complete"] is False
+    assert "Shafting" in rec["error"] or "PenstockTurbine" in rec["error"]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["complete"] is False
     frame, meta = read_parquet(out / "results.parquet")

@@ -30,7 +30,9 @@ PAPER_HEAD = {"1.1": 1.16, "1.2": 1.22, "1.3": 1.30, "2.1": 1.21, "2.2": 1.31, "
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_every_bundled_scenario_validates(path):
     sc = load_scenario(path)
-    assert sc.coupling.step == 0.01 and sc.output.interval is None and sc.output_steps == 1
+    # 10 ms everywhere but near the deviation model's e_qh singularity (verification runs)
+    expected = 0.002 if sc.scenario.case.startswith("rejection-") else 0.01
+    assert sc.coupling.step == expected and sc.output.interval is None and sc.output_steps == 1
 
 
 def test_every_paper_case_is_there():

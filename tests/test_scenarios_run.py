@@ -27,7 +27,8 @@ def test_scenario_runs(path, scheme):
                        write=False, fmu_paths=real_fmus())
     assert out.result.complete, out.result.message
     frame = out.result.frame
-    assert frame["time"].iloc[-1] == SHORT and len(frame) == 101
+    steps = round(SHORT / out.scenario.coupling.step)
+    assert frame["time"].iloc[-1] == SHORT and len(frame) == steps + 1
     assert np.isfinite(frame.to_numpy()).all()
     rated = 1.0 if out.scenario.scenario.formulation == "per-unit" else 0.0
     assert frame["Shafting.speed"].iloc[0] == pytest.approx(rated)
@@ -98,13 +99,15 @@ def test_not_an_fmu_is_bad_input(tmp_path):
 
 
 def test_fmu_discard_stops_the_run_and_keeps_the_last_good_step():
-    # an absurd load (-100 pu) drives the rotor into the air gap within a few steps
-    out = run_scenario(ROOT / "load" / "steady.toml",
-                       {"load.initial": -100.0, "scenario.end_time": 5.0},
-                       write=False, fmu_paths=real_fmus())
+    # past standstill after a full closure the oil film turns into negative damping and the
+    # orbit grows into the seal clearance or the air gap, where the models are singular
+    out = run_scenario(ROOT / "closure" / "fit5" / "case-1.2.toml",
+                       {"scenario.stop_at_standstill": False}, write=False,
+                       fmu_paths=real_fmus())
     assert not out.result.complete
     err = out.result.error
     assert err.block == "Shafting" and err.status == "discard"
+    assert "eccentricity" in str(err)  # seal clearance or air gap
     assert f"FMU Shafting at t = {err.time:.6g} s: fmi2DoStep returned discard" in str(err)
     assert "FMU log:" in str(err)
     assert out.result.frame["time"].iloc[-1] == pytest.approx(err.time)

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import math
 
+from .errors import ModelRangeError
 
-class ShaftModelRangeError(ArithmeticError):
+
+class ShaftModelRangeError(ModelRangeError):
     """The shaft left the range where a force model is defined (oil film or seal singularity)."""
 
 

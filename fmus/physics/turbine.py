@@ -18,6 +18,7 @@ All values are relative: deviations (formulation ``deviation``) or per-unit (``p
 
 from __future__ import annotations
 
+from .errors import ModelRangeError
 from .formulation import DEVIATION, Formulation
 
 #: Opening limits between the three regions of Eq. 2 (per-unit opening, or deviation y).
@@ -61,8 +62,15 @@ def turbine_head(flow: float, speed: float, opening: float, formulation: Formula
     """Relative head from flow, speed and opening: h = (q - q_s)/e_qh (repaired Eq. 3) [pu].
 
     Returns the deviation h (``deviation``) or H = 1 + (Q - q_s)/e_qh (``per-unit``, Eq. 28).
+    Raises :class:`ModelRangeError` where e_qh <= 0 (opening <= -0.425: reachable only in the
+    deviation formulation, at a large load rejection), where the head equation is singular.
     """
-    h = (flow - flow_at_rated_head(speed, opening)) / head_flow_coefficient(opening)
+    a = head_flow_coefficient(opening)
+    if a <= 0.0:
+        raise ModelRangeError(
+            f"flow-head coefficient e_qh = 0.17 + 0.4 y = {a:.4g} <= 0 at opening y = "
+            f"{opening:.6g}: the head equation (Eq. 3) is singular")
+    h = (flow - flow_at_rated_head(speed, opening)) / a
     return h if formulation == DEVIATION else 1.0 + h
 
 

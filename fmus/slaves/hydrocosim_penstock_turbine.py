@@ -3,10 +3,13 @@
 
 from __future__ import annotations
 
+import math
+
 from pythonfmu.enums import Fmi2Status
 
 from fmus.fmi2_units import Fmi2SlaveWithUnits
 from fmus.physics.blocks import PenstockTurbineModel
+from fmus.physics.errors import ModelRangeError
 from fmus.slave_support import (
     non_finite,
     register_catalogue_parameters,
@@ -50,9 +53,13 @@ class PenstockTurbine(Fmi2SlaveWithUnits):
     def exit_initialization_mode(self):
         self._reset()
 
+    # outputs never raise: outside the model's range they are NaN, which the master reports
     @property
     def torque(self) -> float:
-        return self._model.outputs(self.speed, self.opening)[0]
+        try:
+            return self._model.outputs(self.speed, self.opening)[0]
+        except ModelRangeError:
+            return math.nan
 
     @property
     def flow(self) -> float:
@@ -60,10 +67,18 @@ class PenstockTurbine(Fmi2SlaveWithUnits):
 
     @property
     def head(self) -> float:
-        return self._model.head(self._model.flow, self.speed, self.opening)
+        try:
+            return self._model.head(self._model.flow, self.speed, self.opening)
+        except ModelRangeError:
+            return math.nan
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        self._model.step(self.speed, self.opening, step_size, self.substep)
+        try:
+            self._model.step(self.speed, self.opening, step_size, self.substep)
+        except ModelRangeError as exc:
+            self.log(f"PenstockTurbine: {exc} in the step to t = "
+                     f"{current_time + step_size:.6g} s", Fmi2Status.error)
+            return False
         if non_finite((self._model.flow, self._model.offset)):
             self.log(f"PenstockTurbine: flow is {self._model.flow} at t = "
                      f"{current_time + step_size:.6g} s", Fmi2Status.error)

@@ -1,0 +1,101 @@
+"""``hydrocosim run system.ssp``: the master runs an SSP package directly.
+
+The package's FMUs are unpacked into a temporary folder, its parameter sets are applied
+before initialisation and its connections wired; the components step with the scheme of the
+scenario annotation (Jacobi by default) on the package's step. A package exported by hydrocosim
+gives the same results as ``hydrocosim run`` of its scenario, to the last bit: the LoadSchedule
+component outputs exactly the values the load manipulator would write.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from . import results as results_io
+from .algorithms import CouplingAlgorithm, make_algorithm
+from .errors import ModelError
+from .execution import Execution, ProgressCallback
+from .observers import TimeSeriesObserver
+from .runner import RunOutput
+from .scenario import Scenario
+from .simulators import FMUSimulator
+from .ssp import SspSystem, extract_fmus, read_ssp, ssp_temp_dir
+from .stopping import StandstillStop
+from .summary import summarize
+
+
+def ssp_execution(system: SspSystem, fmu_files: Mapping[str, Path],
+                  algorithm: CouplingAlgorithm | None = None,
+                  progress: ProgressCallback | None = None,
+                  stop: float | None = None) -> Execution:
+    """The execution of an SSP system with its FMUs unpacked at ``fmu_files``."""
+    end = stop if stop is not None else system.stop
+    if end is None or system.step is None:
+        raise ModelError(f"SSP {system.name}: the default experiment needs a stop time and an "
+                         "OSP FixedStepAlgorithm baseStepSize")
+    sims = {name: FMUSimulator(name, Path(fmu_files[name])) for name in system.components}
+    scenario = Scenario.model_validate(system.scenario) if system.scenario else None
+    if algorithm is None:
+        scheme = scenario.coupling.scheme if scenario else "jacobi"
+        extrapolation = scenario.coupling.extrapolation if scenario else "none"
+        order = system.order()
+        if scenario is not None:
+            head = [n for n in order if n not in scenario.coupling.order]
+            order = head + [n for n in scenario.coupling.order if n in sims]
+        algorithm = make_algorithm(scheme, order, extrapolation)
+    stops = [StandstillStop()] if scenario and scenario.scenario.stop_at_standstill else []
+    return Execution(sims, system.connections, algorithm, start=system.start, stop=end,
+                     step=system.step, observer=TimeSeriesObserver(),
+                     parameters={n: c.parameters for n, c in system.components.items()},
+                     progress=progress, stop_conditions=stops)
+
+
+def run_ssp(path: Path | str, out_dir: Path | None = None, *,
+            progress: ProgressCallback | None = None, plots: bool = True, write: bool = True,
+            algorithm: CouplingAlgorithm | None = None,
+            overrides: Mapping[str, Any] | None = None) -> RunOutput:
+    """Run an SSP package with the master and write its results like ``hydrocosim run``.
+
+    ``overrides`` accepts ``scenario.end_time`` only (a shorter or longer run). Metrics need
+    the hydrocosim scenario annotation (packages from ``hydrocosim export``); without it only
+    the results files are written.
+    """
+    path = Path(path)
+    system = read_ssp(path)
+    stop = None
+    for key, value in (overrides or {}).items():
+        if key != "scenario.end_time":
+            raise ModelError(f"an SSP run takes only --end as an override, got {key}")
+        stop = float(value)
+        if system.scenario is not None:
+            system.scenario["scenario"]["end_time"] = stop
+    with ssp_temp_dir() as tmp:
+        execution = ssp_execution(system, extract_fmus(path, tmp), algorithm, progress, stop)
+        result = execution.run()
+    scenario = Scenario.model_validate(system.scenario) if system.scenario else None
+    summary: dict[str, Any] = {"ssp": str(path), "complete": result.complete,
+                               "error": result.message}
+    if scenario is not None:
+        summary = summarize(result.frame, scenario, result.complete, result.message, str(path),
+                            result.end_reason)
+    out = RunOutput(scenario, path, result, summary, None)  # type: ignore[arg-type]
+    if write:
+        root = Path("results") / (scenario.scenario.parameter_set if scenario else "ssp")
+        folder = Path(out_dir) if out_dir is not None else root / path.stem
+        meta = {"ssp": str(path), "scenario": system.scenario,
+                "versions": results_io.package_versions(),
+                "units": {"time": "s", **{f"{n}.{v}": s.model.variables[v].unit
+                                          for n, s in execution.simulators.items()
+                                          for v in s.output_names}},
+                "complete": result.complete, "error": result.message,
+                "steps_done": result.steps_done, "n_steps": result.n_steps}
+        out.files.update(results_io.write_results(folder, result.frame, meta))
+        out.files["summary"] = results_io.write_json(folder / "summary.json", summary)
+        if plots and scenario is not None and len(result.frame):
+            from .plotting import save_run_plots
+
+            out.files.update(save_run_plots(result.frame, scenario, folder))
+        out.out_dir = folder
+    return out
