@@ -47,9 +47,11 @@ from .simulators import Simulator
 Extrapolation = Literal["none", "linear"]
 EXTRAPOLATIONS: tuple[str, ...] = ("none", "linear")
 
-DERIVATIVE_OUTPUTS: dict[str, str] = {"speed": "angular_acceleration"}
-"""Outputs whose time derivative the source block also outputs: speed [pu] →
-angular_acceleration [1/s] (dx/dt of the relative speed)."""
+DERIVATIVE_OUTPUTS: dict[str, str] = {"speed": "angular_acceleration",
+                                      "opening": "opening_rate"}
+"""Outputs whose time derivative the source block may also output: speed [pu] →
+angular_acceleration [1/s] (dx/dt of the relative speed), opening [pu] → opening_rate [1/s]
+(used when the source FMU has it; a foreign FMU without it gets the two-point slope)."""
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from . import governor as gov
 from . import penstock, turbine
 from .formulation import DEVIATION, Formulation, check_formulation, rated_value, speed_deviation
 from .initial_state import rated_shaft_state
-from .integrators import rk4_integrate
+from .integrators import rk4_integrate, substeps
 from .shafting import ShaftingModel, ShaftingParameters
 
 
@@ -129,6 +129,14 @@ class GovernorServoModel:
         """Opening output y (Y) at the current time and state."""
         return self.opening_at(self.time, self.state[1])
 
+    def opening_rate(self, speed: float, acceleration: float) -> float:
+        """d(opening)/dt [1/s] now: (u - y)/T_y, or the closure law's slope. It depends on the
+        inputs (the derivative kick), so a master can extrapolate the opening with it."""
+        if self.mode == "law":
+            assert self.law is not None
+            return self.law.slope(self.time)
+        return self.derivatives(self.state, speed, acceleration)[1]
+
     def step(self, speed: float, acceleration: float, dt: float, substep: float,
              t_end: float | None = None) -> None:
         """Advance over ``dt`` with inputs held; ``t_end`` sets the time exactly (grid).
@@ -182,8 +190,13 @@ class ShaftingBlock:
         """Advance over ``dt`` with inputs held; wraps theta into [0, 2 pi) at the end."""
         qpu, hpu = self.per_unit(flow), self.per_unit(head)
         model = self.model
-        state = rk4_integrate(lambda _t, s: model.derivatives(s, torque, load_torque, qpu, hpu),
-                              0.0, self.state, dt, substep)
+        n, h = substeps(dt, substep)
+        # the kernel gives rk4_integrate's result; where it cannot, the reference path does
+        state = model.integrate(self.state, torque, load_torque, qpu, hpu, h, n)
+        if state is None:
+            state = rk4_integrate(
+                lambda _t, s: model.derivatives(s, torque, load_torque, qpu, hpu),
+                0.0, self.state, dt, substep)
         # keep theta small so that cos/sin stay exact over long runs
         state[1] = math.fmod(state[1], 2.0 * math.pi)
         self.state = state

@@ -108,6 +108,14 @@ class ClosureLaw:
         y0, y1 = self.openings[i], self.openings[i + 1]
         return y0 + (y1 - y0) * (t - t0) / (t1 - t0)
 
+    def slope(self, t: float) -> float:
+        """dY/dt at t [1/s], the slope of the segment that starts at or before t (0 outside)."""
+        times = self.times
+        if t < times[0] or t >= times[-1]:
+            return 0.0
+        i = bisect.bisect_right(times, t) - 1
+        return (self.openings[i + 1] - self.openings[i]) / (times[i + 1] - times[i])
+
     def closing_time(self) -> float:
         """Time of the last point, T_close [s]."""
         return self.times[-1]
