@@ -1,9 +1,11 @@
-"""Build the three FMUs with pythonfmu (``hydrocosim build``).
+"""Build the three FMUs with pythonfmu (``hydrocosim build``), as FMI 2.0 or, with pythonfmu3,
+as FMI 3.0 (``hydrocosim build --fmi 3``), and the LoadSchedule helper FMU of SSP exports.
 
-Each FMU carries its slave module (names unique across the three, since pythonfmu runs every FMU
-in the host's one interpreter) and a copy of the ``fmus`` package without the slaves: physics,
-parameter catalogue, unit extension. The default folder is a per-user cache keyed by a hash of
-the sources, so the orchestrator can find, or rebuild, FMUs that match the installed code.
+Each FMU carries its slave module (names unique across all FMUs of both versions, since
+pythonfmu and pythonfmu3 run every FMU in the host's one interpreter) and a copy of the ``fmus``
+package without the slaves: physics, parameter catalogue, unit extension. The default folder is
+a per-user cache keyed by a hash of the sources, so the orchestrator can find, or rebuild, FMUs
+that match the installed code. The C governor is built by :mod:`fmus.c_build`.
 """
 
 from __future__ import annotations
@@ -20,33 +22,65 @@ BLOCK_SLAVES: dict[str, str] = {
     "Shafting": "hydrocosim_shafting.py",
 }
 
+FMI3_BLOCK_SLAVES: dict[str, str] = {
+    "PenstockTurbine": "hydrocosim3_penstock_turbine.py",
+    "GovernorServo": "hydrocosim3_governor_servo.py",
+    "Shafting": "hydrocosim3_shafting.py",
+}
+"""FMI 3.0 shells (pythonfmu3): same block and class names, other module names."""
+
+LOAD_SCHEDULE_SLAVE = "hydrocosim_load_schedule.py"
+"""FMI 2.0 source block of the load torque schedule (SSP exports, docs/interop.md)."""
+
+FMI_VERSIONS = (2, 3)
+
 PACKAGE_DIR = Path(__file__).resolve().parent
 SLAVE_DIR = PACKAGE_DIR / "slaves"
+SLAVE3_DIR = PACKAGE_DIR / "slaves3"
+_BUILD_TOOLING = ("build.py", "c_build.py")
 
 
 def _shipped_sources() -> list[Path]:
     """Source files that go into every FMU (the package without slaves and build tooling)."""
     files = [p for p in sorted(PACKAGE_DIR.rglob("*"))
              if p.is_file() and p.suffix in (".py", ".toml") and "__pycache__" not in p.parts]
-    return [p for p in files if SLAVE_DIR not in p.parents and p.name != "build.py"]
+    return [p for p in files if SLAVE_DIR not in p.parents and SLAVE3_DIR not in p.parents
+            and p.name not in _BUILD_TOOLING]
 
 
-def source_hash() -> str:
+def _check_version(fmi_version: int) -> int:
+    if fmi_version not in FMI_VERSIONS:
+        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    return fmi_version
+
+
+def _slaves(fmi_version: int) -> tuple[Path, dict[str, str]]:
+    """Folder and module file per block of the shells of one FMI version."""
+    if _check_version(fmi_version) == 3:
+        return SLAVE3_DIR, FMI3_BLOCK_SLAVES
+    return SLAVE_DIR, BLOCK_SLAVES
+
+
+def source_hash(fmi_version: int = 2) -> str:
     """Hash of every file an FMU is built from: a stale FMU has another hash."""
+    folder, slaves = _slaves(fmi_version)
     digest = hashlib.sha256()
-    for path in [*_shipped_sources(), *(SLAVE_DIR / s for s in BLOCK_SLAVES.values())]:
+    for path in [*_shipped_sources(), *(folder / s for s in slaves.values())]:
         digest.update(str(path.relative_to(PACKAGE_DIR)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 
-def default_fmu_dir() -> Path:
-    """Default build folder: ``$HYDROCOSIM_FMU_DIR`` or the user cache, keyed by source hash."""
+def default_fmu_dir(fmi_version: int = 2) -> Path:
+    """Default build folder: ``$HYDROCOSIM_FMU_DIR`` or the user cache, keyed by source hash
+    (FMI 3.0 builds go to a sub-folder ``fmi3``)."""
     env = os.environ.get("HYDROCOSIM_FMU_DIR")
     if env:
-        return Path(env)
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "hydrocosim" / "fmus" / source_hash()
+        base = Path(env)
+    else:
+        cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+        base = cache / "hydrocosim" / "fmus" / source_hash()
+    return base / "fmi3" if _check_version(fmi_version) == 3 else base
 
 
 def _stage_package(stage: Path) -> Path:
@@ -59,39 +93,84 @@ def _stage_package(stage: Path) -> Path:
     return target
 
 
-def build_fmus(out_dir: Path | str | None = None) -> dict[str, Path]:
-    """Build PenstockTurbine.fmu, GovernorServo.fmu and Shafting.fmu into ``out_dir``.
-
-    Returns the paths by block name. The files are written to a temporary name and renamed, so
-    a reader never sees a half-written FMU.
-    """
+def _builder(fmi_version: int):
+    if fmi_version == 3:
+        try:
+            from pythonfmu3 import FmuBuilder
+        except ImportError:
+            raise ImportError("FMI 3.0 FMUs need pythonfmu3: pip install 'hydrocosim[interop]'"
+                              ) from None
+        return FmuBuilder
     from pythonfmu.builder import FmuBuilder
 
-    out = Path(out_dir) if out_dir is not None else default_fmu_dir()
+    return FmuBuilder
+
+
+def _build(scripts: dict[str, Path], out: Path, fmi_version: int) -> dict[str, Path]:
+    """Build one FMU per (name, slave script) into ``out`` (atomic rename of each file)."""
+    builder = _builder(fmi_version)
     out.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}
     with tempfile.TemporaryDirectory(prefix="hydrocosim_build_") as tmp:
         stage = Path(tmp)
         package = _stage_package(stage / "package")
-        for block, slave in BLOCK_SLAVES.items():
-            script = stage / slave
-            shutil.copy2(SLAVE_DIR / slave, script)
-            built = FmuBuilder.build_FMU(script, dest=stage / "out", project_files=[package])
-            final = out / f"{block}.fmu"
-            partial = out / f".{block}.fmu.partial"
+        for name, source in scripts.items():
+            script = stage / source.name
+            shutil.copy2(source, script)
+            # pythonfmu3 0.3 writes canHandleVariableCommunicationStepSize="false" by mistake
+            options = {"canHandleVariableCommunicationStepSize": True} if fmi_version == 3 else {}
+            built = builder.build_FMU(script, dest=stage / "out", project_files=[package],
+                                      **options)
+            final = out / f"{name}.fmu"
+            partial = out / f".{name}.fmu.partial"
             shutil.copy2(built, partial)
             os.replace(partial, final)
-            paths[block] = final
-    (out / "SOURCE_HASH").write_text(source_hash() + "\n")
+            paths[name] = final
     return paths
 
 
-def ensure_fmus(out_dir: Path | str | None = None) -> dict[str, Path]:
+def build_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[str, Path]:
+    """Build PenstockTurbine.fmu, GovernorServo.fmu and Shafting.fmu into ``out_dir``, as
+    FMI 2.0 (pythonfmu, default) or FMI 3.0 (``fmi_version=3``, pythonfmu3).
+
+    Returns the paths by block name. The files are written to a temporary name and renamed, so
+    a reader never sees a half-written FMU.
+    """
+    folder, slaves = _slaves(fmi_version)
+    out = Path(out_dir) if out_dir is not None else default_fmu_dir(fmi_version)
+    paths = _build({block: folder / slave for block, slave in slaves.items()}, out,
+                   fmi_version)
+    (out / "SOURCE_HASH").write_text(source_hash(fmi_version) + "\n")
+    return paths
+
+
+def ensure_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[str, Path]:
     """Paths of FMUs built from the current sources, building them first if missing or stale."""
-    out = Path(out_dir) if out_dir is not None else default_fmu_dir()
-    paths = {block: out / f"{block}.fmu" for block in BLOCK_SLAVES}
+    out = Path(out_dir) if out_dir is not None else default_fmu_dir(fmi_version)
+    paths = {block: out / f"{block}.fmu" for block in _slaves(fmi_version)[1]}
     stamp = out / "SOURCE_HASH"
-    fresh = stamp.exists() and stamp.read_text().strip() == source_hash()
+    fresh = stamp.exists() and stamp.read_text().strip() == source_hash(fmi_version)
     if fresh and all(p.exists() for p in paths.values()):
         return paths
-    return build_fmus(out)
+    return build_fmus(out, fmi_version)
+
+
+def build_load_schedule(out_dir: Path | str) -> Path:
+    """Build the FMI 2.0 ``LoadSchedule.fmu`` (load torque source of SSP exports) into
+    ``out_dir``."""
+    return _build({"LoadSchedule": SLAVE_DIR / LOAD_SCHEDULE_SLAVE}, Path(out_dir), 2)[
+        "LoadSchedule"]
+
+
+def ensure_load_schedule(out_dir: Path | str | None = None) -> Path:
+    """``LoadSchedule.fmu`` built from the current sources (in the FMU cache by default)."""
+    out = Path(out_dir) if out_dir is not None else default_fmu_dir()
+    path = out / "LoadSchedule.fmu"
+    stamp = out / "LOAD_SCHEDULE_HASH"
+    digest = hashlib.sha256(source_hash().encode()
+                            + (SLAVE_DIR / LOAD_SCHEDULE_SLAVE).read_bytes()).hexdigest()[:16]
+    if path.exists() and stamp.exists() and stamp.read_text().strip() == digest:
+        return path
+    path = build_load_schedule(out)
+    stamp.write_text(digest + "\n")
+    return path

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from xml.etree.ElementTree import Element
 
-from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, String, Unit
+from pythonfmu3 import Float64, Fmi3Causality, Fmi3Slave, Fmi3Variability, String, Unit
 
 from .interface import DEFAULT_SUBSTEP, UNITS
 from .physics.parameters import catalogue
@@ -86,7 +86,13 @@ def register_outputs(slave: Fmi3Slave, spec: Iterable[tuple[str, str, str]]) -> 
 
 
 def register_units(slave: Fmi3Slave) -> None:
-    """``UnitDefinitions`` for every unit the slave's Float64 variables use (call last)."""
+    """The independent variable ``time`` [s] that FMI 3.0 requires (registered last, so that
+    the other value references are those of the FMI 2.0 shell), and ``UnitDefinitions`` for
+    every unit the slave's Float64 variables use. Call at the end of ``__init__``."""
+    slave.time = 0.0
+    slave.register_variable(Float64WithUnit(
+        "time", "s", causality=Fmi3Causality.independent,
+        variability=Fmi3Variability.continuous, description="Simulation time"))
     used = sorted({v.unit for v in slave.vars.values() if isinstance(v, Float64WithUnit)})
     units = []
     for name in used:

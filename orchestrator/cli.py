@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import EXIT_OK, EXIT_RUN_FAILURE, HydrocosimError, ScenarioError
+from .errors import EXIT_OK, EXIT_RUN_FAILURE, HydrocosimError, ScenarioError, one_line
 
 PROG = "hydrocosim"
 
@@ -127,6 +127,9 @@ def cmd_run(args: argparse.Namespace) -> int:
                                plots=not args.no_plots, monolithic=args.monolithic)
     finally:
         close()
+    cause = out.result.error.__cause__ if out.result.error is not None else None
+    if getattr(args, "debug", False) and cause is not None:
+        traceback.print_exception(cause, file=sys.stderr)
     print(f"results written to {out.out_dir}")
     if out.scenario is not None:
         print(format_summary(out.summary))
@@ -225,7 +228,8 @@ def cmd_build(args: argparse.Namespace) -> int:
     """``hydrocosim build [--out DIR] [--fmi 3] [--c-governor]``."""
     from fmus.build import build_fmus
 
-    paths = build_fmus(Path(args.out) if args.out else None, fmi_version=args.fmi)
+    out = Path(args.out) if args.out else None
+    paths = build_fmus(out) if args.fmi == 2 else build_fmus(out, fmi_version=args.fmi)
     folder = Path(next(iter(paths.values()))).parent
     if args.c_governor:
         from fmus.c_build import build_c_governor
@@ -334,7 +338,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:
         if debug:
             traceback.print_exc()
-        print(f"{PROG}: internal error: {type(exc).__name__}: {exc}"
+        print(f"{PROG}: internal error: {type(exc).__name__}: {one_line(str(exc))}"
               + ("" if debug else " (use --debug for the traceback)"), file=sys.stderr)
         return EXIT_RUN_FAILURE
 

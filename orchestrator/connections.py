@@ -27,6 +27,21 @@ DEFAULT_ORDER: tuple[str, str, str] = (PENSTOCK_TURBINE, SHAFTING, GOVERNOR_SERV
 LOAD_TORQUE_INPUT = (SHAFTING, "load_torque")
 """The master-driven input: load torque m_g (deviation) or M_g (per-unit) [pu]."""
 
+UNIT_INTERFACE: dict[str, dict[str, tuple[str, str]]] = {
+    PENSTOCK_TURBINE: {"speed": ("input", "pu"), "opening": ("input", "pu"),
+                       "torque": ("output", "pu"), "flow": ("output", "pu"),
+                       "head": ("output", "pu")},
+    GOVERNOR_SERVO: {"speed": ("input", "pu"), "angular_acceleration": ("input", "1/s"),
+                     "opening": ("output", "pu")},
+    SHAFTING: {"torque": ("input", "pu"), "load_torque": ("input", "pu"),
+               "flow": ("input", "pu"), "head": ("input", "pu"), "speed": ("output", "pu"),
+               "angular_acceleration": ("output", "1/s"), "omega": ("output", "rad/s"),
+               "x1": ("output", "m"), "y1": ("output", "m"), "x2": ("output", "m"),
+               "y2": ("output", "m")},
+}
+"""The documented interface of each block (README): variable -> (causality, unit). Besides
+the exchanged signals it holds the outputs the metrics and the standstill stop read."""
+
 
 @dataclass(frozen=True)
 class VariableRef:
@@ -104,6 +119,36 @@ def _check_end(models: Mapping[str, ModelInfo], ref: VariableRef, causality: str
     if not var.is_real:
         return f"{role} {ref} is of type {var.type}; expected a real variable", None
     return None, var.unit
+
+
+def check_interface(models: Mapping[str, ModelInfo],
+                    interface: Mapping[str, Mapping[str, tuple[str, str]]] = UNIT_INTERFACE,
+                    sources: Mapping[str, str] | None = None) -> None:
+    """Check that every block declares its documented variables: present, of the causality,
+    real-valued, with the unit. ``sources`` (block -> FMU file) names where a block came from.
+    Raises one :class:`InvalidConnectionError` listing every mismatch ("; "-separated)."""
+    problems: list[str] = []
+    for block, spec in interface.items():
+        model = models.get(block)
+        if model is None:
+            continue
+        src = f" (FMU {sources[block]})" if sources and block in sources else ""
+        for name, (causality, unit) in spec.items():
+            var = model.variables.get(name)
+            if var is None:
+                problems.append(f"{block}{src} has no variable {name!r}; expected a real "
+                                f"{causality} [{unit}]")
+            elif var.causality != causality:
+                problems.append(f"{block}.{name}{src} has causality {var.causality!r}; "
+                                f"expected {causality!r}")
+            elif not var.is_real:
+                problems.append(f"{block}.{name}{src} is of type {var.type}; expected a real "
+                                f"{causality}")
+            elif var.unit != unit:
+                problems.append(f"{block}.{name}{src} has unit {var.unit!r}; expected "
+                                f"{unit!r}")
+    if problems:
+        raise InvalidConnectionError("interface mismatch: " + "; ".join(problems))
 
 
 def check_connections(models: Mapping[str, ModelInfo], connections: Iterable[Connection],

@@ -5,7 +5,9 @@
   (an FMU that cannot be loaded or lacks a variable), :class:`InvalidConnectionError`
   (a coupling that fails its checks).
 * Run failure (exit 1): :class:`FMUError` (an FMU call failed or produced NaN/Inf),
-  :class:`RunInterrupted` (Ctrl-C).
+  :class:`RunInterrupted` (Ctrl-C), :class:`RunError` (anything else that stopped the stepping).
+
+Every message is one line (:func:`one_line`).
 """
 
 from __future__ import annotations
@@ -18,10 +20,18 @@ EXIT_BAD_INPUT = 2
 """Exit status for bad input: scenario file, override, FMU file or connection."""
 
 
+def one_line(text: str) -> str:
+    """``text`` with its line breaks (and the blanks around them) turned into single spaces."""
+    return " ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
 class HydrocosimError(Exception):
     """Base class of every error the master raises on purpose."""
 
     exit_code: int = EXIT_RUN_FAILURE
+
+    def __str__(self) -> str:
+        return one_line(super().__str__())
 
 
 class ScenarioError(HydrocosimError):
@@ -37,9 +47,9 @@ class ScenarioError(HydrocosimError):
         """Scenario file (or ``"command line"`` for an override)."""
         self.field = field
         """Dotted field name, e.g. ``coupling.step``."""
-        self.expected = expected
+        self.expected = one_line(expected)
         """What was expected, and what was found."""
-        super().__init__(f"{file}: {field}: {expected}")
+        super().__init__(f"{file}: {field}: {self.expected}")
 
 
 class ModelError(HydrocosimError):
@@ -85,3 +95,17 @@ class RunInterrupted(HydrocosimError):
         self.time = time
         """Last communication point reached [s]."""
         super().__init__(f"interrupted at t = {time:.6g} s")
+
+
+class RunError(HydrocosimError):
+    """The stepping stopped on an unexpected exception (not an FMU call failure, e.g. a
+    simulator adapter or a manipulator raised); partial results are kept."""
+
+    exit_code = EXIT_RUN_FAILURE
+
+    def __init__(self, time: float, reason: str) -> None:
+        self.time = time
+        """Last communication point reached [s]."""
+        self.reason = reason
+        """The exception, as ``Type: message``."""
+        super().__init__(f"run stopped at t = {time:.6g} s by an unexpected error: {reason}")

@@ -20,7 +20,7 @@ import pandas as pd
 
 from .algorithms import CouplingAlgorithm
 from .connections import Connection, VariableRef, check_connections
-from .errors import FMUError, HydrocosimError, RunInterrupted
+from .errors import FMUError, HydrocosimError, RunError, RunInterrupted
 from .manipulators import Manipulator
 from .observers import TimeSeriesObserver
 from .simulators import ParameterValue, Simulator
@@ -140,9 +140,9 @@ class Execution:
         self.observer.setup(self.simulators, self.n_steps)
 
     def run(self) -> RunResult:
-        """Run from start to stop; never raises for FMU failures or Ctrl-C (see
-        :class:`RunResult`), but raises bad-input errors (:class:`ModelError`,
-        :class:`InvalidConnectionError`) before stepping.
+        """Run from start to stop; never raises for FMU failures, Ctrl-C or an unexpected
+        exception while stepping (:class:`RunError`; see :class:`RunResult`), but raises
+        bad-input errors (:class:`ModelError`, :class:`InvalidConnectionError`) before stepping.
 
         Ctrl-C (SIGINT) only sets a flag that is checked between steps, so the interrupt never
         lands inside an FMU's own (Python) code; a second Ctrl-C interrupts at once.
@@ -163,6 +163,11 @@ class Execution:
             error = exc
         except KeyboardInterrupt:
             error = RunInterrupted(self.time(max(self._last_k, 0)))
+        except HydrocosimError:
+            raise  # bad input found while loading (ModelError): nothing was computed
+        except Exception as exc:  # a bug in an adapter or manipulator: keep what was computed
+            error = RunError(self.time(max(self._last_k, 0)), f"{type(exc).__name__}: {exc}")
+            error.__cause__ = exc
         finally:
             if error is not None:
                 self.observer.close_run()

@@ -36,7 +36,7 @@ def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> Couple
     except ParameterError as exc:
         raise ScenarioError(str(scenario_file), "parameters", str(exc)) from None
     schedule = scenario.load.schedule()
-    breakpoints = sorted({t for c in schedule.changes for t in (c.time, c.time + c.ramp)})
+    breakpoints = schedule.breakpoints()
     law = scenario.governor.closure_law() if scenario.is_closure_law else None
     start = bool(scenario.parameters.get("start_on_rated_orbit", True))
     return CoupledSystem(values, scenario.scenario.formulation, scenario.governor.mode, law,

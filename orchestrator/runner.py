@@ -18,7 +18,15 @@ from fmus.physics.parameters import ParameterError, catalogue, parameter_values
 
 from . import results as results_io
 from .algorithms import make_algorithm
-from .connections import BLOCKS, GOVERNOR_SERVO, VariableRef, unit_connections
+from .connections import (
+    BLOCKS,
+    GOVERNOR_SERVO,
+    LOAD_TORQUE_INPUT,
+    VariableRef,
+    check_connections,
+    check_interface,
+    unit_connections,
+)
 from .errors import FMUError, ModelError, ScenarioError
 from .execution import Execution, ProgressCallback, RunResult
 from .manipulators import LoadTorqueManipulator
@@ -147,9 +155,36 @@ def block_parameters(scenario: Scenario, models: Mapping[str, ModelInfo],
 def build_execution(scenario: Scenario, scenario_file: Path, fmu_paths: Mapping[str, Path],
                     progress: ProgressCallback | None = None,
                     factory: SimulatorFactory = FMUSimulator) -> Execution:
-    """The execution of one scenario (simulators loaded, nothing instantiated yet)."""
-    sims = {b: factory(b, Path(fmu_paths[b])) for b in BLOCKS}
-    params = block_parameters(scenario, {b: s.model for b, s in sims.items()}, scenario_file)
+    """The execution of one scenario (simulators loaded, nothing instantiated yet).
+
+    The FMUs' interfaces are checked here, before anything is instantiated: a block that lacks
+    a documented variable, or declares it with another causality or unit, is refused
+    (:class:`InvalidConnectionError`). An FMU named in the scenario's ``[fmus]`` that cannot be
+    used is a :class:`ScenarioError` on that field.
+    """
+    file = str(scenario_file)
+
+    def given(block: str, exc: Exception, expected: str) -> Exception:
+        if block not in scenario.fmus:
+            return exc
+        return ScenarioError(file, f"fmus.{block}", f"expected {expected}: {exc}")
+
+    sims: dict[str, Simulator] = {}
+    for b in BLOCKS:
+        try:
+            sims[b] = factory(b, Path(fmu_paths[b]))
+        except ModelError as exc:
+            raise given(b, exc, "an FMI 2.0 or 3.0 co-simulation FMU") from None
+    models = {b: s.model for b, s in sims.items()}
+    sources = {b: str(fmu_paths[b]) for b in scenario.fmus}
+    check_interface(models, sources=sources)
+    check_connections(models, unit_connections(), [VariableRef(*LOAD_TORQUE_INPUT)])
+    try:
+        params = block_parameters(scenario, models, scenario_file)
+    except ModelError as exc:
+        culprit = next((b for b in scenario.fmus if f"block {b} " in str(exc)), None)
+        raise (given(culprit, exc, f"an FMU with the parameters of {culprit}") if culprit
+               else exc) from None
     c = scenario.coupling
     variables = ([VariableRef.parse(v) for v in scenario.output.variables]
                  if scenario.output.variables else None)
@@ -182,7 +217,8 @@ def result_metadata(scenario: Scenario, scenario_file: Path, execution: Executio
     return {"scenario": scenario.model_dump(mode="json"), "scenario_file": str(scenario_file),
             "versions": results_io.package_versions(), "units": units, "fmus": fmus,
             "complete": result.complete, "error": result.message,
-            "steps_done": result.steps_done, "n_steps": result.n_steps}
+            "steps_done": result.steps_done, "n_steps": result.n_steps,
+            "fmu_messages": result.messages}
 
 
 def run_monolithic(scenario: Scenario, scenario_file: Path) -> tuple[RunResult, dict[str, Any]]:

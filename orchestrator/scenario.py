@@ -8,6 +8,7 @@ what was expected. The schema is documented in ``scenarios/README.md``.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -42,8 +43,13 @@ Number = Annotated[float, BeforeValidator(_no_bool)]
 BlockName = Literal["PenstockTurbine", "GovernorServo", "Shafting"]
 
 
+MAX_STEPS = 10_000_000
+"""Largest number of communication steps of a run (end_time / step)."""
+
+
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # TOML has inf and nan: no field of a scenario takes them
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class ScenarioInfo(_Section):
@@ -256,7 +262,14 @@ class Scenario(_Section):
     @model_validator(mode="after")
     def _grid(self) -> Scenario:
         step, end = self.coupling.step, self.scenario.end_time
-        n = round(end / step)
+        if step > end:
+            raise ValueError(f"coupling.step::expected a step <= scenario.end_time = {end} s, "
+                             f"got {step} s")
+        ratio = end / step
+        if not ratio <= MAX_STEPS:  # also catches an overflow to inf
+            raise ValueError(f"coupling.step::expected at most {MAX_STEPS} steps up to "
+                             f"scenario.end_time = {end} s, got {ratio:.3g} steps of {step} s")
+        n = round(ratio)
         if n < 1 or not math.isclose(n * step, end, rel_tol=1e-9):
             raise ValueError(f"scenario.end_time::{end} s is not a whole number of coupling "
                              f"steps of {step} s")
@@ -285,12 +298,16 @@ class Scenario(_Section):
         return self.governor.mode == "pid" and bool(self.load.changes)
 
 
+_FIELD_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
+
+
 def _format_error(exc: ValidationError) -> tuple[str, str]:
     err = exc.errors()[0]
     loc = ".".join(str(p) for p in err["loc"])
     msg = err["msg"].removeprefix("Value error, ")
-    if "::" in msg:  # model-level check naming its own field: "field::message"
-        field, _, msg = msg.partition("::")
+    field, sep, rest = msg.partition("::")
+    if sep and _FIELD_PATH.fullmatch(field):  # a model-level check naming its own field
+        msg = rest
         loc = f"{loc}.{field}" if loc else field
     loc = loc or "(file)"
     if err["type"] == "extra_forbidden":
@@ -339,6 +356,10 @@ def load_scenario(path: Path | str, overrides: Mapping[str, Any] | None = None) 
         raise ScenarioError(name, "(file)", "file does not exist") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(name, "(syntax)", f"not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(name, "(syntax)", f"not UTF-8 text, as TOML must be: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(name, "(syntax)", "arrays or tables nested too deeply") from None
     except OSError as exc:
         raise ScenarioError(name, "(file)", f"cannot read: {exc}") from None
     try:

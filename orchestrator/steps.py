@@ -194,6 +194,8 @@ def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .plotting import save_figure
+
     frame = rows_frame(rows)
     files = {}
     for xkey, xlabel, fname in (("step", "communication step [s]", "error_vs_step.png"),
@@ -211,7 +213,7 @@ def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
             ax.grid(True, which="both", alpha=0.3)
         axes[0].legend(fontsize=8)
         path = out_dir / fname
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path)  # atomically
         plt.close(fig)
         files[fname] = path
     return files

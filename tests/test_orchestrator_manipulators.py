@@ -35,5 +35,5 @@ def test_overlapping_or_unordered_changes_are_rejected():
         LoadSchedule(0.0, [LoadChange(0.0, 1.0, ramp=3.0), LoadChange(2.0, 0.0)])
     with pytest.raises(ValueError, match="before the previous"):
         LoadSchedule(0.0, [LoadChange(5.0, 1.0), LoadChange(2.0, 0.0)])
-    with pytest.raises(ValueError, match="negative ramp"):
+    with pytest.raises(ValueError, match="ramp >= 0"):
         LoadSchedule(0.0, [LoadChange(5.0, 1.0, ramp=-1.0)])

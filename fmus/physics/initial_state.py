@@ -14,6 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import shafting_kernel as kernel
 from .formulation import Formulation
 from .integrators import rk4_step
 from .shafting import ShaftingModel, ShaftingParameters
@@ -22,7 +23,23 @@ LateralState = tuple[float, float, float, float]
 
 
 def _one_revolution(model: ShaftingModel, s0: LateralState, n: int) -> list[float]:
-    """Lateral state after one revolution at constant rated speed (theta from 0 to 2 pi)."""
+    """Lateral state after one revolution at constant rated speed (theta from 0 to 2 pi).
+
+    By the kernel of :mod:`.shafting_kernel` (the same operations), else by
+    :func:`_one_revolution_reference`.
+    """
+    h = 2.0 * math.pi / model.params.omega_r / n
+    try:
+        *out, status = model.kernels["revolution"](model.constants, *map(float, s0), h, n)
+    except (ArithmeticError, ValueError):
+        status = kernel.STATUS_OUT_OF_RANGE
+    if status == kernel.STATUS_OK and kernel.finite(out):
+        return out
+    return _one_revolution_reference(model, s0, n)
+
+
+def _one_revolution_reference(model: ShaftingModel, s0: LateralState, n: int) -> list[float]:
+    """:func:`_one_revolution` from :meth:`ShaftingModel.external_force`: the reference."""
     w = model.params.omega_r
     rated = 0.0 if model.formulation == "deviation" else 1.0
     h = 2.0 * math.pi / w / n

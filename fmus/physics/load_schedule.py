@@ -41,6 +41,7 @@ class LoadTable:
     """Changes in time order, none starting before the previous ramp ended."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "changes", tuple(self.changes))
         end = -math.inf
         for c in self.changes:
             if not (math.isfinite(c.time) and math.isfinite(c.value) and c.ramp >= 0.0):
@@ -66,6 +67,18 @@ class LoadTable:
     def to_text(self) -> str:
         """The FMU string form (round-trips with :meth:`parse`)."""
         return "; ".join(f"{c.time!r} {c.value!r} {c.ramp!r}" for c in self.changes)
+
+    def jumps_in(self, start: float, stop: float) -> bool:
+        """True if the load steps (a change with no ramp) at a time in (start, stop] [s]."""
+        return any(start < c.time <= stop and c.ramp == 0.0 for c in self.changes)
+
+    def first_change_time(self) -> float | None:
+        """Time of the first change [s], or ``None`` if the load is constant."""
+        return self.changes[0].time if self.changes else None
+
+    def breakpoints(self) -> list[float]:
+        """Times where the load is not smooth: step times, ramp starts and ends [s]."""
+        return sorted({t for c in self.changes for t in (c.time, c.time + c.ramp)})
 
     def value(self, time: float) -> float:
         """Load torque at ``time`` [pu]."""

@@ -26,6 +26,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 
 from . import shaft_forces as sf
+from . import shafting_kernel as kernel
 from .formulation import DEVIATION, Formulation, check_formulation
 
 
@@ -104,7 +105,10 @@ class ShaftingParameters:
 class ShaftingModel:
     """Right-hand side of the Shafting block with the parameter-derived constants precomputed.
 
-    Plain floats and ``math`` only: this is the inner loop of every simulation.
+    Plain floats and ``math`` only: this is the inner loop of every simulation. The methods
+    below are the readable reference; :meth:`accelerations` and :meth:`integrate` run the
+    equivalent kernels of :mod:`.shafting_kernel` (numba-compiled when available) and fall back
+    to the reference outside the model's range, so that it raises as documented.
     """
 
     def __init__(self, params: ShaftingParameters, formulation: Formulation = DEVIATION):
@@ -121,6 +125,10 @@ class ShaftingModel:
         self.sigma_per_omega = sf.oil_film_sommerfeld(1.0, p.mu, p.R_b, p.L_b, p.h_oil)
         self.blade_unit = sf.blade_force(1.0, p.B0, p.C_y, p.C_x, p.alpha_b)
         self.speed_offset = 1.0 if self.formulation == DEVIATION else 0.0
+        self.constants = kernel.constants(self)
+        """Parameter-derived constants for the kernels (:data:`kernel.CONSTANT_NAMES`)."""
+        self.kernels = kernel.kernels()
+        """The kernels in use (compiled or pure Python, :func:`kernel.backend`)."""
 
     # -- kinematics -------------------------------------------------------------------------
     def omega(self, speed: float) -> float:
@@ -171,7 +179,25 @@ class ShaftingModel:
     # -- equations of motion ----------------------------------------------------------------
     def accelerations(self, state: Sequence[float], torque: float, load_torque: float,
                       flow_pu: float, head_pu: float) -> tuple[float, float, float]:
-        """(theta'', x1'', y1'') from the 3x3 Lagrange system in closed form (MODEL.md §3.8)."""
+        """(theta'', x1'', y1'') from the 3x3 Lagrange system in closed form (MODEL.md §3.8).
+
+        Evaluated by the kernel; out of range or non-finite, by
+        :meth:`reference_accelerations` (which raises :class:`ShaftModelRangeError` etc.).
+        """
+        try:
+            thdd, xdd, ydd, status = self.kernels["accelerations"](
+                self.constants, *map(float, state), float(torque), float(load_torque), float(flow_pu),
+                float(head_pu))
+        except (ArithmeticError, ValueError):  # pure-Python kernel: let the reference raise
+            status = kernel.STATUS_OUT_OF_RANGE
+        if status == kernel.STATUS_OK and kernel.finite((thdd, xdd, ydd)):
+            return thdd, xdd, ydd
+        return self.reference_accelerations(state, torque, load_torque, flow_pu, head_pu)
+
+    def reference_accelerations(self, state: Sequence[float], torque: float,
+                                load_torque: float, flow_pu: float,
+                                head_pu: float) -> tuple[float, float, float]:
+        """:meth:`accelerations` from :meth:`external_force`: the readable reference."""
         speed, theta, x, y, vx, vy = state
         w = self.omega(speed)
         fx, fy = self.external_force(theta, w, x, y, vx, vy, flow_pu, head_pu)
@@ -191,6 +217,22 @@ class ShaftingModel:
         """d/dt of (speed, theta, x1, y1, dx1/dt, dy1/dt)."""
         thdd, xdd, ydd = self.accelerations(state, torque, load_torque, flow_pu, head_pu)
         return [thdd / self.params.omega_r, self.omega(state[0]), state[4], state[5], xdd, ydd]
+
+    def integrate(self, state: Sequence[float], torque: float, load_torque: float,
+                  flow_pu: float, head_pu: float, h: float, n: int) -> list[float] | None:
+        """The state after ``n`` RK4 substeps of size ``h`` [s] with the inputs held, by the
+        kernel (the same result as :func:`~fmus.physics.integrators.rk4_integrate` over
+        :meth:`derivatives`), or ``None`` where the kernel cannot tell (out of range,
+        non-finite): the caller then integrates on the reference path."""
+        try:
+            *out, status = self.kernels["integrate"](
+                self.constants, *map(float, state), float(torque), float(load_torque), float(flow_pu),
+                float(head_pu), float(h), int(n))
+        except (ArithmeticError, ValueError):
+            return None
+        if status != kernel.STATUS_OK or not kernel.finite(out):
+            return None
+        return out
 
     def reaction_torque(self, state: Sequence[float], xdd: float, ydd: float) -> float:
         """Lateral reaction on the rotation tau_r = -U_e sin(theta) x1'' + U_e cos(theta) y1'' + C

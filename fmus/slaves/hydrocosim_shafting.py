@@ -90,8 +90,9 @@ class Shafting(Fmi2SlaveWithUnits):
         if radius is not None:
             return (f"Shafting: cannot start on the rated orbit: the seal clearance parameter "
                     f"c_s = {c_s:g} m is too small for the rated orbit of radius r1 = "
-                    f"{radius:.4g} m (the orbit search starts at rest, its first revolution "
-                    f"overshoots r1); raise c_s or set start_on_rated_orbit = false ({exc})")
+                    f"{radius:.4g} m (it must be well above r1: the orbit search starts at "
+                    f"rest and overshoots); raise c_s or set start_on_rated_orbit = false "
+                    f"({exc})")
         return (f"Shafting: cannot start on the rated orbit: {exc}; check the parameters "
                 f"delta0 (air gap) and the forcing, or set start_on_rated_orbit = false")
 

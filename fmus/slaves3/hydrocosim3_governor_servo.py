@@ -50,6 +50,8 @@ class GovernorServo(Fmi3Slave):
         ])
         register_outputs(self, [
             ("opening", "pu", "Guide-vane opening: deviation y or per-unit Y of rated"),
+            ("opening_rate", "1/s", "Opening rate d(opening)/dt: (u - y)/T_y, or the closure "
+                                    "law's slope (for input extrapolation by a master)"),
         ])
         register_units(self)
         # pythonfmu3 0.3 does not pass fmi3EnterInitializationMode's startTime to Python:
@@ -73,6 +75,10 @@ class GovernorServo(Fmi3Slave):
     @property
     def opening(self) -> float:
         return self._model.opening()
+
+    @property
+    def opening_rate(self) -> float:
+        return self._model.opening_rate(self.speed, self.angular_acceleration)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         self._model.step(self.speed, self.angular_acceleration, step_size, self.substep,

@@ -64,8 +64,7 @@ class Shafting(Fmi3Slave):
 
     def _make_block(self) -> ShaftingBlock:
         values = {name: getattr(self, name) for name in self._names}
-        return ShaftingBlock(values, self.formulation, bool(self.start_on_rated_orbit),
-                             self.substep)
+        return ShaftingBlock(values, self.formulation, bool(self.start_on_rated_orbit))
 
     def enter_initialization_mode(self):
         self._block = self._make_block()

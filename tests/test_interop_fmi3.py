@@ -1,0 +1,55 @@
+"""FMI 3.0 versions of the three FMUs (pythonfmu3, fmus/slaves3): the same interface as the
+FMI 2.0 ones, and a mixed FMI 2.0 / 3.0 system gives exactly the all-2.0 numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from interop_support import short_scenario
+
+from orchestrator.runner import run_scenario
+
+BLOCKS = ("PenstockTurbine", "GovernorServo", "Shafting")
+
+
+@pytest.fixture(scope="module")
+def fmi3_fmus(tmp_path_factory):
+    pytest.importorskip("pythonfmu3", reason="pythonfmu3 not installed (pip install "
+                                             "'hydrocosim[interop]')")
+    from fmus.build import build_fmus
+
+    return build_fmus(tmp_path_factory.mktemp("fmi3"), fmi_version=3)
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_fmi3_fmu_declares_the_fmi2_interface(fmi3_fmus, built_fmus, block):
+    md3 = read_model_description(str(fmi3_fmus[block]))
+    md2 = read_model_description(str(built_fmus[block]))
+    assert md3.fmiVersion == "3.0" and md3.modelName == block
+    assert md3.coSimulation.canHandleVariableCommunicationStepSize
+    v3 = {v.name: v for v in md3.modelVariables if v.causality != "independent"}
+    v2 = {v.name: v for v in md2.modelVariables}
+    assert list(v3) == list(v2)
+    for name, v in v2.items():
+        w = v3[name]
+        assert (w.causality, w.unit, w.description) == (v.causality, v.unit, v.description)
+        assert w.valueReference == v.valueReference
+        if v.causality in ("parameter", "input"):
+            assert w.start == v.start or float(w.start) == float(v.start), name
+    assert {u.name for u in md3.unitDefinitions} == {u.name for u in md2.unitDefinitions}
+
+
+@pytest.mark.parametrize("kind", ["load", "closure"])
+def test_mixed_fmi2_fmi3_system_matches_the_all_fmi2_run(fmi3_fmus, built_fmus, tmp_path,
+                                                           kind):
+    scenario = short_scenario(tmp_path, kind)
+    reference = run_scenario(scenario, fmu_paths=built_fmus, write=False).result.frame
+    mixes = [{**built_fmus, "Shafting": fmi3_fmus["Shafting"],
+              "GovernorServo": fmi3_fmus["GovernorServo"]},
+             {**built_fmus, "PenstockTurbine": fmi3_fmus["PenstockTurbine"]},
+             dict(fmi3_fmus)]
+    for paths in mixes:
+        frame = run_scenario(scenario, fmu_paths=paths, write=False).result.frame
+        assert list(frame.columns) == list(reference.columns)
+        assert np.array_equal(frame.to_numpy(), reference.to_numpy())

@@ -1,0 +1,161 @@
+"""SSP export (orchestrator/ssp.py): the package validates, round-trips, runs in the master
+bit-identically to the scenario, and runs unchanged in libcosim, ecos and fmpy.ssp.
+
+The tools couple with outputs read right after each doStep (direct-feedthrough outputs one step
+old); the master reproduces each tool to rounding with :class:`LaggedJacobiAlgorithm`, and the
+difference to the master's own Jacobi scheme is the measured O(dt) one of docs/interop.md.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from interop_support import max_abs_diff, require_ecos, require_libcosim, short_scenario
+
+from orchestrator.interop import (
+    LaggedJacobiAlgorithm,
+    run_ecos,
+    run_fmpy_ssp,
+    run_libcosim,
+)
+from orchestrator.runner import run_scenario
+from orchestrator.ssp import export_ssp, extract_fmus, read_ssp, ssp_temp_dir
+from orchestrator.ssp_run import run_ssp, ssp_execution
+
+COLUMNS = ["Shafting.speed", "Shafting.x1", "Shafting.y1", "PenstockTurbine.head"]
+"""Speed, orbit and head: what must agree."""
+
+
+@pytest.fixture(scope="module")
+def fmus(built_fmus):
+    from fmus.build import build_load_schedule
+
+    folder = Path(built_fmus["Shafting"]).parent
+    return {**built_fmus, "LoadSchedule": build_load_schedule(folder)}
+
+
+@pytest.fixture(scope="module")
+def packages(fmus, tmp_path_factory):
+    """(scenario file, SSP package) of a steady, a load-step and a closure-law case, 2 s."""
+    tmp = tmp_path_factory.mktemp("ssp")
+    out = {}
+    for kind in ("steady", "load", "closure"):
+        scenario = short_scenario(tmp, kind)
+        out[kind] = (scenario, export_ssp(scenario, tmp / f"{kind}.ssp", fmu_paths=fmus))
+    return out
+
+
+@pytest.fixture(scope="module")
+def references(packages, fmus):
+    """The master's Jacobi run of each scenario."""
+    return {kind: run_scenario(s, fmu_paths=fmus, write=False).result.frame
+            for kind, (s, _) in packages.items()}
+
+
+def lagged(ssp: Path, **options):
+    """The master run of the package with the tools' coupling (LaggedJacobiAlgorithm)."""
+    system = read_ssp(ssp)
+    with ssp_temp_dir() as tmp:
+        execution = ssp_execution(system, extract_fmus(ssp, tmp),
+                                  LaggedJacobiAlgorithm(system.order(), **options))
+        return execution.run().frame
+
+
+def test_package_validates_against_the_ssp_schema_and_round_trips(packages):
+    from fmpy.ssp.ssd import read_ssd
+
+    _, ssp = packages["load"]
+    ssd = read_ssd(str(ssp))  # validates SystemStructure.ssd against the SSP 1.0 schema
+    assert {e.name for e in ssd.system.elements} == {"PenstockTurbine", "GovernorServo",
+                                                     "Shafting", "LoadSchedule"}
+    names = set(zipfile.ZipFile(ssp).namelist())
+    assert {"SystemStructure.ssd", "resources/Shafting.fmu", "resources/LoadSchedule.fmu",
+            "resources/Shafting.ssv", "resources/LoadSchedule.ssv"} <= names
+    system = read_ssp(ssp)
+    assert (system.start, system.stop, system.step) == (0.0, 2.0, 0.01)
+    assert len(system.connections) == 8
+    assert system.components["LoadSchedule"].parameters == {"initial": 0.0,
+                                                            "changes": "1.0 -0.05 0.0"}
+    gov = system.components["GovernorServo"].parameters
+    assert gov["formulation"] == "deviation" and gov["mode"] == "pid" and gov["k_d"] == 3.0
+    assert system.scenario["scenario"]["case"] == "load-5"
+    assert system.order()[0] == "LoadSchedule"
+
+
+def test_constant_load_is_a_start_value_of_the_unconnected_input(packages):
+    system = read_ssp(packages["closure"][1])
+    assert set(system.components) == {"PenstockTurbine", "GovernorServo", "Shafting"}
+    shafting = system.components["Shafting"]
+    assert shafting.parameters["load_torque"] == 0.0
+    assert "load_torque" not in [name for name, _, _ in shafting.connectors]
+    gov = system.components["GovernorServo"].parameters
+    assert (gov["mode"], gov["formulation"]) == ("law", "per-unit")
+    assert gov["closure_law"].startswith("0 1; 4 0.69999999999999996")
+
+
+@pytest.mark.parametrize("kind", ["steady", "load", "closure"])
+def test_master_runs_the_package_exactly_like_the_scenario(packages, references, kind):
+    out = run_ssp(packages[kind][1], write=False)
+    assert out.result.complete, out.result.message
+    ref = references[kind]
+    for column in ref.columns:
+        assert np.array_equal(out.result.frame[column].to_numpy(), ref[column].to_numpy()), column
+    assert out.summary["case"] == {"steady": "steady", "load": "load-5", "closure": "1.1"}[kind]
+
+
+@pytest.mark.parametrize("kind", ["steady", "load", "closure"])
+def test_libcosim_runs_the_package(packages, references, kind):
+    require_libcosim()
+    ssp = packages[kind][1]
+    tool = run_libcosim(ssp, variables=COLUMNS)
+    model = lagged(ssp).iloc[1:].reset_index(drop=True)  # libcosim rows are t_1..t_N
+    ref = references[kind].iloc[1:].reset_index(drop=True)
+    assert np.array_equal(tool["time"].to_numpy(), ref["time"].to_numpy())
+    for column in COLUMNS:
+        scale = max(1.0, float(np.abs(ref[column]).max()))
+        assert max_abs_diff(tool[column], model[column]) <= 1e-12 * scale, column
+    # the O(dt) difference of the one-step-old feedthrough outputs (docs/interop.md)
+    bound = {"steady": 1e-9, "load": 5e-5, "closure": 1e-4}[kind]
+    assert max_abs_diff(tool["Shafting.speed"], ref["Shafting.speed"]) < bound
+
+
+@pytest.mark.parametrize("kind", ["steady", "load"])
+def test_ecos_runs_the_package(packages, references, kind):
+    require_ecos()
+    ssp = packages[kind][1]
+    tool = run_ecos(ssp, variables=COLUMNS)
+    model = lagged(ssp, refresh=True)
+    ref = references[kind]
+    for column in COLUMNS:
+        scale = max(1.0, float(np.abs(ref[column]).max()))
+        assert max_abs_diff(tool[column], model[column]) <= 1e-12 * scale, column
+    bound = {"steady": 1e-9, "load": 5e-5}[kind]
+    assert max_abs_diff(tool["Shafting.speed"], ref["Shafting.speed"]) < bound
+
+
+def test_ecos_closure_law_differs_by_its_first_step(packages, references):
+    """ecos 0.7 initialises the FMUs while their models still have the default parameters and
+    transfers feedthrough outputs read before the inputs were set: the first step of the
+    per-unit case sees the turbine torque at X = Y = 0 (docs/interop.md, measured)."""
+    require_ecos()
+    ssp = packages["closure"][1]
+    tool = run_ecos(ssp, variables=[*COLUMNS, "Shafting.angular_acceleration"])
+    model = lagged(ssp, refresh=True)
+    assert tool["Shafting.angular_acceleration"].iloc[0] == pytest.approx(-0.2111, abs=1e-4)
+    assert model["Shafting.angular_acceleration"].iloc[0] == pytest.approx(0.125, abs=1e-5)
+    diff = max_abs_diff(tool["Shafting.speed"], references["closure"]["Shafting.speed"])
+    assert 1e-3 < diff < 5e-3  # one step of -0.211 instead of +0.125 pu/s: 0.0034
+
+
+def test_fmpy_ssp_runs_the_steady_package(packages, references):
+    ssp = packages["steady"][1]
+    tool = run_fmpy_ssp(ssp)
+    model = lagged(ssp, init_passes=0).iloc[1:].reset_index(drop=True)
+    ref = references["steady"].iloc[1:].reset_index(drop=True)
+    assert np.allclose(tool["time"], ref["time"], rtol=0, atol=1e-12)
+    for column in COLUMNS:
+        assert max_abs_diff(tool[column], model[column]) <= 1e-18, column
+    assert max_abs_diff(tool["Shafting.speed"], ref["Shafting.speed"]) < 2e-9
