@@ -1,10 +1,14 @@
 """Build the three FMUs with pythonfmu (``hydrocosim build``), as FMI 2.0 or, with pythonfmu3,
 as FMI 3.0 (``hydrocosim build --fmi 3``), and the LoadSchedule helper FMU of SSP exports.
 
-Each FMU carries its slave module (names unique across all FMUs of both versions, since
-pythonfmu and pythonfmu3 run every FMU in the host's one interpreter) and a copy of the ``fmus``
-package without the slaves: physics, parameter catalogue, unit extension. The default folder is
-a per-user cache keyed by a hash of the sources, so the orchestrator can find, or rebuild, FMUs
+Each FMU carries its slave module and a copy of the ``fmus`` package without the slaves
+(physics, parameter catalogue, unit extension). pythonfmu and pythonfmu3 run every FMU in the
+host's one interpreter and import by module name, so the copy is renamed
+``hcs_<hash>_<fmu>[_fmi3]`` (a hash of its sources, the FMU's name) and the slave module
+``<module>_<hash>``: an FMU runs its own code, not the host's installed ``fmus``, another
+build's or another FMU's (whose extracted folder a host may delete while the module stays
+imported), and two builds never collide. The default folder is a
+per-user cache keyed by a hash of the sources, so the orchestrator can find, or rebuild, FMUs
 that match the installed code. The C governor is built by :mod:`fmus.c_build`.
 """
 
@@ -12,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -83,13 +88,39 @@ def default_fmu_dir(fmi_version: int = 2) -> Path:
     return base / "fmi3" if _check_version(fmi_version) == 3 else base
 
 
-def _stage_package(stage: Path) -> Path:
-    """Copy the shipped part of the ``fmus`` package into ``stage/fmus``."""
-    target = stage / "fmus"
+def _package_hash() -> str:
+    digest = hashlib.sha256()
+    for path in _shipped_sources():
+        digest.update(str(path.relative_to(PACKAGE_DIR)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+def package_name(fmu: str, fmi_version: int = 2) -> str:
+    """Name of the ``fmus`` copy inside the FMU ``fmu``: ``hcs_<source hash>_<fmu>``, with
+    ``_fmi3`` for FMI 3.0 (an FMI 2.0 and an FMI 3.0 FMU of a block can share a process)."""
+    return f"hcs_{_package_hash()}_{fmu.lower()}" + ("_fmi3" if fmi_version == 3 else "")
+
+
+_FMUS_IMPORT = re.compile(r"\bfmus(?=\.|\s+import\b)")
+
+
+def _rewrite_imports(text: str, name: str) -> str:
+    """``fmus.x`` -> ``<name>.x`` and ``from fmus import`` -> ``from <name> import``."""
+    return _FMUS_IMPORT.sub(name, text)
+
+
+def _stage_package(stage: Path, name: str) -> Path:
+    """Copy the shipped part of the ``fmus`` package into ``stage/<name>``, its absolute
+    imports renamed."""
+    target = stage / name
     for src in _shipped_sources():
         dst = target / src.relative_to(PACKAGE_DIR)
         dst.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(src, dst)
+        if src.suffix == ".py":
+            dst.write_text(_rewrite_imports(src.read_text(), name))
+        else:
+            shutil.copy2(src, dst)
     return target
 
 
@@ -113,10 +144,13 @@ def _build(scripts: dict[str, Path], out: Path, fmi_version: int) -> dict[str, P
     paths: dict[str, Path] = {}
     with tempfile.TemporaryDirectory(prefix="hydrocosim_build_") as tmp:
         stage = Path(tmp)
-        package = _stage_package(stage / "package")
         for name, source in scripts.items():
-            script = stage / source.name
-            shutil.copy2(source, script)
+            pkg = package_name(name, fmi_version)
+            _forget_modules(pkg, stage)
+            # next to the script: the builders import the slave module from the script's folder
+            package = _stage_package(stage, pkg)
+            script = stage / f"{source.stem}_{_package_hash()}.py"
+            script.write_text(_rewrite_imports(source.read_text(), pkg))
             # pythonfmu3 0.3 writes canHandleVariableCommunicationStepSize="false" by mistake
             options = {"canHandleVariableCommunicationStepSize": True} if fmi_version == 3 else {}
             built = builder.build_FMU(script, dest=stage / "out", project_files=[package],
@@ -126,7 +160,20 @@ def _build(scripts: dict[str, Path], out: Path, fmi_version: int) -> dict[str, P
             shutil.copy2(built, partial)
             os.replace(partial, final)
             paths[name] = final
+            _forget_modules(pkg, stage, script.stem)
     return paths
+
+
+def _forget_modules(pkg: str, stage: Path, slave_module: str = "") -> None:
+    """Drop what the builders imported from the (temporary) stage: the package copy, the slave
+    module, and the stage on ``sys.path`` — an FMU loaded later in this process must import its
+    own copy from its resources, not a module whose folder is gone."""
+    import sys
+
+    for mod in list(sys.modules):
+        if mod in (pkg, slave_module) or mod.startswith(pkg + "."):
+            del sys.modules[mod]
+    sys.path[:] = [p for p in sys.path if not p.startswith(str(stage))]
 
 
 def build_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[str, Path]:
