@@ -39,7 +39,47 @@ class RealWithUnit(Real):
 
 
 class Fmi2SlaveWithUnits(Fmi2Slave):
-    """pythonfmu slave whose model description has ``UnitDefinitions`` for the units used."""
+    """pythonfmu slave whose model description has ``UnitDefinitions`` for the units used.
+
+    It also gets and sets reals without pythonfmu's per-variable type check on every call (the
+    check is made once per variable): the same values, and pythonfmu's own error for a variable
+    that is not a settable Real.
+    """
+
+    def register_variable(self, var: Any, nested: bool = True) -> None:
+        super().register_variable(var, nested)
+        self.__dict__.pop("_real_getters", None)
+        self.__dict__.pop("_real_setters", None)
+
+    def _index_reals(self) -> None:
+        reals = {vr: v for vr, v in self.vars.items() if isinstance(v, Real)}
+        self._real_getters = {vr: v.getter for vr, v in reals.items() if v.getter is not None}
+        self._real_setters = {vr: v.setter for vr, v in reals.items() if v.setter is not None}
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        try:
+            getters = self._real_getters
+        except AttributeError:
+            self._index_reals()
+            getters = self._real_getters
+        try:
+            return [float(getters[vr]()) for vr in vrs]
+        except KeyError:  # not a Real: pythonfmu's error (a getter's own KeyError recurs there)
+            return super().get_real(vrs)
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        try:
+            setters = self._real_setters
+        except AttributeError:
+            self._index_reals()
+            setters = self._real_setters
+        try:
+            calls = [setters[vr] for vr in vrs]
+        except KeyError:  # not a settable Real: pythonfmu's error
+            super().set_real(vrs, values)
+            return
+        for set_value, value in zip(calls, values):
+            set_value(value)
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         root = super().to_xml(model_options or {})

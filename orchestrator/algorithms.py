@@ -33,9 +33,11 @@ otherwise carry the midpoint inputs, an O(Δt) error).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
+
+import math
 
 import numpy as np
 
@@ -73,8 +75,9 @@ class Link:
 def check_outputs_finite(sim: Simulator, time: float) -> None:
     """Raise :class:`FMUError` naming the first NaN/Inf output of ``sim`` at ``time`` [s]."""
     out = sim.outputs
-    # the sum is NaN/Inf if any value is (no temporary array); only then look closer
-    if out.size and not np.isfinite(out.sum()):
+    # the sum is NaN/Inf if any value is; only then look closer (a Python sum of the few
+    # values costs a fraction of a numpy reduction)
+    if out.size and not math.isfinite(sum(out.tolist())):
         bad = [n for n, v in zip(sim.output_names, out, strict=True) if not np.isfinite(v)]
         if bad:
             raise FMUError(sim.name, time, f"output is {out[sim.output_index(bad[0])]}",
@@ -96,6 +99,7 @@ class CouplingAlgorithm(ABC):
         self._sims: list[Simulator] = []
         self._links: dict[str, list[Link]] = {}
         self._pre_read: list[Simulator] = []
+        self._pre_readers: list[Callable[[], None]] = []
         self._manipulators: list[Manipulator] = []
         self._cur: dict[str, np.ndarray] = {}
         self._prev: dict[str, np.ndarray] = {}
@@ -119,9 +123,14 @@ class CouplingAlgorithm(ABC):
             self._links[dst.name].append(Link(src, src.output_index(c.source.variable), dst,
                                               dst.input_index(c.target.variable), d_index))
         position = {n: i for i, n in enumerate(self.order)}
-        pre = {link.source.name for links in self._links.values() for link in links
-               if position[link.source.name] >= position[link.target.name]}
+        pre: dict[str, set[int]] = {}  # outputs a block earlier in the order takes
+        for links in self._links.values():
+            for link in links:
+                if position[link.source.name] >= position[link.target.name]:
+                    pre.setdefault(link.source.name, set()).add(link.source_index)
         self._pre_read = [s for s in self._sims if s.name in pre]
+        # only those outputs: the block's full read later in the pass overwrites the rest
+        self._pre_readers = [s.output_reader(sorted(pre[s.name])) for s in self._pre_read]
         for s in self._sims:
             self._cur[s.name] = np.zeros_like(s.inputs)
             self._prev[s.name] = np.zeros_like(s.inputs)
@@ -136,8 +145,8 @@ class CouplingAlgorithm(ABC):
     def transfer(self, time: float) -> None:
         """Make inputs and outputs consistent at communication point ``time`` [s]."""
         self._apply_manipulators(time)
-        for sim in self._pre_read:
-            sim.read_outputs()
+        for read in self._pre_readers:
+            read()
         for sim in self._sims:
             inputs = sim.inputs
             for link in self._links[sim.name]:
@@ -228,6 +237,12 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
             for n in self.order}
         consumers = {lk.source.name for links in self._fresh.values() for lk in links}
         self._read_after = {n: n in consumers for n in self.order}
+        # read after the step: only the outputs later blocks take (the next transfer reads all)
+        self._readers_after = {
+            n: simulators[n].output_reader(sorted(
+                {lk.source_index for links in self._fresh.values() for lk in links
+                 if lk.source.name == n}))
+            for n in self.order if self._read_after[n]}
 
     def do_step(self, k: int, time: float) -> None:
         linear = self.extrapolation == "linear"
@@ -253,7 +268,7 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
                     np.multiply(sim.inputs, 2.0, out=tmp)
                     np.subtract(tmp, self._cur[sim.name], out=sim.inputs)
                     sim.write_inputs()
-                sim.read_outputs()
+                self._readers_after[sim.name]()
                 check_outputs_finite(sim, t_next)
 
 

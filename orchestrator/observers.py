@@ -32,7 +32,7 @@ class TimeSeriesObserver:
         """Recorded outputs, or ``None`` for every bound output of every block."""
         self.interval_steps = int(interval_steps)
         """Record every n-th communication point."""
-        self._groups: list[tuple[Simulator, np.ndarray, int, int]] = []
+        self._groups: list[tuple[Simulator, np.ndarray | slice, int, int]] = []
         self._columns: list[str] = []
         self._data = np.zeros((0, 1))
         self._row = 0
@@ -58,7 +58,10 @@ class TimeSeriesObserver:
         for name, variables in wanted.items():
             sim = simulators[name]
             idx = np.array([sim.output_index(v) for v in variables], dtype=np.intp)
-            self._groups.append((sim, idx, col, col + len(idx)))
+            # consecutive outputs (the usual case: all of them) are copied as a slice
+            contiguous = len(idx) > 0 and bool(np.all(np.diff(idx) == 1))
+            where = slice(int(idx[0]), int(idx[-1]) + 1) if contiguous else idx
+            self._groups.append((sim, where, col, col + len(idx)))
             self._columns += [f"{name}.{v}" for v in variables]
             col += len(idx)
         self._n_steps = int(n_steps)
@@ -76,8 +79,11 @@ class TimeSeriesObserver:
     def _write(self, row: int, time: float) -> None:
         data = self._data
         data[row, 0] = time
-        for sim, idx, c0, c1 in self._groups:
-            np.take(sim.outputs, idx, out=data[row, c0:c1])
+        for sim, where, c0, c1 in self._groups:
+            if isinstance(where, slice):
+                data[row, c0:c1] = sim.outputs[where]
+            else:
+                np.take(sim.outputs, where, out=data[row, c0:c1])
 
     def observe(self, k: int, time: float) -> None:
         """Record communication point ``k`` at ``time`` [s] if it is on the output grid."""

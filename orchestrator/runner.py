@@ -80,8 +80,9 @@ def resolve_fmu_paths(scenario: Scenario, scenario_file: Path,
         p = Path(rel)
         paths[block] = p if p.is_absolute() else (scenario_file.parent / p).resolve()
         if not paths[block].is_file():
+            what = "is not a file" if paths[block].exists() else "does not exist"
             raise ScenarioError(str(scenario_file), f"fmus.{block}",
-                                f"expected an existing FMU file, {paths[block]} does not exist")
+                                f"expected an existing FMU file, {paths[block]} {what}")
     missing = [b for b in BLOCKS if b not in paths]
     if missing:
         if defaults is None:

@@ -21,7 +21,7 @@ import sys
 import weakref
 from abc import ABC, abstractmethod
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +44,8 @@ _LOG_TARGETS: weakref.WeakValueDictionary[int, FMUSimulator] = weakref.WeakValue
 one callback for the whole process (the last one registered), so every FMU's messages arrive
 there and are sent on to the simulator they belong to by this key."""
 _LOG_KEYS = iter(range(1, 1 << 62))
+_PROXIED_LOGGER: list[object] = []
+"""The callbacks whose Python logger fmpy's proxy calls (the last registered)."""
 
 
 class Simulator(ABC):
@@ -104,6 +106,12 @@ class Simulator(ABC):
     def read_outputs(self) -> None:
         """Fill :attr:`outputs` from the FMU (one batched call)."""
 
+    def output_reader(self, indices: Sequence[int]) -> Callable[[], None]:
+        """A call that refreshes only the outputs at ``indices`` (positions in
+        :attr:`outputs`), for reads whose other values would be overwritten unused; by default
+        :meth:`read_outputs` (all of them)."""
+        return self.read_outputs
+
     @abstractmethod
     def do_step(self, time: float, step: float) -> None:
         """Advance from communication point ``time`` by ``step`` [s]; :class:`FMUError` on
@@ -136,6 +144,7 @@ class FMUSimulator(Simulator):
         self._callbacks = None
         self._in_vr = self._out_vr = None
         self._in_c = self._out_c = None
+        self._fast: tuple | None = None  # FMI 2.0: (getReal, setReal, doStep) C functions
 
     # -- buffers ---------------------------------------------------------------------------
     def _allocate(self) -> None:
@@ -190,6 +199,9 @@ class FMUSimulator(Simulator):
             from fmpy.logging import addLoggerProxy
 
             addLoggerProxy(ctypes.byref(callbacks))
+            # the proxy now calls this Python logger for every FMU: keep it alive until the
+            # next one replaces it, even once this simulator is gone
+            _PROXIED_LOGGER[:] = [callbacks]
         except Exception:
             pass
         return callbacks
@@ -248,6 +260,7 @@ class FMUSimulator(Simulator):
                 self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
                 self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
             self._instantiated = True
+            self._fast = self._fast_functions()
             self._set_parameters(parameters)
             if self._fmi3:
                 self._fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time)
@@ -293,13 +306,30 @@ class FMUSimulator(Simulator):
             raise self._fail("exitInitializationMode", exc) from exc
 
     # -- hot loop --------------------------------------------------------------------------
+    def _fast_functions(self) -> tuple | None:
+        """FMI 2.0: fmpy's ctypes functions fmi2GetReal/SetReal/DoStep, called without fmpy's
+        per-call wrapper (the same C calls, the same FMICallException above Warning); ``None``
+        for FMI 3.0, with an fmpy call logger, or where fmpy keeps no such table."""
+        fmu = self._fmu
+        table = getattr(fmu, "_functions", None)
+        if self._fmi3 or getattr(fmu, "fmiCallLogger", None) is not None or not table:
+            return None
+        try:
+            return table["fmi2GetReal"], table["fmi2SetReal"], table["fmi2DoStep"]
+        except (KeyError, TypeError):
+            return None
+
     def write_inputs(self) -> None:
         n = len(self.input_names)
         if not n:
             return
         fmu = self._fmu
         try:
-            if self._fmi3:
+            if self._fast is not None:
+                status = self._fast[1](fmu.component, self._in_vr, n, self._in_c)
+                if status > 1:
+                    raise FMICallException(function="fmi2SetReal", status=status)
+            elif self._fmi3:
                 fmu.fmi3SetFloat64(fmu.component, self._in_vr, n, self._in_c, n)
             else:
                 fmu.fmi2SetReal(fmu.component, self._in_vr, n, self._in_c)
@@ -312,23 +342,64 @@ class FMUSimulator(Simulator):
             return
         fmu = self._fmu
         try:
-            if self._fmi3:
+            if self._fast is not None:
+                status = self._fast[0](fmu.component, self._out_vr, n, self._out_c)
+                if status > 1:
+                    raise FMICallException(function="fmi2GetReal", status=status)
+            elif self._fmi3:
                 fmu.fmi3GetFloat64(fmu.component, self._out_vr, n, self._out_c, n)
             else:
                 fmu.fmi2GetReal(fmu.component, self._out_vr, n, self._out_c)
         except Exception as exc:
             raise self._fail("getReal", exc) from exc
 
+    def output_reader(self, indices: Sequence[int]) -> Callable[[], None]:
+        """One batched get of the outputs at ``indices`` into :attr:`outputs`."""
+        indices = [int(i) for i in indices]
+        if sorted(indices) == list(range(len(self.output_names))):
+            return self.read_outputs
+        vr_type = ctypes.c_uint32 if self._fmi3 else ctypes.c_uint
+        n = len(indices)
+        vrs = (vr_type * n)(*[self._out_vr[i] for i in indices])
+        values = (ctypes.c_double * max(n, 1))()
+        out_c, pairs = self._out_c, list(enumerate(indices))
+
+        def read() -> None:
+            fmu = self._fmu
+            try:
+                if self._fast is not None:
+                    status = self._fast[0](fmu.component, vrs, n, values)
+                    if status > 1:
+                        raise FMICallException(function="fmi2GetReal", status=status)
+                elif self._fmi3:
+                    fmu.fmi3GetFloat64(fmu.component, vrs, n, values, n)
+                else:
+                    fmu.fmi2GetReal(fmu.component, vrs, n, values)
+            except Exception as exc:
+                raise self._fail("getReal", exc) from exc
+            for j, i in pairs:
+                out_c[i] = values[j]
+
+        return read
+
     def do_step(self, time: float, step: float) -> None:
         self._time = time
         self._mark = self._n_logged
         try:
+            if self._fast is not None:
+                fmu = self._fmu
+                status = self._fast[2](fmu.component, time, step, 1)  # noSetFMUStatePrior...
+                if status > 1:
+                    raise FMICallException(function="fmi2DoStep", status=status)
+                self._time = time + step  # a failing getReal/setReal is at the new point
+                return
             result = self._fmu.doStep(time, step)
         except Exception as exc:
             raise self._fail("doStep", exc) from exc
         if self._fmi3 and result is not None and result[1]:
             raise FMUError(self.name, time, "the FMU requested to terminate the simulation"
                            + (f" (FMU log: {self.last_message()})" if self.messages else ""))
+        self._time = time + step  # a failing getReal/setReal is at the new point
 
     def close(self) -> None:
         """Terminate and free the instance as the FMI state machine allows.

@@ -123,6 +123,7 @@ def bad_fmus(tmp_path_factory) -> Path:
 
     folder = tmp_path_factory.mktemp("bad-fmus")
     (folder / "text.fmu").write_text("this is not an FMU\n")
+    (folder / "folder.fmu").mkdir()
     with zipfile.ZipFile(folder / "empty.fmu", "w") as z:
         z.writestr("readme.txt", "no model description here")
     edit_fmu(real_fmus()["PenstockTurbine"], folder / "me.fmu", _model_exchange_only)
@@ -131,6 +132,7 @@ def bad_fmus(tmp_path_factory) -> Path:
 
 @pytest.mark.parametrize(("file", "expected"), [
     ("missing.fmu", "expected an existing FMU file"),
+    ("folder.fmu", "expected an existing FMU file, "),
     ("text.fmu", "expected an FMI 2.0 or 3.0 co-simulation FMU: cannot read the model "
                  "description"),
     ("empty.fmu", "expected an FMI 2.0 or 3.0 co-simulation FMU: cannot read the model "
@@ -144,6 +146,8 @@ def test_bad_fmu_file_is_a_scenario_error_on_its_field(bad_fmus, file, expected)
     assert_one_line_error(exc.value, path, "fmus.PenstockTurbine", expected)
     if file == "me.fmu":
         assert "is not a co-simulation FMU" in exc.value.expected
+    if file == "folder.fmu":
+        assert exc.value.expected.endswith("folder.fmu is not a file")
 
 
 def test_parameter_the_fmus_do_not_have(tmp_path):

@@ -21,6 +21,7 @@ decides between raising and returning it.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -314,6 +315,10 @@ def compiled() -> dict[str, Callable] | None:
         _compile_error = "numba is not installed"
         return None
     try:
+        _install_cache_locator()
+    except Exception:  # numba's private caching API moved: its default cache still works
+        pass
+    try:
         options = {"cache": True, "error_model": "numpy", "nogil": True}
         for helper in (external_force, accelerations, _lateral):
             register_jitable(**options)(helper)
@@ -324,6 +329,49 @@ def compiled() -> dict[str, Callable] | None:
         return None
     _compiled = kernels
     return _compiled
+
+
+def cache_dir() -> str:
+    """Folder of the compiled kernels: ``$NUMBA_CACHE_DIR/hydrocosim``, else
+    ``$XDG_CACHE_HOME/hydrocosim/numba`` (``~/.cache/hydrocosim/numba``), one sub-folder per
+    module name and contents."""
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    if root:
+        return os.path.join(root, "hydrocosim")
+    cache = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(cache, "hydrocosim", "numba")
+
+
+def _install_cache_locator() -> None:
+    """Make numba cache this module's kernels by module name and contents, not by folder.
+
+    An FMU runs its own copy of this file from a new temporary folder each time it is loaded,
+    where numba's default cache (``__pycache__`` beside the file) would be lost with the folder
+    and every process would compile again (about a second).
+    """
+    from numba.core import caching
+
+    here = os.path.abspath(__file__)
+    with open(here, "rb") as fh:
+        digest = hashlib.sha256(fh.read()).hexdigest()[:16]
+    path = os.path.join(cache_dir(), f"{__name__}-{digest}")
+    mixin, base = caching._SourceFileBackedLocatorMixin, caching._CacheLocator
+
+    class KernelCacheLocator(mixin, base):  # type: ignore[misc, valid-type]
+        def __init__(self, py_func: Callable, py_file: str) -> None:
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+
+        def get_cache_path(self) -> str:
+            return path
+
+        @classmethod
+        def from_function(cls, py_func: Callable, py_file: str):
+            if os.path.abspath(py_file) != here:
+                return None
+            return super().from_function(py_func, py_file)
+
+    caching.CacheImpl._locator_classes.insert(0, KernelCacheLocator)
 
 
 def _smoke_test(kernels: dict[str, Callable]) -> None:

@@ -1,0 +1,131 @@
+"""Master overhead per communication step per FMU, on trivial FMUs (``trivial_fmu``).
+
+Three ways to step N ring-connected copies (y_i -> u_{i+1}) of one trivial FMU:
+
+* ``ours``: the project's master (:class:`~orchestrator.execution.Execution`, Jacobi, every
+  output recorded by the observer), timed as the difference of a long and a short run so that
+  loading and initialisation cancel out;
+* ``raw fmpy``: the three calls a master cannot avoid per FMU and step — ``fmi2GetReal``,
+  ``fmi2SetReal`` (one value each) and ``fmi2DoStep`` — through fmpy's API, in a bare loop;
+  ``raw ctypes`` is the same through fmpy's ctypes functions directly (what our adapter does);
+* ``libcosim``: libcosimpy's fixed-step execution (``benchmarks/libcosim_step.py``, in its own
+  process), ``step(n)`` in one call, no observer.
+
+The master overhead is ours − raw fmpy, per FMU and step.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+STEP = 0.01
+HERE = Path(__file__).resolve().parent
+
+
+def _best(fn: Callable[[], float], repeat: int) -> float:
+    return min(fn() for _ in range(repeat))
+
+
+def ours_us(fmu: Path, n: int, steps: int, repeat: int = 5) -> float:
+    """Our master: µs per FMU per step."""
+    from orchestrator.algorithms import JacobiAlgorithm
+    from orchestrator.connections import Connection
+    from orchestrator.execution import Execution
+    from orchestrator.simulators import FMUSimulator
+
+    def run(nsteps: int) -> float:
+        sims = {f"b{i}": FMUSimulator(f"b{i}", fmu) for i in range(n)}
+        conns = [Connection.parse(f"b{i}.y", f"b{(i + 1) % n}.u") for i in range(n)]
+        ex = Execution(sims, conns, JacobiAlgorithm(list(sims)), start=0.0,
+                       stop=nsteps * STEP, step=STEP)
+        t0 = time.perf_counter()
+        result = ex.run()
+        wall = time.perf_counter() - t0
+        if not result.complete:
+            raise RuntimeError(f"trivial run failed: {result.message}")
+        return wall
+
+    short = max(steps // 10, 1)
+    best = _best(lambda: run(steps) - run(short), repeat)
+    return best / (steps - short) / n * 1e6
+
+
+def raw_us(fmu: Path, n: int, steps: int, repeat: int = 5, direct: bool = False) -> float:
+    """The unavoidable FMI calls in a bare loop: µs per FMU per step (``direct``: fmpy's
+    ctypes functions without fmpy's per-call wrapper)."""
+    from orchestrator.simulators import FMUSimulator
+
+    sims = [FMUSimulator(f"b{i}", fmu) for i in range(n)]
+    try:
+        calls = []
+        for s in sims:
+            s.bind(["u"], ["y"])
+            s.setup(0.0, steps * STEP, {})
+            s.exit_initialization()
+            f = s._fmu
+            if direct:
+                get, put, step = (f._functions[k] for k in
+                                  ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+            else:
+                get, put, step = f.fmi2GetReal, f.fmi2SetReal, f.fmi2DoStep
+            calls.append((get, put, step, f.component, s._out_vr, s._in_vr, s._out_c, s._in_c))
+
+        def loop() -> float:
+            t0 = time.perf_counter()
+            for k in range(steps):
+                t = k * STEP
+                for get, put, step, c, ovr, ivr, oc, ic in calls:
+                    get(c, ovr, 1, oc)
+                    put(c, ivr, 1, ic)
+                    step(c, t, STEP, 1)
+            return time.perf_counter() - t0
+
+        return _best(loop, repeat) / steps / n * 1e6
+    finally:
+        for s in sims:
+            s.close()
+
+
+def libcosim_us(fmu: Path, n: int, steps: int, repeat: int = 3,
+                python: str = sys.executable, timeout: float = 300.0
+                ) -> tuple[float | None, str | None]:
+    """libcosimpy: (µs per FMU per step, None), or (None, why not)."""
+    cmd = [python, str(HERE / "libcosim_step.py"), str(fmu), str(n), str(steps), str(repeat)]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
+                              check=False)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return None, f"{type(exc).__name__}: {exc}"
+    if proc.returncode != 0:
+        lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and not ln.startswith("[")]
+        reason = lines[-1].strip() if lines else f"exit status {proc.returncode}"
+        return None, f"libcosimpy failed ({reason})"
+    try:
+        return float(json.loads(proc.stdout.strip().splitlines()[-1])["us_per_fmu_step"]), None
+    except (ValueError, KeyError, IndexError) as exc:
+        return None, f"unreadable libcosimpy output ({exc})"
+
+
+def measure(fmus: dict[str, Path], n: int, steps: int, repeat: int,
+            with_libcosim: bool = True) -> dict[str, dict[str, float | str | None]]:
+    """Every figure per FMU kind (``c``, ``pythonfmu``)."""
+    out: dict[str, dict[str, float | str | None]] = {}
+    for kind, fmu in fmus.items():
+        row: dict[str, float | str | None] = {
+            "raw_fmpy_us": raw_us(fmu, n, steps, repeat),
+            "raw_ctypes_us": raw_us(fmu, n, steps, repeat, direct=True),
+            "ours_us": ours_us(fmu, n, steps, repeat),
+        }
+        row["overhead_us"] = row["ours_us"] - row["raw_fmpy_us"]  # type: ignore[operator]
+        if with_libcosim:
+            lc, why = libcosim_us(fmu, n, steps)
+        else:
+            lc, why = None, "not measured (--no-libcosim)"
+        row["libcosim_us"], row["libcosim_note"] = lc, why
+        out[kind] = row
+    return out
