@@ -69,6 +69,29 @@ def _timed(fn, repeat: int) -> tuple[float, Any]:
     return best, result
 
 
+def cosim_wall(scenario_file: Path, repeat: int = 3) -> float:
+    """Warm wall time of the co-simulation alone [s] (for a run with other kernels)."""
+    cosim_run(scenario_file)
+    return _timed(lambda: cosim_run(scenario_file), repeat)[0]
+
+
+def cosim_wall_pure(scenario_file: Path, repeat: int = 3) -> float | None:
+    """:func:`cosim_wall` in a process with the pure-Python Shafting kernels
+    (``HYDROCOSIM_NUMBA=0``); ``None`` if that run fails."""
+    import json
+    import os
+    import subprocess
+
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); import loadstep; "
+            "print(json.dumps(loadstep.cosim_wall(sys.argv[2], int(sys.argv[3]))))")
+    proc = subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent),
+                           str(scenario_file), str(repeat)], capture_output=True, text=True,
+                          env={**os.environ, "HYDROCOSIM_NUMBA": "0"}, check=False)
+    if proc.returncode != 0:
+        return None
+    return float(json.loads(proc.stdout.strip().splitlines()[-1]))
+
+
 def measure(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
     """Wall times, errors and the ratio; see the module docstring."""
     from orchestrator.monolithic import output_times, reference_solution
@@ -117,5 +140,6 @@ def measure(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
         "monolithic_wall_s": mono_wall, "monolithic_speed_error": mono_err,
         "monolithic_speed_error_rel": mono_err / excursion, "monolithic_x1_error_m": mono_x1,
         "ratio": cosim_wall / mono_wall,
+        "cosim_wall_pure_python_kernels_s": cosim_wall_pure(scenario_file, repeat),
         "scan": scan,
     }

@@ -17,6 +17,7 @@ The master overhead is ours − raw fmpy, per FMU and step.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
@@ -51,8 +52,9 @@ def ours_us(fmu: Path, n: int, steps: int, repeat: int = 5) -> float:
         return wall
 
     short = max(steps // 10, 1)
-    best = _best(lambda: run(steps) - run(short), repeat)
-    return best / (steps - short) / n * 1e6
+    run(short)  # warm-up: the first load of an FMU kind costs more
+    return (_best(lambda: run(steps), repeat) - _best(lambda: run(short), repeat)) \
+        / (steps - short) / n * 1e6
 
 
 def raw_us(fmu: Path, n: int, steps: int, repeat: int = 5, direct: bool = False) -> float:
@@ -91,24 +93,49 @@ def raw_us(fmu: Path, n: int, steps: int, repeat: int = 5, direct: bool = False)
             s.close()
 
 
-def libcosim_us(fmu: Path, n: int, steps: int, repeat: int = 3,
+def _spinners(count: int, seconds: float) -> list[subprocess.Popen]:
+    """``count`` processes that keep a core busy for ``seconds``."""
+    code = f"import time\nt = time.time()\nwhile time.time() - t < {seconds}: pass"
+    return [subprocess.Popen([sys.executable, "-c", code]) for _ in range(count)]
+
+
+def libcosim_us(fmu: Path, n: int, steps: int, repeat: int = 3, runs: int = 2,
                 python: str = sys.executable, timeout: float = 300.0
-                ) -> tuple[float | None, str | None]:
-    """libcosimpy: (µs per FMU per step, None), or (None, why not)."""
+                ) -> tuple[float | None, str | None, dict[str, list[float]]]:
+    """libcosimpy: (µs per FMU per step, None, every run's figure), or (None, why not, {}).
+
+    libcosim hands every step to a worker thread; on an idle virtual machine waking that
+    thread's core costs several times the step itself, while with the other cores busy the
+    hand-over is quick. So ``runs`` processes (each the best of ``repeat``) run on the machine
+    as it is and ``runs`` more with the other cores kept busy by spinning processes, and the
+    best of all is libcosim's figure (its best case, the conservative one for a comparison).
+    """
     cmd = [python, str(HERE / "libcosim_step.py"), str(fmu), str(n), str(steps), str(repeat)]
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
-                              check=False)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        return None, f"{type(exc).__name__}: {exc}"
-    if proc.returncode != 0:
-        lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and not ln.startswith("[")]
-        reason = lines[-1].strip() if lines else f"exit status {proc.returncode}"
-        return None, f"libcosimpy failed ({reason})"
-    try:
-        return float(json.loads(proc.stdout.strip().splitlines()[-1])["us_per_fmu_step"]), None
-    except (ValueError, KeyError, IndexError) as exc:
-        return None, f"unreadable libcosimpy output ({exc})"
+    figures: dict[str, list[float]] = {"idle": [], "busy": []}
+    for mode in ("idle", "busy"):
+        spin = _spinners(max((os.cpu_count() or 1) - 1, 0), timeout) if mode == "busy" else []
+        try:
+            for _ in range(runs):
+                try:
+                    proc = subprocess.run(cmd, capture_output=True, text=True,
+                                          timeout=timeout, check=False)
+                except (OSError, subprocess.TimeoutExpired) as exc:
+                    return None, f"{type(exc).__name__}: {exc}", {}
+                if proc.returncode != 0:
+                    lines = [ln for ln in proc.stderr.splitlines()
+                             if ln.strip() and not ln.startswith("[")]
+                    reason = lines[-1].strip() if lines else f"exit status {proc.returncode}"
+                    return None, f"libcosimpy failed ({reason})", {}
+                try:
+                    figures[mode].append(float(json.loads(
+                        proc.stdout.strip().splitlines()[-1])["us_per_fmu_step"]))
+                except (ValueError, KeyError, IndexError) as exc:
+                    return None, f"unreadable libcosimpy output ({exc})", {}
+        finally:
+            for p in spin:
+                p.kill()
+                p.wait()
+    return min(figures["idle"] + figures["busy"]), None, figures
 
 
 def measure(fmus: dict[str, Path], n: int, steps: int, repeat: int,
@@ -123,9 +150,9 @@ def measure(fmus: dict[str, Path], n: int, steps: int, repeat: int,
         }
         row["overhead_us"] = row["ours_us"] - row["raw_fmpy_us"]  # type: ignore[operator]
         if with_libcosim:
-            lc, why = libcosim_us(fmu, n, steps)
+            lc, why, runs = libcosim_us(fmu, n, steps)
         else:
-            lc, why = None, "not measured (--no-libcosim)"
-        row["libcosim_us"], row["libcosim_note"] = lc, why
+            lc, why, runs = None, "not measured (--no-libcosim)", {}
+        row["libcosim_us"], row["libcosim_note"], row["libcosim_runs_us"] = lc, why, runs
         out[kind] = row
     return out

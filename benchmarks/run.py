@@ -38,6 +38,9 @@ import trivial_fmu  # noqa: E402
 PACKAGES = ("numpy", "scipy", "pandas", "fmpy", "pythonfmu", "numba", "llvmlite", "libcosimpy")
 TARGETS = {"overhead_us": 10.0, "libcosim_factor": 5.0, "loadstep_ratio": 1.0, "suite_s": 30.0}
 CLI = "from orchestrator.cli import main; raise SystemExit(main())"
+REQUIRED_KEYS = ("overhead_us_per_fmu_step", "libcosim_ratio", "loadstep_vs_monolithic_ratio",
+                 "suite_wall_s", "peak_memory_mb")
+"""JSON keys always written (null if not measured)."""
 
 
 def machine() -> dict[str, Any]:
@@ -124,9 +127,13 @@ def table(res: dict[str, Any]) -> str:
               ("raw ctypes calls (same, no fmpy wrapper)", "raw_ctypes_us"),
               ("our master, total", "ours_us"),
               ("our master overhead (total - raw fmpy)", "overhead_us"),
-              ("libcosimpy, total", "libcosim_us")]
+              ("libcosimpy, total (best run)", "libcosim_us")]
     for label, key in labels:
         rows.append((label, fmt(ov["c"][key]), fmt(ov["pythonfmu"][key])))
+    for mode, label in (("idle", "other cores idle"), ("busy", "other cores busy")):
+        runs = [" ".join(f"{v:.3g}" for v in ov[k].get("libcosim_runs_us", {}).get(mode, []))
+                for k in ("c", "pythonfmu")]
+        rows.append((f"  libcosimpy, {label} (each process)", *runs))
     rows.append(("libcosim / ours, total per step", fmt(res["libcosim_ratio"]),
                  fmt(res["libcosim_ratio_pythonfmu"])))
     rows.append(("libcosim / our overhead", fmt(res["libcosim_overhead_ratio"]),
@@ -151,6 +158,8 @@ def table(res: dict[str, Any]) -> str:
                      fmt(ls["monolithic_wall_s"])))
         rows.append(("co-simulation / monolithic", fmt(ls["ratio"]), ""))
         rows.append(("co-simulation per step [µs]", fmt(ls["cosim_us_per_step"]), ""))
+        pure = ls.get("cosim_wall_pure_python_kernels_s")
+        rows.append(("co-simulation, pure-Python shafting kernels [s]", fmt(pure), ""))
         rows.append(("tight reference (rtol 1e-10) [s]", "", fmt(ls["reference_wall_s"])))
         cold = res.get("cold_run")
         if cold:
@@ -216,14 +225,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-loadstep", action="store_true", help="skip (b)")
     parser.add_argument("--no-libcosim", action="store_true", help="do not run libcosimpy")
     args = parser.parse_args(argv)
-    steps, repeat = (2000, 2) if args.quick else (20000, 5)
+    steps, repeat = (500, 1) if args.quick else (20000, 5)
 
     from fmus.build import ensure_fmus
 
     ensure_fmus()  # built before anything is timed
-    res: dict[str, Any] = {"machine": machine(),
-                           "config": {"fmus": args.fmus, "steps": steps, "repeat": repeat,
-                                      "jobs": args.jobs, "quick": args.quick}}
+    res: dict[str, Any] = {k: None for k in REQUIRED_KEYS}  # null where not measured
+    res.update({"machine": machine(),
+                "config": {"fmus": args.fmus, "steps": steps, "repeat": repeat,
+                           "jobs": args.jobs, "quick": args.quick}})
     print(f"machine: {res['machine']['cpu']}, {res['machine']['cores']} cores, Python "
           f"{res['machine']['python']}, shafting kernel {res['machine']['shafting_kernel']}",
           file=sys.stderr)
@@ -239,7 +249,7 @@ def main(argv: list[str] | None = None) -> int:
         measured = overhead.measure({k: v for k, v in fmus.items() if v is not None},
                                     args.fmus, steps, repeat, not args.no_libcosim)
         empty = {k: None for k in ("raw_fmpy_us", "raw_ctypes_us", "ours_us", "overhead_us",
-                                   "libcosim_us")}
+                                   "libcosim_us")} | {"libcosim_runs_us": {}}
         ov = {k: measured.get(k, {**empty, "libcosim_note": "no C compiler"})
               for k in ("c", "pythonfmu")}
         res["overhead"] = ov

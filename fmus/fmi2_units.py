@@ -78,7 +78,7 @@ class Fmi2SlaveWithUnits(Fmi2Slave):
         except KeyError:  # not a settable Real: pythonfmu's error
             super().set_real(vrs, values)
             return
-        for set_value, value in zip(calls, values):
+        for set_value, value in zip(calls, values, strict=False):  # as pythonfmu
             set_value(value)
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:

@@ -32,12 +32,11 @@ otherwise carry the midpoint inputs, an O(Δt) error).
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
-
-import math
 
 import numpy as np
 

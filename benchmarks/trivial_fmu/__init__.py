@@ -17,7 +17,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import uuid
 import zipfile
 from pathlib import Path
 
@@ -104,20 +103,3 @@ def build_python_fmu(out_dir: Path) -> Path:
         fmu = out_dir / "TrivialPy.fmu"
         shutil.copy2(built, fmu)
     return fmu
-
-
-def copies(fmu: Path, n: int, out_dir: Path) -> list[Path]:
-    """``n`` copies of one FMU under distinct names (a tool may key instances by file)."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for i in range(n):
-        p = out_dir / f"{fmu.stem}_{i}.fmu"
-        shutil.copy2(fmu, p)
-        paths.append(p)
-    return paths
-
-
-def new_guid() -> str:
-    """A fresh GUID string in braces."""
-    return "{" + str(uuid.uuid4()) + "}"

@@ -186,8 +186,8 @@ class ShaftingModel:
         """
         try:
             thdd, xdd, ydd, status = self.kernels["accelerations"](
-                self.constants, *map(float, state), float(torque), float(load_torque), float(flow_pu),
-                float(head_pu))
+                self.constants, *map(float, state), float(torque), float(load_torque),
+                float(flow_pu), float(head_pu))
         except (ArithmeticError, ValueError):  # pure-Python kernel: let the reference raise
             status = kernel.STATUS_OUT_OF_RANGE
         if status == kernel.STATUS_OK and kernel.finite((thdd, xdd, ydd)):
@@ -226,8 +226,8 @@ class ShaftingModel:
         non-finite): the caller then integrates on the reference path."""
         try:
             *out, status = self.kernels["integrate"](
-                self.constants, *map(float, state), float(torque), float(load_torque), float(flow_pu),
-                float(head_pu), float(h), int(n))
+                self.constants, *map(float, state), float(torque), float(load_torque),
+                float(flow_pu), float(head_pu), float(h), int(n))
         except (ArithmeticError, ValueError):
             return None
         if status != kernel.STATUS_OK or not kernel.finite(out):

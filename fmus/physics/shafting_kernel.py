@@ -6,12 +6,14 @@ The kernels do the same floating-point operations in the same order as the reada
 (:meth:`ShaftingModel.accelerations`, :func:`~fmus.physics.integrators.rk4_integrate` and the
 shooting map of :mod:`.initial_state`), so in pure Python they give bit-identical results
 (``tests/test_physics_shafting_kernel.py`` checks this, and that the compiled kernels agree with
-the reference to 1e-12).
+the reference to 1e-12: numba's ``math.hypot`` is not CPython's and may differ in the last bit).
 
 The kernels are compiled with numba when it can be imported (``pip install 'hydrocosim[fast]'``);
-set ``HYDROCOSIM_NUMBA=0`` to use the pure-Python kernels. Compiled code is cached next to this
-file (or in ``NUMBA_CACHE_DIR``), so only the first process compiles. The FMUs run this module in
-the host interpreter (pythonfmu): they work the same where numba is absent.
+set ``HYDROCOSIM_NUMBA=0`` to use the pure-Python kernels. Compiled code is cached by module
+name and contents in :func:`cache_dir`, so only the first process compiles (about a second);
+later ones pay numba's import and the cache load (about 0.4 s), which a 60-s case at 10 ms earns
+back (about 25 µs per step). The FMUs run their own copy of this module in the host interpreter
+(pythonfmu): they work the same where numba is absent.
 
 Outside the model's range (air gap, oil film, seal clearance) a kernel returns a nonzero status
 and the callers redo the computation on the reference path, which raises the documented
@@ -21,6 +23,7 @@ decides between raising and returning it.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 import os
@@ -138,7 +141,7 @@ def external_force(c, theta, omega, x, y, vx, vy, flow_pu, head_pu):
     if e >= 1.0:
         return 0.0, 0.0, STATUS_OUT_OF_RANGE
     w = (1.0 - e * e) ** (-n_seal)
-    hp = 0.0 if 0.0 > head_pu else head_pu  # max(head_pu, 0.0), NaN kept
+    hp = 0.0 if head_pu < 0.0 else head_pu  # max(head_pu, 0.0), NaN kept
     K = K0 * hp * w
     Ds = D0 * math.sqrt(hp) * w
     tau = tau0 * (1.0 - e) ** b_seal
@@ -314,10 +317,9 @@ def compiled() -> dict[str, Callable] | None:
     except ImportError:
         _compile_error = "numba is not installed"
         return None
-    try:
+    # if numba's private caching API has moved, its default cache (beside this file) remains
+    with contextlib.suppress(Exception):
         _install_cache_locator()
-    except Exception:  # numba's private caching API moved: its default cache still works
-        pass
     try:
         options = {"cache": True, "error_model": "numpy", "nogil": True}
         for helper in (external_force, accelerations, _lateral):

@@ -1,0 +1,44 @@
+"""Issue 6: the benchmark script runs, writes its JSON keys, and reports libcosim as
+unavailable, with the reason, where libcosimpy cannot run (the figures are not tested here:
+they are the benchmark's output, benchmarks/README.md)."""
+
+from __future__ import annotations
+
+import json
+import stat
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import overhead  # noqa: E402
+import run  # noqa: E402
+
+KEYS = ("overhead_us_per_fmu_step", "libcosim_ratio", "loadstep_vs_monolithic_ratio",
+        "suite_wall_s", "peak_memory_mb")
+
+
+def test_libcosim_that_cannot_be_imported_is_reported_with_the_reason(tmp_path):
+    fake = tmp_path / "python"
+    fake.write_text("#!/bin/sh\necho \"ModuleNotFoundError: No module named 'libcosimpy'\" >&2\n"
+                    "exit 1\n")
+    fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
+    value, reason, runs = overhead.libcosim_us(tmp_path / "x.fmu", 3, 10, python=str(fake))
+    assert value is None and runs == {}
+    assert reason == "libcosimpy failed (ModuleNotFoundError: No module named 'libcosimpy')"
+
+
+@pytest.mark.slow
+def test_quick_benchmark_writes_every_key(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    assert run.main(["--quick", "--no-loadstep", "--no-libcosim", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert all(k in data for k in KEYS)
+    assert data["libcosim_ratio"] is None and data["libcosim_available"] is False
+    assert data["libcosim_reason"] == "not measured (--no-libcosim)"
+    assert data["overhead_us_per_fmu_step"] is None or data["overhead_us_per_fmu_step"] > 0
+    assert data["machine"]["cores"] >= 1 and "fmpy" in data["machine"]["packages"]
+    assert "our master overhead" in capsys.readouterr().out
