@@ -14,6 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import shaft_forces as sf
 from . import shafting_kernel as kernel
 from .formulation import Formulation
 from .integrators import rk4_step
@@ -61,6 +62,26 @@ def _one_revolution_reference(model: ShaftingModel, s0: LateralState, n: int) ->
     return s
 
 
+def linear_synchronous_estimate(model: ShaftingModel) -> LateralState:
+    """First guess of the orbit at theta = 0: the forward-whirl response z = x1 + i y1 =
+    Z exp(i w t) to the rotating forcing (U_e w^2 - k2 r - K_h) of the linearised shaft.
+
+    Stiffness k1 + k2 - kappa(0) + K0 (UMP and seal at the centre), damping c + D0 + 2 pi sigma
+    (the oil film's small-orbit equivalent). Only a starting point: starting the shooting at
+    rest makes its first revolution overshoot to ~2.5 times the orbit, into a small seal
+    clearance.
+    """
+    p = model.params
+    w = p.omega_r
+    force = model.Ue * w * w - model.k2r - p.K_h
+    stiffness = (model.k12 - sf.ump_stiffness(0.0, p.R, p.L, p.k_j, p.I_j, p.mu0, p.delta0)
+                 + p.K0)
+    damping = p.c + p.D0 + 2.0 * math.pi * model.sigma_per_omega * w
+    z = force / complex(stiffness - model.Ms * w * w, damping * w)
+    v = 1j * w * z
+    return z.real, z.imag, v.real, v.imag
+
+
 def periodic_orbit(model: ShaftingModel, max_substep: float = 5e-3, tol: float = 1e-13,
                    max_iterations: int = 12) -> LateralState:
     """Lateral state (x1, y1, dx1/dt, dy1/dt) at theta = 0 on the rated periodic orbit.
@@ -70,7 +91,7 @@ def periodic_orbit(model: ShaftingModel, max_substep: float = 5e-3, tol: float =
     """
     w = model.params.omega_r
     n = max(8, math.ceil(2.0 * math.pi / w / max_substep))
-    s = np.zeros(4)
+    s = np.array(linear_synchronous_estimate(model))
     scale = np.array([1e-4, 1e-4, 1e-4 * w, 1e-4 * w])
     for _ in range(max_iterations):
         fs = np.array(_one_revolution(model, tuple(s), n)) - s
