@@ -11,6 +11,7 @@ from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Slave
+from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Real
 
 from .interface import UNITS
@@ -45,6 +46,14 @@ class Fmi2SlaveWithUnits(Fmi2Slave):
     check is made once per variable): the same values, and pythonfmu's own error for a variable
     that is not a settable Real.
     """
+
+    def log_error(self, message: str) -> None:
+        """Log ``message`` with status Error (it reaches the master's logger)."""
+        self.log(message, Fmi2Status.error)
+
+    def log_warning(self, message: str) -> None:
+        """Log ``message`` with status Warning."""
+        self.log(message, Fmi2Status.warning)
 
     def register_variable(self, var: Any, nested: bool = True) -> None:
         super().register_variable(var, nested)

@@ -12,12 +12,20 @@ from __future__ import annotations
 from collections.abc import Iterable
 from xml.etree.ElementTree import Element
 
-from pythonfmu3 import Float64, Fmi3Causality, Fmi3Slave, Fmi3Variability, String, Unit
+from pythonfmu3 import (
+    Float64,
+    Fmi3Causality,
+    Fmi3Slave,
+    Fmi3Status,
+    Fmi3Variability,
+    String,
+    Unit,
+)
 
 from .interface import DEFAULT_SUBSTEP, UNITS
 from .physics.parameters import catalogue
 
-__all__ = ["DEFAULT_SUBSTEP", "Float64WithUnit", "register_catalogue_parameters",
+__all__ = ["DEFAULT_SUBSTEP", "Float64WithUnit", "Fmi3Logging", "register_catalogue_parameters",
            "register_common_parameters", "register_inputs", "register_outputs",
            "register_units"]
 
@@ -36,6 +44,18 @@ class Float64WithUnit(Float64):
         if self.start is not None:
             node.set("start", repr(float(self.start)))
         return node
+
+
+class Fmi3Logging:
+    """``log_error``/``log_warning`` of the shell cores (:mod:`fmus.shells`) for pythonfmu3."""
+
+    def log_error(self, message: str) -> None:
+        """Log ``message`` with status Error."""
+        self.log(message, Fmi3Status.error)  # type: ignore[attr-defined]
+
+    def log_warning(self, message: str) -> None:
+        """Log ``message`` with status Warning."""
+        self.log(message, Fmi3Status.warning)  # type: ignore[attr-defined]
 
 
 def register_catalogue_parameters(slave: Fmi3Slave, block: str) -> list[str]:

@@ -122,32 +122,22 @@ def test_libcosim_runs_the_package(packages, references, kind):
     assert max_abs_diff(tool["Shafting.speed"], ref["Shafting.speed"]) < bound
 
 
-@pytest.mark.parametrize("kind", ["steady", "load"])
+@pytest.mark.parametrize("kind", ["steady", "load", "closure"])
 def test_ecos_runs_the_package(packages, references, kind):
+    """ecos sets parameters after entering initialisation mode; the shells rebuild their models
+    while in it, so its first step sees the per-unit torque of the closure case (X = Y = 1)."""
     require_ecos()
     ssp = packages[kind][1]
-    tool = run_ecos(ssp, variables=COLUMNS)
+    tool = run_ecos(ssp, variables=[*COLUMNS, "Shafting.angular_acceleration"])
     model = lagged(ssp, refresh=True)
     ref = references[kind]
     for column in COLUMNS:
         scale = max(1.0, float(np.abs(ref[column]).max()))
         assert max_abs_diff(tool[column], model[column]) <= 1e-12 * scale, column
-    bound = {"steady": 1e-9, "load": 5e-5}[kind]
+    if kind == "closure":  # T_ab dX/dt = M - M_g = 1 at t = 0 (fit5: T_ab = 8 s)
+        assert tool["Shafting.angular_acceleration"].iloc[0] == pytest.approx(0.125, abs=1e-5)
+    bound = {"steady": 1e-9, "load": 5e-5, "closure": 1e-4}[kind]
     assert max_abs_diff(tool["Shafting.speed"], ref["Shafting.speed"]) < bound
-
-
-def test_ecos_closure_law_differs_by_its_first_step(packages, references):
-    """ecos 0.7 initialises the FMUs while their models still have the default parameters and
-    transfers feedthrough outputs read before the inputs were set: the first step of the
-    per-unit case sees the turbine torque at X = Y = 0 (docs/interop.md, measured)."""
-    require_ecos()
-    ssp = packages["closure"][1]
-    tool = run_ecos(ssp, variables=[*COLUMNS, "Shafting.angular_acceleration"])
-    model = lagged(ssp, refresh=True)
-    assert tool["Shafting.angular_acceleration"].iloc[0] == pytest.approx(-0.2111, abs=1e-4)
-    assert model["Shafting.angular_acceleration"].iloc[0] == pytest.approx(0.125, abs=1e-5)
-    diff = max_abs_diff(tool["Shafting.speed"], references["closure"]["Shafting.speed"])
-    assert 1e-3 < diff < 5e-3  # one step of -0.211 instead of +0.125 pu/s: 0.0034
 
 
 def test_fmpy_ssp_runs_the_steady_package(packages, references):

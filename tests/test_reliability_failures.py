@@ -10,6 +10,7 @@ import json
 import math
 import re
 import sys
+import types
 import zipfile
 
 import numpy as np
@@ -48,6 +49,20 @@ def _assert_stopped_and_kept(out, block: str, time: float, variable: str | None 
     return err, frame
 
 
+def _fmu_physics(slave) -> types.SimpleNamespace:
+    """The block models and errors of the package copy that a loaded FMU's slave runs (the
+    package of the shell core its class is built on)."""
+    shells = next(v.__module__ for v in vars(slave).values()
+                  if isinstance(v, type) and v.__module__.endswith(".shells"))
+    package = shells.rsplit(".", 1)[0]
+    blocks = sys.modules[package + ".physics.blocks"]
+    errors = sys.modules[package + ".physics.errors"]
+    return types.SimpleNamespace(PenstockTurbineModel=blocks.PenstockTurbineModel,
+                                 ShaftingBlock=blocks.ShaftingBlock,
+                                 GovernorServoModel=blocks.GovernorServoModel,
+                                 ModelRangeError=errors.ModelRangeError)
+
+
 def _patched_fmu_factory(block: str, patch):
     """Real FMUs; once ``block`` is instantiated, ``patch(slave_module)`` changes its code. An
     FMU runs its own copy of the package (fmus.build), imported by its slave module: the
@@ -62,7 +77,7 @@ def _patched_fmu_factory(block: str, patch):
                 setup(*args)
                 with zipfile.ZipFile(path) as z:
                     module = z.read("resources/slavemodule.txt").decode().strip()
-                patch(sys.modules[module])
+                patch(_fmu_physics(sys.modules[module]))
 
             sim.setup = patched_setup
         return sim

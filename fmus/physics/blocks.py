@@ -175,6 +175,24 @@ class ShaftingBlock:
         else:
             self.state = [rated_value(self.model.formulation), 0.0, 0.0, 0.0, 0.0, 0.0]
 
+    @staticmethod
+    def start_failure(values: Mapping[str, float], formulation: Formulation,
+                      exc: Exception) -> str:
+        """Why the rated orbit to start on could not be found, naming the parameter."""
+        c_s = float(values["c_s"])
+        try:  # the same orbit with the seal clearance out of the way
+            free = ShaftingBlock({**values, "c_s": max(1.0, 1e3 * c_s)}, formulation, True)
+            radius = math.hypot(free.state[2], free.state[3])
+        except ArithmeticError:
+            radius = None
+        if radius is not None and radius >= 0.5 * c_s:
+            return (f"cannot start on the rated orbit: the seal clearance parameter c_s = "
+                    f"{c_s:g} m is too small for the rated orbit of radius r1 = {radius:.4g} m; "
+                    f"raise c_s or set start_on_rated_orbit = false ({exc})")
+        return (f"cannot start on the rated orbit: {exc}; check the parameters delta0 (air "
+                f"gap), c_s (seal clearance) and the forcing, or set start_on_rated_orbit = "
+                f"false")
+
     def per_unit(self, value: float) -> float:
         """Flow or head input as per-unit of rated (1 + deviation in ``deviation``)."""
         return value + self.model.speed_offset

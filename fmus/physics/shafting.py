@@ -234,6 +234,24 @@ class ShaftingModel:
             return None
         return out
 
+    def check_state(self, state: Sequence[float]) -> None:
+        """Raise where ``state`` lies outside the force models' range (the conditions of
+        :meth:`external_force`: air gap, seal clearance, oil-film limit) or is not finite.
+
+        An explicit integrator never evaluates the end of its step, so a step can end past a
+        singularity that none of its stages reached.
+        """
+        names = ("speed", "theta", "x1", "y1", "dx1/dt", "dy1/dt")
+        bad = [n for n, v in zip(names, state, strict=True) if not math.isfinite(v)]
+        if bad:
+            raise ArithmeticError(f"{', '.join(bad)} not finite")
+        p = self.params
+        x, y = state[2], state[3]
+        r1 = math.hypot(x, y)
+        sf.ump_stiffness(r1, p.R, p.L, p.k_j, p.I_j, p.mu0, p.delta0)  # air gap
+        sf.seal_coefficients(r1, 1.0, p.K0, p.D0, p.tau0, p.n_seal, p.b_seal, p.c_s)  # seal
+        sf.oil_film_force(x, y, state[4], state[5], 0.0)  # oil film
+
     def reaction_torque(self, state: Sequence[float], xdd: float, ydd: float) -> float:
         """Lateral reaction on the rotation tau_r = -U_e sin(theta) x1'' + U_e cos(theta) y1'' + C
         [N m]."""

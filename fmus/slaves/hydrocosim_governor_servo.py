@@ -1,31 +1,24 @@
-"""FMU shell of block B, PID governor + servomotor or a prescribed closure law (MODEL.md §7.1):
-a thin wrapper over :class:`fmus.physics.blocks.GovernorServoModel`."""
+"""FMI 2.0 shell of block B, PID governor + servomotor or a prescribed closure law (MODEL.md
+§7.1): registers the variables and leaves the rest to :class:`fmus.shells.GovernorServoCore`."""
 
 from __future__ import annotations
 
 from pythonfmu import Fmi2Causality, Fmi2Variability, String
-from pythonfmu.enums import Fmi2Status
 
 from fmus.fmi2_units import Fmi2SlaveWithUnits
-from fmus.physics.blocks import GovernorServoModel
-from fmus.physics.governor import ClosureLaw
+from fmus.shells import GovernorServoCore
 from fmus.slave_support import (
-    non_finite,
     register_catalogue_parameters,
     register_common_parameters,
     register_inputs,
     register_outputs,
 )
 
-#: Default law: the paper's case 1.1 (fast-slow two-stage closure in 20 s).
-DEFAULT_LAW = "0 1; 4 0.7; 20 0"
 
-
-class GovernorServo(Fmi2SlaveWithUnits):
+class GovernorServo(GovernorServoCore, Fmi2SlaveWithUnits):
     """PID governor in integrated form with servomotor (Eq. 6-7), or guide-vane closure law."""
 
-    description = ("PID governor (u = -k_p x - k_i z - k_d dx/dt) and servomotor "
-                   "(dy/dt = (u - y)/T_y), or a piecewise-linear guide-vane closure law")
+    description = GovernorServoCore.DESCRIPTION
     author = "hydrocosim"
     version = "0.1.0"
 
@@ -34,56 +27,11 @@ class GovernorServo(Fmi2SlaveWithUnits):
         register_catalogue_parameters(self, "GovernorServo")
         register_common_parameters(self)
         self.mode = "pid"
-        self.closure_law = DEFAULT_LAW
-        self.register_variable(String(
-            "mode", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-            description="'pid': governor and servo in closed loop; 'law': opening follows "
-                        "closure_law (governor off, section 5)"))
-        self.register_variable(String(
-            "closure_law", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-            description="Guide-vane closure law as 'time opening' points separated by ';' "
-                        "(time in s increasing, opening per unit in [0, 1]), linear between"))
-        register_inputs(self, [
-            ("speed", "pu", 0.0, "Rotational speed: deviation x or per-unit X of rated"),
-            ("angular_acceleration", "1/s", 0.0, "Speed rate dx/dt, for the derivative action"),
-        ])
-        register_outputs(self, [
-            ("opening", "pu", "Guide-vane opening: deviation y or per-unit Y of rated"),
-            ("opening_rate", "1/s", "Opening rate d(opening)/dt: (u - y)/T_y, or the closure "
-                                    "law's slope (for input extrapolation by a master)"),
-        ])
-        self._start_time = 0.0
-        self._model = self._make_model()
-
-    def _make_model(self) -> GovernorServoModel:
-        law = ClosureLaw.parse(self.closure_law) if self.mode == "law" else None
-        model = GovernorServoModel(self.k_p, self.k_i, self.k_d, self.T_y, self.formulation,
-                                   self.mode, law)
-        model.time = self._start_time
-        return model
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._start_time = float(start_time)
-
-    def enter_initialization_mode(self):
-        self._model = self._make_model()
-
-    def exit_initialization_mode(self):
-        self._model = self._make_model()
-
-    @property
-    def opening(self) -> float:
-        return self._model.opening()
-
-    @property
-    def opening_rate(self) -> float:
-        return self._model.opening_rate(self.speed, self.angular_acceleration)
-
-    def do_step(self, current_time: float, step_size: float) -> bool:
-        self._model.step(self.speed, self.angular_acceleration, step_size, self.substep,
-                         t_end=current_time + step_size)
-        if non_finite(self._model.state):
-            self.log(f"GovernorServo: servo state {self._model.state} at t = "
-                     f"{current_time + step_size:.6g} s", Fmi2Status.error)
-            return False
-        return True
+        self.closure_law = self.DEFAULT_LAW
+        for name, text in (("mode", self.MODE_DESCRIPTION),
+                           ("closure_law", self.LAW_DESCRIPTION)):
+            self.register_variable(String(name, causality=Fmi2Causality.parameter,
+                                          variability=Fmi2Variability.fixed, description=text))
+        register_inputs(self, self.INPUTS)
+        register_outputs(self, self.OUTPUTS)
+        self.setup_core()
