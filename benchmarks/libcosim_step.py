@@ -23,12 +23,14 @@ STEP_NS = 10_000_000  # 10 ms, libcosim counts time in ns
 def step_time(fmu: str, n: int, steps: int) -> float:
     """Seconds libcosim takes for ``steps`` fixed steps of ``n`` ring-connected FMUs."""
     ex = CosimExecution.from_step_size(STEP_NS)
-    index = [ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name=f"b{i}"))
-             for i in range(n)]
+    index = [
+        ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name=f"b{i}")) for i in range(n)
+    ]
     variables = {v.name.decode(): v.reference for v in ex.slave_variables(index[0])}
     for i in range(n):
-        status = ex.connect_real_variables(index[i], variables["y"], index[(i + 1) % n],
-                                           variables["u"])
+        status = ex.connect_real_variables(
+            index[i], variables["y"], index[(i + 1) % n], variables["u"]
+        )
         if status != 0:  # the C status: 0 is success
             raise RuntimeError("libcosim refused the connection y -> u")
     if not ex.step(1):  # initialisation and the first step, not timed
@@ -44,8 +46,9 @@ def main(argv: list[str]) -> int:
     repeat = int(argv[3]) if len(argv) > 3 else 3
     log_output_level(CosimLogLevel.ERROR)
     best = min(step_time(fmu, n, steps) for _ in range(repeat))
-    print(json.dumps({"us_per_step": best / steps * 1e6,
-                      "us_per_fmu_step": best / steps / n * 1e6}))
+    print(
+        json.dumps({"us_per_step": best / steps * 1e6, "us_per_fmu_step": best / steps / n * 1e6})
+    )
     return 0
 
 

@@ -82,11 +82,17 @@ def cosim_wall_pure(scenario_file: Path, repeat: int = 3) -> float | None:
     import os
     import subprocess
 
-    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); import loadstep; "
-            "print(json.dumps(loadstep.cosim_wall(sys.argv[2], int(sys.argv[3]))))")
-    proc = subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent),
-                           str(scenario_file), str(repeat)], capture_output=True, text=True,
-                          env={**os.environ, "HYDROCOSIM_NUMBA": "0"}, check=False)
+    code = (
+        "import json, sys; sys.path.insert(0, sys.argv[1]); import loadstep; "
+        "print(json.dumps(loadstep.cosim_wall(sys.argv[2], int(sys.argv[3]))))"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(Path(__file__).parent), str(scenario_file), str(repeat)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "HYDROCOSIM_NUMBA": "0"},
+        check=False,
+    )
     if proc.returncode != 0:
         return None
     return float(json.loads(proc.stdout.strip().splitlines()[-1]))
@@ -105,8 +111,10 @@ def measure(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
     excursion = float(np.ptp(ref[SPEED]))
 
     def errors(frame) -> tuple[float, float]:
-        return (float(np.max(np.abs(frame[SPEED].to_numpy() - ref[SPEED]))),
-                float(np.max(np.abs(frame[X1].to_numpy() - ref[X1]))))
+        return (
+            float(np.max(np.abs(frame[SPEED].to_numpy() - ref[SPEED]))),
+            float(np.max(np.abs(frame[X1].to_numpy() - ref[X1]))),
+        )
 
     cosim_run(scenario_file)  # warm-up
     cosim_wall, frame = _timed(lambda: cosim_run(scenario_file), repeat)
@@ -124,21 +132,28 @@ def measure(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
             break
     if chosen is None:
         raise RuntimeError("no monolithic tolerance reached the co-simulation's accuracy")
-    mono_wall, mframe = _timed(lambda: monolithic_run(scenario, scenario_file, grid, **chosen),
-                               repeat)
+    mono_wall, mframe = _timed(
+        lambda: monolithic_run(scenario, scenario_file, grid, **chosen), repeat
+    )
     mono_err, mono_x1 = errors(mframe)
     return {
-        "scenario": str(scenario_file), "coupling_step_s": scenario.coupling.step,
+        "scenario": str(scenario_file),
+        "coupling_step_s": scenario.coupling.step,
         "scheme": f"{scenario.coupling.scheme}+{scenario.coupling.extrapolation}",
         "steps": len(grid) - 1,
         "speed_excursion": excursion,
         "reference_wall_s": reference_wall,
-        "cosim_wall_s": cosim_wall, "cosim_speed_error": cosim_err,
-        "cosim_speed_error_rel": cosim_err / excursion, "cosim_x1_error_m": cosim_x1,
+        "cosim_wall_s": cosim_wall,
+        "cosim_speed_error": cosim_err,
+        "cosim_speed_error_rel": cosim_err / excursion,
+        "cosim_x1_error_m": cosim_x1,
         "cosim_us_per_step": cosim_wall / (len(grid) - 1) * 1e6,
-        "monolithic_rtol": chosen["rtol"], "monolithic_atol": chosen["atol"],
-        "monolithic_wall_s": mono_wall, "monolithic_speed_error": mono_err,
-        "monolithic_speed_error_rel": mono_err / excursion, "monolithic_x1_error_m": mono_x1,
+        "monolithic_rtol": chosen["rtol"],
+        "monolithic_atol": chosen["atol"],
+        "monolithic_wall_s": mono_wall,
+        "monolithic_speed_error": mono_err,
+        "monolithic_speed_error_rel": mono_err / excursion,
+        "monolithic_x1_error_m": mono_x1,
         "ratio": cosim_wall / mono_wall,
         "cosim_wall_pure_python_kernels_s": cosim_wall_pure(scenario_file, repeat),
         "scan": scan,

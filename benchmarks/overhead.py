@@ -42,8 +42,9 @@ def ours_us(fmu: Path, n: int, steps: int, repeat: int = 5) -> float:
     def run(nsteps: int) -> float:
         sims = {f"b{i}": FMUSimulator(f"b{i}", fmu) for i in range(n)}
         conns = [Connection.parse(f"b{i}.y", f"b{(i + 1) % n}.u") for i in range(n)]
-        ex = Execution(sims, conns, JacobiAlgorithm(list(sims)), start=0.0,
-                       stop=nsteps * STEP, step=STEP)
+        ex = Execution(
+            sims, conns, JacobiAlgorithm(list(sims)), start=0.0, stop=nsteps * STEP, step=STEP
+        )
         t0 = time.perf_counter()
         result = ex.run()
         wall = time.perf_counter() - t0
@@ -53,8 +54,12 @@ def ours_us(fmu: Path, n: int, steps: int, repeat: int = 5) -> float:
 
     short = max(steps // 10, 1)
     run(short)  # warm-up: the first load of an FMU kind costs more
-    return (_best(lambda: run(steps), repeat) - _best(lambda: run(short), repeat)) \
-        / (steps - short) / n * 1e6
+    return (
+        (_best(lambda: run(steps), repeat) - _best(lambda: run(short), repeat))
+        / (steps - short)
+        / n
+        * 1e6
+    )
 
 
 def raw_us(fmu: Path, n: int, steps: int, repeat: int = 5, direct: bool = False) -> float:
@@ -71,8 +76,9 @@ def raw_us(fmu: Path, n: int, steps: int, repeat: int = 5, direct: bool = False)
             s.exit_initialization()
             f = s._fmu
             if direct:
-                get, put, step = (f._functions[k] for k in
-                                  ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+                get, put, step = (
+                    f._functions[k] for k in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
+                )
             else:
                 get, put, step = f.fmi2GetReal, f.fmi2SetReal, f.fmi2DoStep
             calls.append((get, put, step, f.component, s._out_vr, s._in_vr, s._out_c, s._in_c))
@@ -99,9 +105,15 @@ def _spinners(count: int, seconds: float) -> list[subprocess.Popen]:
     return [subprocess.Popen([sys.executable, "-c", code]) for _ in range(count)]
 
 
-def libcosim_us(fmu: Path, n: int, steps: int, repeat: int = 3, runs: int = 2,
-                python: str = sys.executable, timeout: float = 300.0
-                ) -> tuple[float | None, str | None, dict[str, list[float]]]:
+def libcosim_us(
+    fmu: Path,
+    n: int,
+    steps: int,
+    repeat: int = 3,
+    runs: int = 2,
+    python: str = sys.executable,
+    timeout: float = 300.0,
+) -> tuple[float | None, str | None, dict[str, list[float]]]:
     """libcosimpy: (µs per FMU per step, None, every run's figure), or (None, why not, {}).
 
     libcosim hands every step to a worker thread; on an idle virtual machine waking that
@@ -117,18 +129,23 @@ def libcosim_us(fmu: Path, n: int, steps: int, repeat: int = 3, runs: int = 2,
         try:
             for _ in range(runs):
                 try:
-                    proc = subprocess.run(cmd, capture_output=True, text=True,
-                                          timeout=timeout, check=False)
+                    proc = subprocess.run(
+                        cmd, capture_output=True, text=True, timeout=timeout, check=False
+                    )
                 except (OSError, subprocess.TimeoutExpired) as exc:
                     return None, f"{type(exc).__name__}: {exc}", {}
                 if proc.returncode != 0:
-                    lines = [ln for ln in proc.stderr.splitlines()
-                             if ln.strip() and not ln.startswith("[")]
+                    lines = [
+                        ln
+                        for ln in proc.stderr.splitlines()
+                        if ln.strip() and not ln.startswith("[")
+                    ]
                     reason = lines[-1].strip() if lines else f"exit status {proc.returncode}"
                     return None, f"libcosimpy failed ({reason})", {}
                 try:
-                    figures[mode].append(float(json.loads(
-                        proc.stdout.strip().splitlines()[-1])["us_per_fmu_step"]))
+                    figures[mode].append(
+                        float(json.loads(proc.stdout.strip().splitlines()[-1])["us_per_fmu_step"])
+                    )
                 except (ValueError, KeyError, IndexError) as exc:
                     return None, f"unreadable libcosimpy output ({exc})", {}
         finally:
@@ -138,8 +155,9 @@ def libcosim_us(fmu: Path, n: int, steps: int, repeat: int = 3, runs: int = 2,
     return min(figures["idle"] + figures["busy"]), None, figures
 
 
-def measure(fmus: dict[str, Path], n: int, steps: int, repeat: int,
-            with_libcosim: bool = True) -> dict[str, dict[str, float | str | None]]:
+def measure(
+    fmus: dict[str, Path], n: int, steps: int, repeat: int, with_libcosim: bool = True
+) -> dict[str, dict[str, float | str | None]]:
     """Every figure per FMU kind (``c``, ``pythonfmu``)."""
     out: dict[str, dict[str, float | str | None]] = {}
     for kind, fmu in fmus.items():

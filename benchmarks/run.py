@@ -38,8 +38,13 @@ import trivial_fmu  # noqa: E402
 PACKAGES = ("numpy", "scipy", "pandas", "fmpy", "pythonfmu", "numba", "llvmlite", "libcosimpy")
 TARGETS = {"overhead_us": 10.0, "libcosim_factor": 5.0, "loadstep_ratio": 1.0, "suite_s": 30.0}
 CLI = "from orchestrator.cli import main; raise SystemExit(main())"
-REQUIRED_KEYS = ("overhead_us_per_fmu_step", "libcosim_ratio", "loadstep_vs_monolithic_ratio",
-                 "suite_wall_s", "peak_memory_mb")
+REQUIRED_KEYS = (
+    "overhead_us_per_fmu_step",
+    "libcosim_ratio",
+    "loadstep_vs_monolithic_ratio",
+    "suite_wall_s",
+    "peak_memory_mb",
+)
 """JSON keys always written (null if not measured)."""
 
 
@@ -68,14 +73,20 @@ def machine() -> dict[str, Any]:
             versions[name] = None
     from fmus.physics import shafting_kernel
 
-    return {"cpu": cpu, "cores": os.cpu_count(),
-            "usable_cores": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-            else os.cpu_count(),
-            "memory_gb": mem_gb, "platform": platform.platform(),
-            "python": platform.python_version(), "packages": versions,
-            "shafting_kernel": shafting_kernel.backend(),
-            "shafting_kernel_note": shafting_kernel.backend_note(),
-            "load_average": os.getloadavg() if hasattr(os, "getloadavg") else None}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "usable_cores": len(os.sched_getaffinity(0))
+        if hasattr(os, "sched_getaffinity")
+        else os.cpu_count(),
+        "memory_gb": mem_gb,
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "packages": versions,
+        "shafting_kernel": shafting_kernel.backend(),
+        "shafting_kernel_note": shafting_kernel.backend_note(),
+        "load_average": os.getloadavg() if hasattr(os, "getloadavg") else None,
+    }
 
 
 def peak_rss(args: list[str], timeout: float = 1800.0) -> dict[str, Any]:
@@ -102,8 +113,18 @@ def peak_rss(args: list[str], timeout: float = 1800.0) -> dict[str, Any]:
 
 def suite(jobs: int, out: Path) -> dict[str, Any]:
     """``hydrocosim suite scenarios/ --jobs N`` in a fresh process (plots included)."""
-    cmd = [sys.executable, "-c", CLI, "suite", str(ROOT / "scenarios"), "--out", str(out),
-           "--jobs", str(jobs), "--no-progress"]
+    cmd = [
+        sys.executable,
+        "-c",
+        CLI,
+        "suite",
+        str(ROOT / "scenarios"),
+        "--out",
+        str(out),
+        "--jobs",
+        str(jobs),
+        "--no-progress",
+    ]
     result = peak_rss(cmd)
     result["cases"] = len(list((ROOT / "scenarios").rglob("*.toml")))
     return result
@@ -123,39 +144,71 @@ def table(res: dict[str, Any]) -> str:
     ov = res["overhead"]
     n = res["config"]["fmus"]
     rows.append((f"(a) trivial FMUs, {n} in a ring, µs per FMU per step", "C FMU", "pythonfmu"))
-    labels = [("raw fmpy calls (get+set+doStep)", "raw_fmpy_us"),
-              ("raw ctypes calls (same, no fmpy wrapper)", "raw_ctypes_us"),
-              ("our master, total", "ours_us"),
-              ("our master overhead (total - raw fmpy)", "overhead_us"),
-              ("libcosimpy, total (best run)", "libcosim_us")]
+    labels = [
+        ("raw fmpy calls (get+set+doStep)", "raw_fmpy_us"),
+        ("raw ctypes calls (same, no fmpy wrapper)", "raw_ctypes_us"),
+        ("our master, total", "ours_us"),
+        ("our master overhead (total - raw fmpy)", "overhead_us"),
+        ("libcosimpy, total (best run)", "libcosim_us"),
+    ]
     for label, key in labels:
         rows.append((label, fmt(ov["c"][key]), fmt(ov["pythonfmu"][key])))
     for mode, label in (("idle", "other cores idle"), ("busy", "other cores busy")):
-        runs = [" ".join(f"{v:.3g}" for v in ov[k].get("libcosim_runs_us", {}).get(mode, []))
-                for k in ("c", "pythonfmu")]
+        runs = [
+            " ".join(f"{v:.3g}" for v in ov[k].get("libcosim_runs_us", {}).get(mode, []))
+            for k in ("c", "pythonfmu")
+        ]
         rows.append((f"  libcosimpy, {label} (each process)", *runs))
-    rows.append(("libcosim / ours, total per step", fmt(res["libcosim_ratio"]),
-                 fmt(res["libcosim_ratio_pythonfmu"])))
-    rows.append(("libcosim / our overhead", fmt(res["libcosim_overhead_ratio"]),
-                 fmt(res["libcosim_overhead_ratio_pythonfmu"])))
+    rows.append(
+        (
+            "libcosim / ours, total per step",
+            fmt(res["libcosim_ratio"]),
+            fmt(res["libcosim_ratio_pythonfmu"]),
+        )
+    )
+    rows.append(
+        (
+            "libcosim / our overhead",
+            fmt(res["libcosim_overhead_ratio"]),
+            fmt(res["libcosim_overhead_ratio_pythonfmu"]),
+        )
+    )
     for kind in ("c", "pythonfmu"):
         if ov[kind]["libcosim_note"]:
             rows.append((f"  libcosim ({kind})", ov[kind]["libcosim_note"], ""))
     ls = res.get("loadstep")
     if ls:
         rows.append(("", "", ""))
-        rows.append((f"(b) {Path(ls['scenario']).name}, {ls['steps']} steps",
-                     "co-simulation", "monolithic"))
-        rows.append(("method", f"{ls['scheme']}, {ls['coupling_step_s'] * 1e3:g} ms",
-                     f"DOP853 rtol {ls['monolithic_rtol']:g}, atol {ls['monolithic_atol']:g}"))
-        rows.append(("max speed error vs DOP853 1e-10 [pu]", fmt(ls["cosim_speed_error"]),
-                     fmt(ls["monolithic_speed_error"])))
-        rows.append(("  relative to the speed excursion", fmt(ls["cosim_speed_error_rel"]),
-                     fmt(ls["monolithic_speed_error_rel"])))
-        rows.append(("max x1 error [m]", fmt(ls["cosim_x1_error_m"]),
-                     fmt(ls["monolithic_x1_error_m"])))
-        rows.append(("wall time (warm process) [s]", fmt(ls["cosim_wall_s"]),
-                     fmt(ls["monolithic_wall_s"])))
+        rows.append(
+            (f"(b) {Path(ls['scenario']).name}, {ls['steps']} steps", "co-simulation", "monolithic")
+        )
+        rows.append(
+            (
+                "method",
+                f"{ls['scheme']}, {ls['coupling_step_s'] * 1e3:g} ms",
+                f"DOP853 rtol {ls['monolithic_rtol']:g}, atol {ls['monolithic_atol']:g}",
+            )
+        )
+        rows.append(
+            (
+                "max speed error vs DOP853 1e-10 [pu]",
+                fmt(ls["cosim_speed_error"]),
+                fmt(ls["monolithic_speed_error"]),
+            )
+        )
+        rows.append(
+            (
+                "  relative to the speed excursion",
+                fmt(ls["cosim_speed_error_rel"]),
+                fmt(ls["monolithic_speed_error_rel"]),
+            )
+        )
+        rows.append(
+            ("max x1 error [m]", fmt(ls["cosim_x1_error_m"]), fmt(ls["monolithic_x1_error_m"]))
+        )
+        rows.append(
+            ("wall time (warm process) [s]", fmt(ls["cosim_wall_s"]), fmt(ls["monolithic_wall_s"]))
+        )
         rows.append(("co-simulation / monolithic", fmt(ls["ratio"]), ""))
         rows.append(("co-simulation per step [µs]", fmt(ls["cosim_us_per_step"]), ""))
         pure = ls.get("cosim_wall_pure_python_kernels_s")
@@ -163,40 +216,42 @@ def table(res: dict[str, Any]) -> str:
         rows.append(("tight reference (rtol 1e-10) [s]", "", fmt(ls["reference_wall_s"])))
         cold = res.get("cold_run")
         if cold:
-            rows.append(("cold process `hydrocosim run --no-plots` [s]", fmt(cold["wall_s"]),
-                         ""))
+            rows.append(("cold process `hydrocosim run --no-plots` [s]", fmt(cold["wall_s"]), ""))
     s1, sn = res.get("suite_serial"), res.get("suite_parallel")
     if s1 or sn:
         rows.append(("", "", ""))
         cases = (s1 or sn)["cases"]
-        rows.append((f"(c) hydrocosim suite scenarios/ ({cases} cases, plots)", "wall [s]",
-                     "peak RSS [MB]"))
+        rows.append(
+            (f"(c) hydrocosim suite scenarios/ ({cases} cases, plots)", "wall [s]", "peak RSS [MB]")
+        )
         if s1:
             rows.append(("  --jobs 1", fmt(s1["wall_s"]), fmt(s1["peak_rss_mb"])))
         if sn:
-            rows.append((f"  --jobs {res['config']['jobs']}", fmt(sn["wall_s"]),
-                         fmt(sn["peak_rss_mb"])))
+            rows.append(
+                (f"  --jobs {res['config']['jobs']}", fmt(sn["wall_s"]), fmt(sn["peak_rss_mb"]))
+            )
         if s1 and sn:
             rows.append(("  speed-up", fmt(s1["wall_s"] / sn["wall_s"]), ""))
     rows.append(("", "", ""))
     rows.append(("(d) peak memory (max RSS of the process) [MB]", "", ""))
-    for label, key in (("hydrocosim run decrease-5 --no-plots", "cold_run"),
-                       ("hydrocosim run decrease-5 --monolithic --no-plots", "cold_monolithic")):
+    for label, key in (
+        ("hydrocosim run decrease-5 --no-plots", "cold_run"),
+        ("hydrocosim run decrease-5 --monolithic --no-plots", "cold_monolithic"),
+    ):
         if res.get(key):
             rows.append((f"  {label}", fmt(res[key]["peak_rss_mb"]), ""))
     rows.append(("", "", ""))
     rows.append(("targets", "value", "met"))
-    for label, key in (("overhead <= 10 µs/FMU/step (C FMU)", "overhead_us_per_fmu_step"),
-                       ("libcosim overhead >= 5x ours (C FMU)", "libcosim_overhead_ratio"),
-                       ("libcosim overhead >= 5x ours (pythonfmu)",
-                        "libcosim_overhead_ratio_pythonfmu"),
-                       ("load step faster than monolithic (ratio < 1)",
-                        "loadstep_vs_monolithic_ratio"),
-                       ("suite <= 30 s on every core", "suite_wall_s")):
+    for label, key in (
+        ("overhead <= 10 µs/FMU/step (C FMU)", "overhead_us_per_fmu_step"),
+        ("libcosim overhead >= 5x ours (C FMU)", "libcosim_overhead_ratio"),
+        ("libcosim overhead >= 5x ours (pythonfmu)", "libcosim_overhead_ratio_pythonfmu"),
+        ("load step faster than monolithic (ratio < 1)", "loadstep_vs_monolithic_ratio"),
+        ("suite <= 30 s on every core", "suite_wall_s"),
+    ):
         value = res.get(key)
         met = res["targets_met"].get(key)
-        rows.append((f"  {label}", fmt(value), "n/a" if met is None else
-                     ("yes" if met else "NO")))
+        rows.append((f"  {label}", fmt(value), "n/a" if met is None else ("yes" if met else "NO")))
     width = [max(len(r[i]) for r in rows) for i in range(3)]
     lines = []
     for r in rows:
@@ -216,10 +271,17 @@ def _ratio(a: float | None, b: float | None) -> float | None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
-    parser.add_argument("--quick", action="store_true",
-                        help="fewer steps and repeats, no suite (a smoke test, not figures)")
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                        help="workers of the parallel suite (default: every core)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="fewer steps and repeats, no suite (a smoke test, not figures)",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="workers of the parallel suite (default: every core)",
+    )
     parser.add_argument("--fmus", type=int, default=3, help="trivial FMUs in the ring")
     parser.add_argument("--no-suite", action="store_true", help="skip (c)")
     parser.add_argument("--no-loadstep", action="store_true", help="skip (b)")
@@ -231,12 +293,23 @@ def main(argv: list[str] | None = None) -> int:
 
     ensure_fmus()  # built before anything is timed
     res: dict[str, Any] = {k: None for k in REQUIRED_KEYS}  # null where not measured
-    res.update({"machine": machine(),
-                "config": {"fmus": args.fmus, "steps": steps, "repeat": repeat,
-                           "jobs": args.jobs, "quick": args.quick}})
-    print(f"machine: {res['machine']['cpu']}, {res['machine']['cores']} cores, Python "
-          f"{res['machine']['python']}, shafting kernel {res['machine']['shafting_kernel']}",
-          file=sys.stderr)
+    res.update(
+        {
+            "machine": machine(),
+            "config": {
+                "fmus": args.fmus,
+                "steps": steps,
+                "repeat": repeat,
+                "jobs": args.jobs,
+                "quick": args.quick,
+            },
+        }
+    )
+    print(
+        f"machine: {res['machine']['cpu']}, {res['machine']['cores']} cores, Python "
+        f"{res['machine']['python']}, shafting kernel {res['machine']['shafting_kernel']}",
+        file=sys.stderr,
+    )
 
     with tempfile.TemporaryDirectory(prefix="hydrocosim_bench_") as tmp:
         tmp_path = Path(tmp)
@@ -246,43 +319,79 @@ def main(argv: list[str] | None = None) -> int:
         except RuntimeError as exc:
             print(f"no C trivial FMU: {exc}", file=sys.stderr)
         print("(a) master overhead ...", file=sys.stderr)
-        measured = overhead.measure({k: v for k, v in fmus.items() if v is not None},
-                                    args.fmus, steps, repeat, not args.no_libcosim)
-        empty = {k: None for k in ("raw_fmpy_us", "raw_ctypes_us", "ours_us", "overhead_us",
-                                   "libcosim_us")} | {"libcosim_runs_us": {}}
-        ov = {k: measured.get(k, {**empty, "libcosim_note": "no C compiler"})
-              for k in ("c", "pythonfmu")}
+        measured = overhead.measure(
+            {k: v for k, v in fmus.items() if v is not None},
+            args.fmus,
+            steps,
+            repeat,
+            not args.no_libcosim,
+        )
+        empty = {
+            k: None
+            for k in ("raw_fmpy_us", "raw_ctypes_us", "ours_us", "overhead_us", "libcosim_us")
+        } | {"libcosim_runs_us": {}}
+        ov = {
+            k: measured.get(k, {**empty, "libcosim_note": "no C compiler"})
+            for k in ("c", "pythonfmu")
+        }
         res["overhead"] = ov
         res["overhead_us_per_fmu_step"] = ov["c"]["overhead_us"]
         res["overhead_us_per_fmu_step_pythonfmu"] = ov["pythonfmu"]["overhead_us"]
-        res["libcosim_available"] = ov["c"]["libcosim_us"] is not None or \
-            ov["pythonfmu"]["libcosim_us"] is not None
+        res["libcosim_available"] = (
+            ov["c"]["libcosim_us"] is not None or ov["pythonfmu"]["libcosim_us"] is not None
+        )
         res["libcosim_reason"] = ov["c"]["libcosim_note"] or ov["pythonfmu"]["libcosim_note"]
         res["libcosim_ratio"] = _ratio(ov["c"]["libcosim_us"], ov["c"]["ours_us"])
-        res["libcosim_ratio_pythonfmu"] = _ratio(ov["pythonfmu"]["libcosim_us"],
-                                                 ov["pythonfmu"]["ours_us"])
+        res["libcosim_ratio_pythonfmu"] = _ratio(
+            ov["pythonfmu"]["libcosim_us"], ov["pythonfmu"]["ours_us"]
+        )
         # libcosim's own overhead: its total less the FMU's intrinsic cost (~0 for the C FMU;
         # for pythonfmu the host-side cost of its calls, raw pythonfmu - raw C through fmpy)
-        intrinsic = (None if ov["c"]["raw_fmpy_us"] is None else
-                     ov["pythonfmu"]["raw_fmpy_us"] - ov["c"]["raw_fmpy_us"])
+        intrinsic = (
+            None
+            if ov["c"]["raw_fmpy_us"] is None
+            else ov["pythonfmu"]["raw_fmpy_us"] - ov["c"]["raw_fmpy_us"]
+        )
         lc_py = ov["pythonfmu"]["libcosim_us"]
         res["libcosim_overhead_ratio"] = _ratio(ov["c"]["libcosim_us"], ov["c"]["overhead_us"])
         res["libcosim_overhead_ratio_pythonfmu"] = _ratio(
             None if lc_py is None or intrinsic is None else lc_py - intrinsic,
-            ov["pythonfmu"]["overhead_us"])
+            ov["pythonfmu"]["overhead_us"],
+        )
 
         if not args.no_loadstep:
             print("(b) load step against the monolithic solver ...", file=sys.stderr)
-            ls = loadstep.measure(ROOT / "scenarios/load/decrease-5.toml",
-                                  1 if args.quick else 3)
+            ls = loadstep.measure(ROOT / "scenarios/load/decrease-5.toml", 1 if args.quick else 3)
             res["loadstep"] = ls
             res["loadstep_vs_monolithic_ratio"] = ls["ratio"]
             scen = str(ROOT / "scenarios/load/decrease-5.toml")
-            res["cold_run"] = peak_rss([sys.executable, "-c", CLI, "run", scen, "--no-plots",
-                                        "--no-progress", "--out", str(tmp_path / "cold")])
-            res["cold_monolithic"] = peak_rss([sys.executable, "-c", CLI, "run", scen,
-                                               "--monolithic", "--no-plots", "--no-progress",
-                                               "--out", str(tmp_path / "cold-mono")])
+            res["cold_run"] = peak_rss(
+                [
+                    sys.executable,
+                    "-c",
+                    CLI,
+                    "run",
+                    scen,
+                    "--no-plots",
+                    "--no-progress",
+                    "--out",
+                    str(tmp_path / "cold"),
+                ]
+            )
+            res["cold_monolithic"] = peak_rss(
+                [
+                    sys.executable,
+                    "-c",
+                    CLI,
+                    "run",
+                    scen,
+                    "--monolithic",
+                    "--no-plots",
+                    "--no-progress",
+                    "--out",
+                    str(tmp_path / "cold-mono"),
+                ]
+            )
 
         if not (args.no_suite or args.quick):
             print("(c) suite, serial ...", file=sys.stderr)
@@ -292,26 +401,36 @@ def main(argv: list[str] | None = None) -> int:
             res["suite_wall_s"] = res["suite_parallel"]["wall_s"]
             res["suite_serial_wall_s"] = res["suite_serial"]["wall_s"]
 
-    rss = [r["peak_rss_mb"] for k in ("cold_run", "cold_monolithic", "suite_serial",
-                                      "suite_parallel") if (r := res.get(k))]
+    rss = [
+        r["peak_rss_mb"]
+        for k in ("cold_run", "cold_monolithic", "suite_serial", "suite_parallel")
+        if (r := res.get(k))
+    ]
     res["peak_memory_mb"] = res["cold_run"]["peak_rss_mb"] if res.get("cold_run") else None
     res["peak_memory_mb_max"] = max(rss) if rss else None
     res["machine"]["load_average_end"] = os.getloadavg() if hasattr(os, "getloadavg") else None
     t = TARGETS
 
     def met(value: float | None, ok) -> bool | None:
-        return None if value is None or (isinstance(value, float) and math.isnan(value)) \
+        return (
+            None
+            if value is None or (isinstance(value, float) and math.isnan(value))
             else bool(ok(value))
+        )
 
     res["targets_met"] = {
-        "overhead_us_per_fmu_step": met(res.get("overhead_us_per_fmu_step"),
-                                        lambda v: v <= t["overhead_us"]),
-        "libcosim_overhead_ratio": met(res.get("libcosim_overhead_ratio"),
-                                       lambda v: v >= t["libcosim_factor"]),
-        "libcosim_overhead_ratio_pythonfmu": met(res.get("libcosim_overhead_ratio_pythonfmu"),
-                                                 lambda v: v >= t["libcosim_factor"]),
-        "loadstep_vs_monolithic_ratio": met(res.get("loadstep_vs_monolithic_ratio"),
-                                            lambda v: v < t["loadstep_ratio"]),
+        "overhead_us_per_fmu_step": met(
+            res.get("overhead_us_per_fmu_step"), lambda v: v <= t["overhead_us"]
+        ),
+        "libcosim_overhead_ratio": met(
+            res.get("libcosim_overhead_ratio"), lambda v: v >= t["libcosim_factor"]
+        ),
+        "libcosim_overhead_ratio_pythonfmu": met(
+            res.get("libcosim_overhead_ratio_pythonfmu"), lambda v: v >= t["libcosim_factor"]
+        ),
+        "loadstep_vs_monolithic_ratio": met(
+            res.get("loadstep_vs_monolithic_ratio"), lambda v: v < t["loadstep_ratio"]
+        ),
         "suite_wall_s": met(res.get("suite_wall_s"), lambda v: v <= t["suite_s"]),
     }
     print(table(res))

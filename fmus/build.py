@@ -47,10 +47,18 @@ _BUILD_TOOLING = ("build.py", "c_build.py")
 
 def _shipped_sources() -> list[Path]:
     """Source files that go into every FMU (the package without slaves and build tooling)."""
-    files = [p for p in sorted(PACKAGE_DIR.rglob("*"))
-             if p.is_file() and p.suffix in (".py", ".toml") and "__pycache__" not in p.parts]
-    return [p for p in files if SLAVE_DIR not in p.parents and SLAVE3_DIR not in p.parents
-            and p.name not in _BUILD_TOOLING]
+    files = [
+        p
+        for p in sorted(PACKAGE_DIR.rglob("*"))
+        if p.is_file() and p.suffix in (".py", ".toml") and "__pycache__" not in p.parts
+    ]
+    return [
+        p
+        for p in files
+        if SLAVE_DIR not in p.parents
+        and SLAVE3_DIR not in p.parents
+        and p.name not in _BUILD_TOOLING
+    ]
 
 
 def _check_version(fmi_version: int) -> int:
@@ -129,8 +137,9 @@ def _builder(fmi_version: int):
         try:
             from pythonfmu3 import FmuBuilder
         except ImportError:
-            raise ImportError("FMI 3.0 FMUs need pythonfmu3: pip install 'hydrocosim[interop]'"
-                              ) from None
+            raise ImportError(
+                "FMI 3.0 FMUs need pythonfmu3: pip install 'hydrocosim[interop]'"
+            ) from None
         return FmuBuilder
     from pythonfmu.builder import FmuBuilder
 
@@ -153,8 +162,9 @@ def _build(scripts: dict[str, Path], out: Path, fmi_version: int) -> dict[str, P
             script.write_text(_rewrite_imports(source.read_text(), pkg))
             # pythonfmu3 0.3 writes canHandleVariableCommunicationStepSize="false" by mistake
             options = {"canHandleVariableCommunicationStepSize": True} if fmi_version == 3 else {}
-            built = builder.build_FMU(script, dest=stage / "out", project_files=[package],
-                                      **options)
+            built = builder.build_FMU(
+                script, dest=stage / "out", project_files=[package], **options
+            )
             final = out / f"{name}.fmu"
             partial = out / f".{name}.fmu.partial"
             shutil.copy2(built, partial)
@@ -185,8 +195,7 @@ def build_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[
     """
     folder, slaves = _slaves(fmi_version)
     out = Path(out_dir) if out_dir is not None else default_fmu_dir(fmi_version)
-    paths = _build({block: folder / slave for block, slave in slaves.items()}, out,
-                   fmi_version)
+    paths = _build({block: folder / slave for block, slave in slaves.items()}, out, fmi_version)
     (out / "SOURCE_HASH").write_text(source_hash(fmi_version) + "\n")
     return paths
 
@@ -206,7 +215,8 @@ def build_load_schedule(out_dir: Path | str) -> Path:
     """Build the FMI 2.0 ``LoadSchedule.fmu`` (load torque source of SSP exports) into
     ``out_dir``."""
     return _build({"LoadSchedule": SLAVE_DIR / LOAD_SCHEDULE_SLAVE}, Path(out_dir), 2)[
-        "LoadSchedule"]
+        "LoadSchedule"
+    ]
 
 
 def ensure_load_schedule(out_dir: Path | str | None = None) -> Path:
@@ -214,8 +224,9 @@ def ensure_load_schedule(out_dir: Path | str | None = None) -> Path:
     out = Path(out_dir) if out_dir is not None else default_fmu_dir()
     path = out / "LoadSchedule.fmu"
     stamp = out / "LOAD_SCHEDULE_HASH"
-    digest = hashlib.sha256(source_hash().encode()
-                            + (SLAVE_DIR / LOAD_SCHEDULE_SLAVE).read_bytes()).hexdigest()[:16]
+    digest = hashlib.sha256(
+        source_hash().encode() + (SLAVE_DIR / LOAD_SCHEDULE_SLAVE).read_bytes()
+    ).hexdigest()[:16]
     if path.exists() and stamp.exists() and stamp.read_text().strip() == digest:
         return path
     path = build_load_schedule(out)

@@ -45,8 +45,10 @@ def _platform() -> tuple[str, str]:
         return "linux64", ".so"
     if sys.platform == "darwin":
         return "darwin64", ".dylib"
-    raise CBuildError(f"building the C governor on {sys.platform} is not supported (linux, "
-                      "macOS); use a compiler of that platform and the same source")
+    raise CBuildError(
+        f"building the C governor on {sys.platform} is not supported (linux, "
+        "macOS); use a compiler of that platform and the same source"
+    )
 
 
 def compiler() -> str:
@@ -69,8 +71,15 @@ def build_c_governor(out_dir: Path | str) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="hydrocosim_c_") as tmp:
         library = Path(tmp) / f"{MODEL_IDENTIFIER}{suffix}"
-        command = [compiler(), *CFLAGS, f"-I{fmi2_header_dir()}", "-o", str(library),
-                   str(C_SOURCE), "-lm"]
+        command = [
+            compiler(),
+            *CFLAGS,
+            f"-I{fmi2_header_dir()}",
+            "-o",
+            str(library),
+            str(C_SOURCE),
+            "-lm",
+        ]
         if sys.platform == "darwin":
             command[1] = "-dynamiclib"
         done = subprocess.run(command, capture_output=True, text=True, check=False)

@@ -25,9 +25,16 @@ from pythonfmu3 import (
 from .interface import DEFAULT_SUBSTEP, UNITS
 from .physics.parameters import catalogue
 
-__all__ = ["DEFAULT_SUBSTEP", "Float64WithUnit", "Fmi3Logging", "register_catalogue_parameters",
-           "register_common_parameters", "register_inputs", "register_outputs",
-           "register_units"]
+__all__ = [
+    "DEFAULT_SUBSTEP",
+    "Float64WithUnit",
+    "Fmi3Logging",
+    "register_catalogue_parameters",
+    "register_common_parameters",
+    "register_inputs",
+    "register_outputs",
+    "register_units",
+]
 
 
 class Float64WithUnit(Float64):
@@ -65,10 +72,15 @@ def register_catalogue_parameters(slave: Fmi3Slave, block: str) -> list[str]:
         if p.block != block:
             continue
         setattr(slave, p.name, p.value)
-        slave.register_variable(Float64WithUnit(
-            p.name, p.unit, causality=Fmi3Causality.parameter,
-            variability=Fmi3Variability.fixed,
-            description=f"{p.description} [{p.unit}; {p.source}]"))
+        slave.register_variable(
+            Float64WithUnit(
+                p.name,
+                p.unit,
+                causality=Fmi3Causality.parameter,
+                variability=Fmi3Variability.fixed,
+                description=f"{p.description} [{p.unit}; {p.source}]",
+            )
+        )
         names.append(p.name)
     return names
 
@@ -77,32 +89,55 @@ def register_common_parameters(slave: Fmi3Slave) -> None:
     """``formulation`` (String) and ``substep`` [s], common to the three blocks."""
     slave.formulation = "deviation"
     slave.substep = DEFAULT_SUBSTEP
-    slave.register_variable(String(
-        "formulation", causality=Fmi3Causality.parameter, variability=Fmi3Variability.fixed,
-        description="'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
-                    "'per-unit' (large-signal per-unit values, section 5, Eq. 28)"))
-    slave.register_variable(Float64WithUnit(
-        "substep", "s", causality=Fmi3Causality.parameter, variability=Fmi3Variability.fixed,
-        description="Maximum internal RK4 substep; each communication step is split into "
-                    "equal substeps no larger than this"))
+    slave.register_variable(
+        String(
+            "formulation",
+            causality=Fmi3Causality.parameter,
+            variability=Fmi3Variability.fixed,
+            description="'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
+            "'per-unit' (large-signal per-unit values, section 5, Eq. 28)",
+        )
+    )
+    slave.register_variable(
+        Float64WithUnit(
+            "substep",
+            "s",
+            causality=Fmi3Causality.parameter,
+            variability=Fmi3Variability.fixed,
+            description="Maximum internal RK4 substep; each communication step is split into "
+            "equal substeps no larger than this",
+        )
+    )
 
 
 def register_inputs(slave: Fmi3Slave, spec: Iterable[tuple[str, str, float, str]]) -> None:
     """Inputs (name, unit, start, description); the start value is also the attribute value."""
     for name, unit, start, description in spec:
         setattr(slave, name, start)
-        slave.register_variable(Float64WithUnit(name, unit, causality=Fmi3Causality.input,
-                                                variability=Fmi3Variability.continuous,
-                                                description=description))
+        slave.register_variable(
+            Float64WithUnit(
+                name,
+                unit,
+                causality=Fmi3Causality.input,
+                variability=Fmi3Variability.continuous,
+                description=description,
+            )
+        )
 
 
 def register_outputs(slave: Fmi3Slave, spec: Iterable[tuple[str, str, str]]) -> None:
     """Outputs (name, unit, description), read through properties of the slave class; their
     initial values are calculated (no start value)."""
     for name, unit, description in spec:
-        slave.register_variable(Float64WithUnit(name, unit, causality=Fmi3Causality.output,
-                                                variability=Fmi3Variability.continuous,
-                                                description=description))
+        slave.register_variable(
+            Float64WithUnit(
+                name,
+                unit,
+                causality=Fmi3Causality.output,
+                variability=Fmi3Variability.continuous,
+                description=description,
+            )
+        )
 
 
 def register_units(slave: Fmi3Slave) -> None:
@@ -110,9 +145,15 @@ def register_units(slave: Fmi3Slave) -> None:
     the other value references are those of the FMI 2.0 shell), and ``UnitDefinitions`` for
     every unit the slave's Float64 variables use. Call at the end of ``__init__``."""
     slave.time = 0.0
-    slave.register_variable(Float64WithUnit(
-        "time", "s", causality=Fmi3Causality.independent,
-        variability=Fmi3Variability.continuous, description="Simulation time"))
+    slave.register_variable(
+        Float64WithUnit(
+            "time",
+            "s",
+            causality=Fmi3Causality.independent,
+            variability=Fmi3Variability.continuous,
+            description="Simulation time",
+        )
+    )
     used = sorted({v.unit for v in slave.vars.values() if isinstance(v, Float64WithUnit)})
     units = []
     for name in used:

@@ -59,8 +59,10 @@ class _Core:
 class PenstockTurbineCore(_Core):
     """Block A: rigid-water-column penstock and surface-cluster turbine (Eq. 2-4, 8, 28)."""
 
-    DESCRIPTION = ("Penstock (rigid water column) and surface-cluster turbine of Sun et al.; "
-                   "inputs speed and guide-vane opening, outputs torque, flow and head")
+    DESCRIPTION = (
+        "Penstock (rigid water column) and surface-cluster turbine of Sun et al.; "
+        "inputs speed and guide-vane opening, outputs torque, flow and head"
+    )
     INPUTS: tuple[InputSpec, ...] = (
         ("speed", "pu", 0.0, "Rotational speed: deviation x or per-unit X of rated"),
         ("opening", "pu", 0.0, "Guide-vane opening: deviation y or per-unit Y of rated"),
@@ -113,33 +115,45 @@ class PenstockTurbineCore(_Core):
 class GovernorServoCore(_Core):
     """Block B: PID governor and servomotor (Eq. 6-7), or a prescribed closure law."""
 
-    DESCRIPTION = ("PID governor (u = -k_p x - k_i z - k_d dx/dt) and servomotor "
-                   "(dy/dt = (u - y)/T_y), or a piecewise-linear guide-vane closure law")
+    DESCRIPTION = (
+        "PID governor (u = -k_p x - k_i z - k_d dx/dt) and servomotor "
+        "(dy/dt = (u - y)/T_y), or a piecewise-linear guide-vane closure law"
+    )
     DEFAULT_LAW = "0 1; 4 0.7; 20 0"
     """The paper's case 1.1 (fast-slow two-stage closure in 20 s)."""
-    MODE_DESCRIPTION = ("'pid': governor and servo in closed loop; 'law': opening follows "
-                        "closure_law (governor off, section 5)")
-    LAW_DESCRIPTION = ("Guide-vane closure law as 'time opening' points separated by ';' "
-                       "(time in s increasing, opening per unit in [0, 1]), linear between")
+    MODE_DESCRIPTION = (
+        "'pid': governor and servo in closed loop; 'law': opening follows "
+        "closure_law (governor off, section 5)"
+    )
+    LAW_DESCRIPTION = (
+        "Guide-vane closure law as 'time opening' points separated by ';' "
+        "(time in s increasing, opening per unit in [0, 1]), linear between"
+    )
     INPUTS: tuple[InputSpec, ...] = (
         ("speed", "pu", 0.0, "Rotational speed: deviation x or per-unit X of rated"),
         ("angular_acceleration", "1/s", 0.0, "Speed rate dx/dt, for the derivative action"),
     )
     OUTPUTS: tuple[OutputSpec, ...] = (
         ("opening", "pu", "Guide-vane opening: deviation y or per-unit Y of rated"),
-        ("opening_rate", "1/s", "Opening rate d(opening)/dt: (u - y)/T_y, or the closure law's "
-                                "slope (for input extrapolation by a master)"),
+        (
+            "opening_rate",
+            "1/s",
+            "Opening rate d(opening)/dt: (u - y)/T_y, or the closure law's "
+            "slope (for input extrapolation by a master)",
+        ),
     )
     _start_time = 0.0
 
     def _reset(self) -> None:
         law = ClosureLaw.parse(self.closure_law) if self.mode == "law" else None
-        self._model = GovernorServoModel(self.k_p, self.k_i, self.k_d, self.T_y,
-                                         self.formulation, self.mode, law)
+        self._model = GovernorServoModel(
+            self.k_p, self.k_i, self.k_d, self.T_y, self.formulation, self.mode, law
+        )
         self._model.time = self._start_time
 
-    def setup_experiment(self, start_time: float, stop_time: float | None = None,
-                         tolerance: float | None = None) -> None:
+    def setup_experiment(
+        self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
+    ) -> None:
         self._start_time = float(start_time)
 
     @property
@@ -155,11 +169,11 @@ class GovernorServoCore(_Core):
     def do_step(self, current_time: float, step_size: float) -> bool:
         t_end = current_time + step_size
         self._model.time = current_time  # the law's clock follows the master's
-        self._model.step(self.speed, self.angular_acceleration, step_size, self.substep,
-                         t_end=t_end)
+        self._model.step(
+            self.speed, self.angular_acceleration, step_size, self.substep, t_end=t_end
+        )
         if not all(math.isfinite(v) for v in self._model.state):
-            self.log_error(f"GovernorServo: servo state {self._model.state} at t = "
-                           f"{t_end:.6g} s")
+            self.log_error(f"GovernorServo: servo state {self._model.state} at t = {t_end:.6g} s")
             return False
         return True
 
@@ -167,9 +181,11 @@ class GovernorServoCore(_Core):
 class ShaftingCore(_Core):
     """Block C: Lagrangian rotor shafting (Eq. 9-27) with the unit's speed equation."""
 
-    DESCRIPTION = ("Hydro-generator shafting: lateral rotor/runner motion under damping, rub, "
-                   "UMP, oil film, hydraulic, blade, pulsation and seal forces, coupled to the "
-                   "rotation (speed equation) by Lagrange's equations")
+    DESCRIPTION = (
+        "Hydro-generator shafting: lateral rotor/runner motion under damping, rub, "
+        "UMP, oil film, hydraulic, blade, pulsation and seal forces, coupled to the "
+        "rotation (speed equation) by Lagrange's equations"
+    )
     ORBIT_DESCRIPTION = "Start on the rated periodic orbit (true) or centred at rest laterally"
     INPUTS: tuple[InputSpec, ...] = (
         ("torque", "pu", 0.0, "Turbine torque: deviation m_t or per-unit M"),
@@ -212,8 +228,9 @@ class ShaftingCore(_Core):
         self._fresh()
         key = (self._steps, self.torque, self.load_torque, self.flow, self.head)
         if key != self._cache_key:
-            self._cache = self._block.accelerations(self.torque, self.load_torque, self.flow,
-                                                    self.head)
+            self._cache = self._block.accelerations(
+                self.torque, self.load_torque, self.flow, self.head
+            )
             self._cache_key = key
         return self._cache
 
@@ -288,8 +305,7 @@ class ShaftingCore(_Core):
         block = self._block
         before = block.state
         try:
-            block.step(self.torque, self.load_torque, self.flow, self.head, step_size,
-                       self.substep)
+            block.step(self.torque, self.load_torque, self.flow, self.head, step_size, self.substep)
             # RK4 never evaluates the end of a step: it may end past a singularity
             block.model.check_state(block.state)
         except _UNDEFINED as exc:

@@ -12,8 +12,14 @@ from .fmi2_units import Fmi2SlaveWithUnits, RealWithUnit
 from .interface import DEFAULT_SUBSTEP
 from .physics.parameters import catalogue
 
-__all__ = ["DEFAULT_SUBSTEP", "non_finite", "register_catalogue_parameters",
-           "register_common_parameters", "register_inputs", "register_outputs"]
+__all__ = [
+    "DEFAULT_SUBSTEP",
+    "non_finite",
+    "register_catalogue_parameters",
+    "register_common_parameters",
+    "register_inputs",
+    "register_outputs",
+]
 
 
 def register_catalogue_parameters(slave: Fmi2SlaveWithUnits, block: str) -> list[str]:
@@ -23,10 +29,15 @@ def register_catalogue_parameters(slave: Fmi2SlaveWithUnits, block: str) -> list
         if p.block != block:
             continue
         setattr(slave, p.name, p.value)
-        slave.register_variable(RealWithUnit(
-            p.name, p.unit, causality=Fmi2Causality.parameter,
-            variability=Fmi2Variability.fixed,
-            description=f"{p.description} [{p.unit}; {p.source}]"))
+        slave.register_variable(
+            RealWithUnit(
+                p.name,
+                p.unit,
+                causality=Fmi2Causality.parameter,
+                variability=Fmi2Variability.fixed,
+                description=f"{p.description} [{p.unit}; {p.source}]",
+            )
+        )
         names.append(p.name)
     return names
 
@@ -35,29 +46,48 @@ def register_common_parameters(slave: Fmi2SlaveWithUnits) -> None:
     """``formulation`` (String) and ``substep`` [s], common to the three blocks."""
     slave.formulation = "deviation"
     slave.substep = DEFAULT_SUBSTEP
-    slave.register_variable(String(
-        "formulation", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-        description="'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
-                    "'per-unit' (large-signal per-unit values, section 5, Eq. 28)"))
-    slave.register_variable(RealWithUnit(
-        "substep", "s", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-        description="Maximum internal RK4 substep; each communication step is split into "
-                    "equal substeps no larger than this"))
+    slave.register_variable(
+        String(
+            "formulation",
+            causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed,
+            description="'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
+            "'per-unit' (large-signal per-unit values, section 5, Eq. 28)",
+        )
+    )
+    slave.register_variable(
+        RealWithUnit(
+            "substep",
+            "s",
+            causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed,
+            description="Maximum internal RK4 substep; each communication step is split into "
+            "equal substeps no larger than this",
+        )
+    )
 
 
 def register_inputs(slave: Fmi2SlaveWithUnits, spec: Iterable[tuple[str, str, float, str]]) -> None:
     """Inputs (name, unit, start, description); the start value is also the attribute value."""
     for name, unit, start, description in spec:
         setattr(slave, name, start)
-        slave.register_variable(RealWithUnit(name, unit, causality=Fmi2Causality.input,
-                                             description=description))
+        slave.register_variable(
+            RealWithUnit(name, unit, causality=Fmi2Causality.input, description=description)
+        )
 
 
 def register_outputs(slave: Fmi2SlaveWithUnits, spec: Iterable[tuple[str, str, str]]) -> None:
     """Outputs (name, unit, description), read through properties of the slave class."""
     for name, unit, description in spec:
-        slave.register_variable(RealWithUnit(name, unit, causality=Fmi2Causality.output,
-                                             initial=Fmi2Initial.exact, description=description))
+        slave.register_variable(
+            RealWithUnit(
+                name,
+                unit,
+                causality=Fmi2Causality.output,
+                initial=Fmi2Initial.exact,
+                description=description,
+            )
+        )
 
 
 def non_finite(values: Iterable[float]) -> bool:

@@ -48,8 +48,7 @@ from .simulators import Simulator
 Extrapolation = Literal["none", "linear"]
 EXTRAPOLATIONS: tuple[str, ...] = ("none", "linear")
 
-DERIVATIVE_OUTPUTS: dict[str, str] = {"speed": "angular_acceleration",
-                                      "opening": "opening_rate"}
+DERIVATIVE_OUTPUTS: dict[str, str] = {"speed": "angular_acceleration", "opening": "opening_rate"}
 """Outputs whose time derivative the source block may also output: speed [pu] →
 angular_acceleration [1/s] (dx/dt of the relative speed), opening [pu] → opening_rate [1/s]
 (used when the source FMU has it; a foreign FMU without it gets the two-point slope)."""
@@ -79,8 +78,9 @@ def check_outputs_finite(sim: Simulator, time: float) -> None:
     if out.size and not math.isfinite(sum(out.tolist())):
         bad = [n for n, v in zip(sim.output_names, out, strict=True) if not np.isfinite(v)]
         if bad:
-            raise FMUError(sim.name, time, f"output is {out[sim.output_index(bad[0])]}",
-                           variable=bad[0])
+            raise FMUError(
+                sim.name, time, f"output is {out[sim.output_index(bad[0])]}", variable=bad[0]
+            )
 
 
 class CouplingAlgorithm(ABC):
@@ -88,8 +88,9 @@ class CouplingAlgorithm(ABC):
 
     def __init__(self, order: Sequence[str], extrapolation: Extrapolation = "none") -> None:
         if extrapolation not in EXTRAPOLATIONS:
-            raise ValueError(f"extrapolation must be one of {EXTRAPOLATIONS}, "
-                             f"got {extrapolation!r}")
+            raise ValueError(
+                f"extrapolation must be one of {EXTRAPOLATIONS}, got {extrapolation!r}"
+            )
         self.order = tuple(order)
         """Block names in transfer (and, for Gauss–Seidel, stepping) order."""
         self.extrapolation: Extrapolation = extrapolation
@@ -105,12 +106,18 @@ class CouplingAlgorithm(ABC):
         self._tmp: dict[str, np.ndarray] = {}
         self._have_prev = False
 
-    def setup(self, simulators: Mapping[str, Simulator], connections: Sequence[Connection],
-              manipulators: Sequence[Manipulator], step: float) -> None:
+    def setup(
+        self,
+        simulators: Mapping[str, Simulator],
+        connections: Sequence[Connection],
+        manipulators: Sequence[Manipulator],
+        step: float,
+    ) -> None:
         """Resolve connections to buffer positions; blocks must already be bound."""
         if sorted(self.order) != sorted(simulators):
-            raise ValueError(f"order {list(self.order)} must list each block once: "
-                             f"{', '.join(simulators)}")
+            raise ValueError(
+                f"order {list(self.order)} must list each block once: {', '.join(simulators)}"
+            )
         self.step = float(step)
         self._sims = [simulators[n] for n in self.order]
         self._manipulators = list(manipulators)
@@ -118,9 +125,16 @@ class CouplingAlgorithm(ABC):
         for c in connections:
             src, dst = simulators[c.source.block], simulators[c.target.block]
             deriv = DERIVATIVE_OUTPUTS.get(c.source.variable)
-            d_index = (src.output_index(deriv) if deriv in src.output_names else -1)
-            self._links[dst.name].append(Link(src, src.output_index(c.source.variable), dst,
-                                              dst.input_index(c.target.variable), d_index))
+            d_index = src.output_index(deriv) if deriv in src.output_names else -1
+            self._links[dst.name].append(
+                Link(
+                    src,
+                    src.output_index(c.source.variable),
+                    dst,
+                    dst.input_index(c.target.variable),
+                    d_index,
+                )
+            )
         position = {n: i for i, n in enumerate(self.order)}
         pre: dict[str, set[int]] = {}  # outputs a block earlier in the order takes
         for links in self._links.values():
@@ -170,7 +184,8 @@ class CouplingAlgorithm(ABC):
         # a master-driven jump since the last point (a load step) makes every input's slope
         # over the last step meaningless (the derivative kick): hold values for this step
         fresh_start = not self._have_prev or any(
-            m.jumps_in(time - self.step, time) for m in self._manipulators)
+            m.jumps_in(time - self.step, time) for m in self._manipulators
+        )
         for sim in self._sims:
             cur, prev, tmp = self._cur[sim.name], self._prev[sim.name], self._tmp[sim.name]
             np.copyto(cur, sim.inputs)
@@ -182,8 +197,8 @@ class CouplingAlgorithm(ABC):
             for link in self._links[sim.name]:
                 if link.derivative_index >= 0:
                     sim.inputs[link.target_index] = (
-                        cur[link.target_index]
-                        + link.source.outputs[link.derivative_index] * half)
+                        cur[link.target_index] + link.source.outputs[link.derivative_index] * half
+                    )
             np.copyto(prev, cur)
         self._have_prev = True
         self._apply_manipulators(time + half)
@@ -194,8 +209,13 @@ class CouplingAlgorithm(ABC):
             raise failures[0]
         first = failures[0]
         others = "; ".join(str(f) for f in failures[1:])
-        raise FMUError(first.block, first.time, f"{first.reason}; also {others}",
-                       variable=first.variable, status=first.status)
+        raise FMUError(
+            first.block,
+            first.time,
+            f"{first.reason}; also {others}",
+            variable=first.variable,
+            status=first.status,
+        )
 
     @abstractmethod
     def do_step(self, k: int, time: float) -> None:
@@ -227,21 +247,36 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
     """Blocks step one after another in ``order``; each one's inputs from blocks earlier in
     the order are their fresh outputs at t_k + Δt (read right after they stepped)."""
 
-    def setup(self, simulators: Mapping[str, Simulator], connections: Sequence[Connection],
-              manipulators: Sequence[Manipulator], step: float) -> None:
+    def setup(
+        self,
+        simulators: Mapping[str, Simulator],
+        connections: Sequence[Connection],
+        manipulators: Sequence[Manipulator],
+        step: float,
+    ) -> None:
         super().setup(simulators, connections, manipulators, step)
         position = {n: i for i, n in enumerate(self.order)}
         self._fresh: dict[str, list[Link]] = {
             n: [lk for lk in self._links[n] if position[lk.source.name] < position[n]]
-            for n in self.order}
+            for n in self.order
+        }
         consumers = {lk.source.name for links in self._fresh.values() for lk in links}
         self._read_after = {n: n in consumers for n in self.order}
         # read after the step: only the outputs later blocks take (the next transfer reads all)
         self._readers_after = {
-            n: simulators[n].output_reader(sorted(
-                {lk.source_index for links in self._fresh.values() for lk in links
-                 if lk.source.name == n}))
-            for n in self.order if self._read_after[n]}
+            n: simulators[n].output_reader(
+                sorted(
+                    {
+                        lk.source_index
+                        for links in self._fresh.values()
+                        for lk in links
+                        if lk.source.name == n
+                    }
+                )
+            )
+            for n in self.order
+            if self._read_after[n]
+        }
 
     def do_step(self, k: int, time: float) -> None:
         linear = self.extrapolation == "linear"
@@ -254,8 +289,9 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
                 inputs, cur = sim.inputs, self._cur[sim.name]
                 for link in fresh:
                     value = link.source.outputs[link.source_index]
-                    inputs[link.target_index] = (0.5 * (cur[link.target_index] + value)
-                                                 if linear else value)
+                    inputs[link.target_index] = (
+                        0.5 * (cur[link.target_index] + value) if linear else value
+                    )
             if fresh or linear:
                 sim.write_inputs()
             sim.do_step(time, self.step)
@@ -278,12 +314,14 @@ ALGORITHMS: dict[str, type[CouplingAlgorithm]] = {
 """Coupling schemes by scenario name."""
 
 
-def make_algorithm(scheme: str, order: Sequence[str],
-                   extrapolation: Extrapolation = "none") -> CouplingAlgorithm:
+def make_algorithm(
+    scheme: str, order: Sequence[str], extrapolation: Extrapolation = "none"
+) -> CouplingAlgorithm:
     """The coupling algorithm named ``scheme`` (``"jacobi"`` or ``"gauss-seidel"``)."""
     try:
         cls = ALGORITHMS[scheme]
     except KeyError:
-        raise ValueError(f"unknown coupling scheme {scheme!r}; expected one of "
-                         f"{', '.join(ALGORITHMS)}") from None
+        raise ValueError(
+            f"unknown coupling scheme {scheme!r}; expected one of {', '.join(ALGORITHMS)}"
+        ) from None
     return cls(order, extrapolation)

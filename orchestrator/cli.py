@@ -40,8 +40,11 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         try:
             out[f"parameters.{name.strip()}"] = parse_value(text)
         except ValueError:
-            raise ScenarioError("command line", f"--set {name.strip()}",
-                                f"expected a number or true/false, got {text!r}") from None
+            raise ScenarioError(
+                "command line",
+                f"--set {name.strip()}",
+                f"expected a number or true/false, got {text!r}",
+            ) from None
     return out
 
 
@@ -57,35 +60,47 @@ def format_summary(s: dict[str, Any]) -> str:
         ref = p.get(pkey or key)
         return _fmt(s.get(key), spec) + (f" (paper {ref:g})" if ref is not None else "")
 
-    lines = [f"case {s['case']} ({s['parameter_set']}, {s['formulation']}): "
-             + ("complete" if s["complete"] else f"INCOMPLETE, stopped at t = "
-                f"{_fmt(s.get('last_time'), '.4g')} s: {s.get('error')}")
-             + (f", ended early: {s['end_reason']}" if s.get("end_reason") else "")]
+    lines = [
+        f"case {s['case']} ({s['parameter_set']}, {s['formulation']}): "
+        + (
+            "complete"
+            if s["complete"]
+            else f"INCOMPLETE, stopped at t = {_fmt(s.get('last_time'), '.4g')} s: {s.get('error')}"
+        )
+        + (f", ended early: {s['end_reason']}" if s.get("end_reason") else "")
+    ]
     window = f" over [0, {s['closing_time']:g}] s" if s.get("closing_time") else ""
-    lines.append(f"  max speed {vs('speed_max')} at {vs('speed_max_time', spec='.2f')} s"
-                 f"{window}")
+    lines.append(f"  max speed {vs('speed_max')} at {vs('speed_max_time', spec='.2f')} s{window}")
     lines.append(f"  max head  {vs('head_max')} at {vs('head_max_time', spec='.2f')} s")
-    lines.append(f"  rotor  max |x1| {vs('rotor_x_max_mm', spec='.3f')} mm, max |y1| "
-                 f"{vs('rotor_y_max_mm', spec='.3f')} mm, radial "
-                 f"{_fmt(s.get('rotor_radial_max_mm'), '.3f')} mm")
-    lines.append(f"  runner max |x2| {_fmt(s.get('runner_x_max_mm'), '.3f')} mm, max |y2| "
-                 f"{_fmt(s.get('runner_y_max_mm'), '.3f')} mm, radial "
-                 f"{_fmt(s.get('runner_radial_max_mm'), '.3f')} mm")
+    lines.append(
+        f"  rotor  max |x1| {vs('rotor_x_max_mm', spec='.3f')} mm, max |y1| "
+        f"{vs('rotor_y_max_mm', spec='.3f')} mm, radial "
+        f"{_fmt(s.get('rotor_radial_max_mm'), '.3f')} mm"
+    )
+    lines.append(
+        f"  runner max |x2| {_fmt(s.get('runner_x_max_mm'), '.3f')} mm, max |y2| "
+        f"{_fmt(s.get('runner_y_max_mm'), '.3f')} mm, radial "
+        f"{_fmt(s.get('runner_radial_max_mm'), '.3f')} mm"
+    )
     if "load_change_time" in s:
-        lines.append(f"  steady |x1| {vs('steady_x_max_mm', 'steady_x_mm', '.3f')} mm; settled "
-                     f"|x1| {vs('settled_x_max_mm', 'settled_x_mm', '.3f')} mm, change "
-                     f"{vs('settled_change_x', spec='+.3f')}; response time "
-                     f"{vs('response_time', spec='.2f')} s")
+        lines.append(
+            f"  steady |x1| {vs('steady_x_max_mm', 'steady_x_mm', '.3f')} mm; settled "
+            f"|x1| {vs('settled_x_max_mm', 'settled_x_mm', '.3f')} mm, change "
+            f"{vs('settled_change_x', spec='+.3f')}; response time "
+            f"{vs('response_time', spec='.2f')} s"
+        )
     if s.get("guarantee_pass") is not None:
         verdict = "PASS" if s["guarantee_pass"] else "FAIL"
         if s["guarantee_pass"] != s.get("guarantee_pass_strict", s["guarantee_pass"]):
             verdict += " (marginal: fails without rounding)"
         ref = p.get("guarantee_pass")
-        lines.append(f"  guarantee: {verdict} (speed rise {100 * s['speed_rise']:.2f} % <= "
-                     f"{100 * s['speed_rise_limit']:g} %, head rise {100 * s['head_rise']:.2f} "
-                     f"% <= {100 * s['head_rise_limit']:g} %, rises rounded to "
-                     f"{100 * s['guarantee_resolution']:g} %)"
-                     + ("" if ref is None else f" (paper {'pass' if ref else 'fail'})"))
+        lines.append(
+            f"  guarantee: {verdict} (speed rise {100 * s['speed_rise']:.2f} % <= "
+            f"{100 * s['speed_rise_limit']:g} %, head rise {100 * s['head_rise']:.2f} "
+            f"% <= {100 * s['head_rise_limit']:g} %, rises rounded to "
+            f"{100 * s['guarantee_resolution']:g} %)"
+            + ("" if ref is None else f" (paper {'pass' if ref else 'fail'})")
+        )
     return "\n".join(lines)
 
 
@@ -119,12 +134,22 @@ def cmd_run(args: argparse.Namespace) -> int:
 
             if args.monolithic:
                 raise ScenarioError(args.scenario, "--monolithic", "expected a scenario file")
-            out = run_ssp(Path(args.scenario), Path(args.out) if args.out else None,
-                          progress=update, plots=not args.no_plots, overrides=_overrides(args))
+            out = run_ssp(
+                Path(args.scenario),
+                Path(args.out) if args.out else None,
+                progress=update,
+                plots=not args.no_plots,
+                overrides=_overrides(args),
+            )
         else:
-            out = run_scenario(Path(args.scenario), _overrides(args),
-                               Path(args.out) if args.out else None, progress=update,
-                               plots=not args.no_plots, monolithic=args.monolithic)
+            out = run_scenario(
+                Path(args.scenario),
+                _overrides(args),
+                Path(args.out) if args.out else None,
+                progress=update,
+                plots=not args.no_plots,
+                monolithic=args.monolithic,
+            )
     finally:
         close()
     cause = out.result.error.__cause__ if out.result.error is not None else None
@@ -155,13 +180,21 @@ def cmd_suite(args: argparse.Namespace) -> int:
     out_root = Path(args.out) if args.out else Path("results")
     bar = tqdm(total=len(paths), unit="case", file=sys.stderr, disable=args.no_progress)
     try:
-        summaries = suite.run_suite(paths, overrides, out_root, args.jobs,
-                                    plots=not args.no_plots, on_done=lambda s: bar.update(1))
+        summaries = suite.run_suite(
+            paths,
+            overrides,
+            out_root,
+            args.jobs,
+            plots=not args.no_plots,
+            on_done=lambda s: bar.update(1),
+        )
     finally:
         bar.close()
     closure, load = suite.closure_table(summaries), suite.load_table(summaries)
-    print("Closure laws (maxima over [0, T_close]; verdict NB/T 10342-2019: speed rise <= 45 %,"
-          " head rise <= 30 %):")
+    print(
+        "Closure laws (maxima over [0, T_close]; verdict NB/T 10342-2019: speed rise <= 45 %,"
+        " head rise <= 30 %):"
+    )
     print(suite.format_table(closure))
     print("\nSteady operation and load steps (rotor amplitudes in mm):")
     print(suite.format_table(load))
@@ -178,8 +211,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
     suite_dir = out_root / "suite"
     from .results import atomic_write
 
-    for name, table in (("closure.csv", closure), ("load.csv", load),
-                        ("rejections.csv", windows)):
+    for name, table in (("closure.csv", closure), ("load.csv", load), ("rejections.csv", windows)):
         atomic_write(suite_dir / name, lambda p, t=table: t.to_csv(p, index=False))
     if not args.no_plots and not closure.empty:
         save_figure(plot_comparison(summaries), suite_dir / "comparison.png")
@@ -202,23 +234,35 @@ def cmd_steps(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise ScenarioError("command line", "--steps", str(exc)) from None
     schemes = [s.strip() for s in args.schemes.split(",") if s.strip()]
-    rows, orders, ref_wall = steps.run_study(Path(args.scenario), step_list, schemes,
-                                             end=args.end, progress=not args.no_progress)
+    rows, orders, ref_wall = steps.run_study(
+        Path(args.scenario), step_list, schemes, end=args.end, progress=not args.no_progress
+    )
     print(steps.format_table(rows, orders))
     print(f"monolithic reference (DOP853, rtol 1e-10): {ref_wall:.2f} s")
     out = Path(args.out) if args.out else Path("results") / "steps" / Path(args.scenario).stem
     frame = steps.rows_frame(rows)
     atomic_write(out / "steps.csv", lambda p: frame.to_csv(p, index=False))
     files = steps.plot_study(rows, out) if not args.no_plots else {}
-    print(f"table written to {out / 'steps.csv'}" + (f", plots {', '.join(files)}" if files
-                                                       else ""))
+    print(
+        f"table written to {out / 'steps.csv'}" + (f", plots {', '.join(files)}" if files else "")
+    )
     if args.json:
-        keys = ("scheme", "step", "speed_error_max", "head_error_max", "displacement_error_max",
-                "wall_s")
-        records = {"scenario": str(args.scenario), "reference_wall_s": ref_wall,
-                   "rows": [{k: r[k] for k in (*keys, *r.keys()) if k in r}
-                            for r in frame.to_dict("records")],
-                   "order": orders}
+        keys = (
+            "scheme",
+            "step",
+            "speed_error_max",
+            "head_error_max",
+            "displacement_error_max",
+            "wall_s",
+        )
+        records = {
+            "scenario": str(args.scenario),
+            "reference_wall_s": ref_wall,
+            "rows": [
+                {k: r[k] for k in (*keys, *r.keys()) if k in r} for r in frame.to_dict("records")
+            ],
+            "order": orders,
+        }
         write_json(Path(args.json), records)
         print(f"JSON written to {args.json}")
     return EXIT_OK if all(r.complete for r in rows) else EXIT_RUN_FAILURE
@@ -253,8 +297,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheme", choices=["jacobi", "gauss-seidel"], help="coupling scheme")
     p.add_argument("--extrapolation", choices=["none", "linear"], help="input option")
     p.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="override one parameter (repeatable)")
+    p.add_argument(
+        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
+    )
     p.add_argument("--json", metavar="FILE", help="write the machine-readable records (a list)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -263,37 +308,60 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hydrocosim``."""
     debug = argparse.ArgumentParser(add_help=False)
-    debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                       help="show tracebacks")
-    parser = argparse.ArgumentParser(prog=PROG, parents=[debug], description=(
-        "Transient co-simulation of a hydropower unit: PenstockTurbine, GovernorServo and "
-        "Shafting FMUs coupled by a fixed-step master."))
+    debug.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks"
+    )
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        parents=[debug],
+        description=(
+            "Transient co-simulation of a hydropower unit: PenstockTurbine, GovernorServo and "
+            "Shafting FMUs coupled by a fixed-step master."
+        ),
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p_run = sub.add_parser("run", parents=[debug], help="run one scenario")
     p_run.add_argument("scenario", help="scenario file (TOML) or SSP package (.ssp)")
-    p_run.add_argument("--out", metavar="DIR",
-                       help="output folder (default results/<parameter_set>/<scenario>)")
-    p_run.add_argument("--monolithic", action="store_true",
-                       help="solve with the monolithic reference (scipy DOP853) instead")
+    p_run.add_argument(
+        "--out", metavar="DIR", help="output folder (default results/<parameter_set>/<scenario>)"
+    )
+    p_run.add_argument(
+        "--monolithic",
+        action="store_true",
+        help="solve with the monolithic reference (scipy DOP853) instead",
+    )
     _add_run_options(p_run)
     p_run.set_defaults(func=cmd_run)
     p_suite = sub.add_parser("suite", parents=[debug], help="run every scenario of a folder")
-    p_suite.add_argument("folder", nargs="?", default="scenarios",
-                         help="folder searched recursively for *.toml (default scenarios/)")
+    p_suite.add_argument(
+        "folder",
+        nargs="?",
+        default="scenarios",
+        help="folder searched recursively for *.toml (default scenarios/)",
+    )
     p_suite.add_argument("--out", metavar="DIR", help="results root (default results/)")
-    p_suite.add_argument("--jobs", type=int, default=1, metavar="N",
-                         help="run N cases in parallel processes")
+    p_suite.add_argument(
+        "--jobs", type=int, default=1, metavar="N", help="run N cases in parallel processes"
+    )
     _add_run_options(p_suite)
     p_suite.set_defaults(func=cmd_suite)
-    p_steps = sub.add_parser("steps", parents=[debug], help=(
-        "coupling step-size study against the monolithic reference"))
+    p_steps = sub.add_parser(
+        "steps", parents=[debug], help=("coupling step-size study against the monolithic reference")
+    )
     p_steps.add_argument("scenario", help="scenario file (TOML)")
-    p_steps.add_argument("--steps", default="1,2,5,10,20,50ms",
-                         help="communication steps, e.g. 1,2,5,10,20,50ms (default)")
-    p_steps.add_argument("--schemes", default=",".join(
-        ["jacobi", "gauss-seidel", "jacobi+extrapolation", "gauss-seidel+extrapolation"]),
+    p_steps.add_argument(
+        "--steps",
+        default="1,2,5,10,20,50ms",
+        help="communication steps, e.g. 1,2,5,10,20,50ms (default)",
+    )
+    p_steps.add_argument(
+        "--schemes",
+        default=",".join(
+            ["jacobi", "gauss-seidel", "jacobi+extrapolation", "gauss-seidel+extrapolation"]
+        ),
         help="comma-separated: jacobi, gauss-seidel, jacobi+extrapolation, "
-             "gauss-seidel+extrapolation (default: all)")
+        "gauss-seidel+extrapolation (default: all)",
+    )
     p_steps.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
     p_steps.add_argument("--out", metavar="DIR", help="output folder (default results/steps/…)")
     p_steps.add_argument("--json", metavar="FILE", help="write the rows and orders as JSON")
@@ -302,20 +370,31 @@ def build_parser() -> argparse.ArgumentParser:
     p_steps.set_defaults(func=cmd_steps)
     p_build = sub.add_parser("build", parents=[debug], help="build the three FMUs")
     p_build.add_argument("--out", metavar="DIR", help="output folder (default: the FMU cache)")
-    p_build.add_argument("--fmi", type=int, choices=[2, 3], default=2,
-                         help="FMI version: 2 (pythonfmu, default) or 3 (pythonfmu3)")
-    p_build.add_argument("--c-governor", action="store_true",
-                         help="also compile CGovernorServo.fmu (C, needs a C compiler)")
+    p_build.add_argument(
+        "--fmi",
+        type=int,
+        choices=[2, 3],
+        default=2,
+        help="FMI version: 2 (pythonfmu, default) or 3 (pythonfmu3)",
+    )
+    p_build.add_argument(
+        "--c-governor",
+        action="store_true",
+        help="also compile CGovernorServo.fmu (C, needs a C compiler)",
+    )
     p_build.set_defaults(func=cmd_build)
-    p_export = sub.add_parser("export", parents=[debug],
-                              help="write a scenario's coupled system as an SSP 1.0 package")
+    p_export = sub.add_parser(
+        "export", parents=[debug], help="write a scenario's coupled system as an SSP 1.0 package"
+    )
     p_export.add_argument("scenario", help="scenario file (TOML)")
-    p_export.add_argument("-o", "--output", required=True, metavar="FILE.ssp",
-                          help="the SSP package to write")
+    p_export.add_argument(
+        "-o", "--output", required=True, metavar="FILE.ssp", help="the SSP package to write"
+    )
     p_export.add_argument("--step", type=float, help="coupling step [s] (coupling.step)")
     p_export.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p_export.add_argument("--set", action="append", metavar="NAME=VALUE",
-                          help="override one parameter (repeatable)")
+    p_export.add_argument(
+        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
+    )
     p_export.set_defaults(func=cmd_export, scheme=None, extrapolation=None)
     return parser
 
@@ -338,8 +417,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:
         if debug:
             traceback.print_exc()
-        print(f"{PROG}: internal error: {type(exc).__name__}: {one_line(str(exc))}"
-              + ("" if debug else " (use --debug for the traceback)"), file=sys.stderr)
+        print(
+            f"{PROG}: internal error: {type(exc).__name__}: {one_line(str(exc))}"
+            + ("" if debug else " (use --debug for the traceback)"),
+            file=sys.stderr,
+        )
         return EXIT_RUN_FAILURE
 
 

@@ -28,16 +28,31 @@ LOAD_TORQUE_INPUT = (SHAFTING, "load_torque")
 """The master-driven input: load torque m_g (deviation) or M_g (per-unit) [pu]."""
 
 UNIT_INTERFACE: dict[str, dict[str, tuple[str, str]]] = {
-    PENSTOCK_TURBINE: {"speed": ("input", "pu"), "opening": ("input", "pu"),
-                       "torque": ("output", "pu"), "flow": ("output", "pu"),
-                       "head": ("output", "pu")},
-    GOVERNOR_SERVO: {"speed": ("input", "pu"), "angular_acceleration": ("input", "1/s"),
-                     "opening": ("output", "pu")},
-    SHAFTING: {"torque": ("input", "pu"), "load_torque": ("input", "pu"),
-               "flow": ("input", "pu"), "head": ("input", "pu"), "speed": ("output", "pu"),
-               "angular_acceleration": ("output", "1/s"), "omega": ("output", "rad/s"),
-               "x1": ("output", "m"), "y1": ("output", "m"), "x2": ("output", "m"),
-               "y2": ("output", "m")},
+    PENSTOCK_TURBINE: {
+        "speed": ("input", "pu"),
+        "opening": ("input", "pu"),
+        "torque": ("output", "pu"),
+        "flow": ("output", "pu"),
+        "head": ("output", "pu"),
+    },
+    GOVERNOR_SERVO: {
+        "speed": ("input", "pu"),
+        "angular_acceleration": ("input", "1/s"),
+        "opening": ("output", "pu"),
+    },
+    SHAFTING: {
+        "torque": ("input", "pu"),
+        "load_torque": ("input", "pu"),
+        "flow": ("input", "pu"),
+        "head": ("input", "pu"),
+        "speed": ("output", "pu"),
+        "angular_acceleration": ("output", "1/s"),
+        "omega": ("output", "rad/s"),
+        "x1": ("output", "m"),
+        "y1": ("output", "m"),
+        "x2": ("output", "m"),
+        "y2": ("output", "m"),
+    },
 }
 """The documented interface of each block (README): variable -> (causality, unit). Besides
 the exchanged signals it holds the outputs the metrics and the standstill stop read."""
@@ -102,18 +117,24 @@ def unit_connections() -> list[Connection]:
     return [Connection.parse(s, t) for s, t in pairs]
 
 
-def _check_end(models: Mapping[str, ModelInfo], ref: VariableRef, causality: str,
-               role: str) -> tuple[str | None, str | None]:
+def _check_end(
+    models: Mapping[str, ModelInfo], ref: VariableRef, causality: str, role: str
+) -> tuple[str | None, str | None]:
     """Return (problem, unit) for one end of a connection."""
     model = models.get(ref.block)
     if model is None:
-        return (f"{role} block {ref.block!r} does not exist; expected one of "
-                f"{', '.join(models)}", None)
+        return (
+            f"{role} block {ref.block!r} does not exist; expected one of {', '.join(models)}",
+            None,
+        )
     var = model.variables.get(ref.variable)
     if var is None:
         choices = model.names(causality)
-        return (f"{role} {ref} does not exist; expected one of the {causality}s of "
-                f"{ref.block}: {', '.join(choices) or '(none)'}", None)
+        return (
+            f"{role} {ref} does not exist; expected one of the {causality}s of "
+            f"{ref.block}: {', '.join(choices) or '(none)'}",
+            None,
+        )
     if var.causality != causality:
         return (f"{role} {ref} has causality {var.causality!r}; expected {causality!r}", None)
     if not var.is_real:
@@ -121,9 +142,11 @@ def _check_end(models: Mapping[str, ModelInfo], ref: VariableRef, causality: str
     return None, var.unit
 
 
-def check_interface(models: Mapping[str, ModelInfo],
-                    interface: Mapping[str, Mapping[str, tuple[str, str]]] = UNIT_INTERFACE,
-                    sources: Mapping[str, str] | None = None) -> None:
+def check_interface(
+    models: Mapping[str, ModelInfo],
+    interface: Mapping[str, Mapping[str, tuple[str, str]]] = UNIT_INTERFACE,
+    sources: Mapping[str, str] | None = None,
+) -> None:
     """Check that every block declares its documented variables: present, of the causality,
     real-valued, with the unit. ``sources`` (block -> FMU file) names where a block came from.
     Raises one :class:`InvalidConnectionError` listing every mismatch ("; "-separated)."""
@@ -136,23 +159,28 @@ def check_interface(models: Mapping[str, ModelInfo],
         for name, (causality, unit) in spec.items():
             var = model.variables.get(name)
             if var is None:
-                problems.append(f"{block}{src} has no variable {name!r}; expected a real "
-                                f"{causality} [{unit}]")
+                problems.append(
+                    f"{block}{src} has no variable {name!r}; expected a real {causality} [{unit}]"
+                )
             elif var.causality != causality:
-                problems.append(f"{block}.{name}{src} has causality {var.causality!r}; "
-                                f"expected {causality!r}")
+                problems.append(
+                    f"{block}.{name}{src} has causality {var.causality!r}; expected {causality!r}"
+                )
             elif not var.is_real:
-                problems.append(f"{block}.{name}{src} is of type {var.type}; expected a real "
-                                f"{causality}")
+                problems.append(
+                    f"{block}.{name}{src} is of type {var.type}; expected a real {causality}"
+                )
             elif var.unit != unit:
-                problems.append(f"{block}.{name}{src} has unit {var.unit!r}; expected "
-                                f"{unit!r}")
+                problems.append(f"{block}.{name}{src} has unit {var.unit!r}; expected {unit!r}")
     if problems:
         raise InvalidConnectionError("interface mismatch: " + "; ".join(problems))
 
 
-def check_connections(models: Mapping[str, ModelInfo], connections: Iterable[Connection],
-                      driven_inputs: Iterable[VariableRef] = ()) -> None:
+def check_connections(
+    models: Mapping[str, ModelInfo],
+    connections: Iterable[Connection],
+    driven_inputs: Iterable[VariableRef] = (),
+) -> None:
     """Check every connection against the blocks' model descriptions.
 
     ``driven_inputs`` are inputs set by the master (manipulators); they must exist, be real
@@ -166,11 +194,15 @@ def check_connections(models: Mapping[str, ModelInfo], connections: Iterable[Con
         p_dst, u_dst = _check_end(models, conn.target, "input", "target")
         problems += [f"connection {conn}: {p}" for p in (p_src, p_dst) if p]
         if not p_src and not p_dst and u_src != u_dst:
-            problems.append(f"connection {conn}: unit of {conn.source} is {u_src!r} but "
-                            f"{conn.target} expects {u_dst!r}")
+            problems.append(
+                f"connection {conn}: unit of {conn.source} is {u_src!r} but "
+                f"{conn.target} expects {u_dst!r}"
+            )
         if conn.target in targets:
-            problems.append(f"connection {conn}: input {conn.target} is already driven by "
-                            f"{targets[conn.target]}")
+            problems.append(
+                f"connection {conn}: input {conn.target} is already driven by "
+                f"{targets[conn.target]}"
+            )
         targets[conn.target] = str(conn.source)
     for ref in driven_inputs:
         problem, _ = _check_end(models, ref, "input", "master-driven input")

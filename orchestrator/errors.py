@@ -70,8 +70,14 @@ class FMUError(HydrocosimError):
 
     exit_code = EXIT_RUN_FAILURE
 
-    def __init__(self, block: str, time: float, reason: str, variable: str | None = None,
-                 status: str | None = None) -> None:
+    def __init__(
+        self,
+        block: str,
+        time: float,
+        reason: str,
+        variable: str | None = None,
+        status: str | None = None,
+    ) -> None:
         self.block = block
         """Name of the failing block (FMU instance)."""
         self.time = time

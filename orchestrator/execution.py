@@ -37,8 +37,7 @@ def grid_steps(start: float, stop: float, step: float) -> int:
         raise ValueError(f"need step > 0 and stop > start, got step {step}, [{start}, {stop}]")
     n = round((stop - start) / step)
     if n < 1 or not math.isclose(start + n * step, stop, rel_tol=1e-9, abs_tol=1e-12):
-        raise ValueError(f"the span [{start}, {stop}] s is not a whole number of steps of "
-                         f"{step} s")
+        raise ValueError(f"the span [{start}, {stop}] s is not a whole number of steps of {step} s")
     return n
 
 
@@ -70,13 +69,21 @@ class RunResult:
 class Execution:
     """A co-simulation of bound blocks on one fixed communication step."""
 
-    def __init__(self, simulators: Mapping[str, Simulator], connections: Sequence[Connection],
-                 algorithm: CouplingAlgorithm, *, start: float, stop: float, step: float,
-                 manipulators: Sequence[Manipulator] = (),
-                 observer: TimeSeriesObserver | None = None,
-                 parameters: Mapping[str, Mapping[str, ParameterValue]] | None = None,
-                 progress: ProgressCallback | None = None,
-                 stop_conditions: Sequence[StandstillStop] = ()) -> None:
+    def __init__(
+        self,
+        simulators: Mapping[str, Simulator],
+        connections: Sequence[Connection],
+        algorithm: CouplingAlgorithm,
+        *,
+        start: float,
+        stop: float,
+        step: float,
+        manipulators: Sequence[Manipulator] = (),
+        observer: TimeSeriesObserver | None = None,
+        parameters: Mapping[str, Mapping[str, ParameterValue]] | None = None,
+        progress: ProgressCallback | None = None,
+        stop_conditions: Sequence[StandstillStop] = (),
+    ) -> None:
         self.simulators = dict(simulators)
         """Blocks by name."""
         self.connections = list(connections)
@@ -125,8 +132,9 @@ class Execution:
 
     def _bind(self) -> None:
         driven: list[VariableRef] = [r for m in self.manipulators for r in m.targets]
-        check_connections({n: s.model for n, s in self.simulators.items()}, self.connections,
-                          driven)
+        check_connections(
+            {n: s.model for n, s in self.simulators.items()}, self.connections, driven
+        )
         targets = {c.target for c in self.connections} | set(driven)
         for name, sim in self.simulators.items():
             inputs = [v for v in sim.model.names("input") if VariableRef(name, v) in targets]
@@ -179,14 +187,19 @@ class Execution:
                 sim.close()
         if self.progress is not None and error is None:
             self.progress(self.n_steps, self.n_steps)
-        done = self.n_steps if error is None and self._end_reason is None else max(
-            self._last_k, 0)
+        done = self.n_steps if error is None and self._end_reason is None else max(self._last_k, 0)
         if self._end_reason is not None:
             self.observer.close_run()
         frame = self.observer.to_frame()
-        return RunResult(frame=frame, complete=error is None, error=error,
-                         n_steps=self.n_steps, steps_done=done, messages=messages,
-                         end_reason=self._end_reason)
+        return RunResult(
+            frame=frame,
+            complete=error is None,
+            error=error,
+            n_steps=self.n_steps,
+            steps_done=done,
+            messages=messages,
+            end_reason=self._end_reason,
+        )
 
 
 @contextlib.contextmanager

@@ -48,16 +48,22 @@ class LaggedJacobiAlgorithm(CouplingAlgorithm):
     what is transferred.
     """
 
-    def __init__(self, order: Sequence[str], init_passes: int | None = None,
-                 refresh: bool = False) -> None:
+    def __init__(
+        self, order: Sequence[str], init_passes: int | None = None, refresh: bool = False
+    ) -> None:
         super().__init__(order)
         self.init_passes = init_passes
         """Initialisation passes; ``None`` is one per block."""
         self.refresh = refresh
         """Re-read outputs after setting inputs at each communication point."""
 
-    def setup(self, simulators: Mapping[str, Simulator], connections: Sequence[Connection],
-              manipulators: Sequence[Manipulator], step: float) -> None:
+    def setup(
+        self,
+        simulators: Mapping[str, Simulator],
+        connections: Sequence[Connection],
+        manipulators: Sequence[Manipulator],
+        step: float,
+    ) -> None:
         super().setup(simulators, connections, manipulators, step)
         for sim in self._sims:
             sim.inputs[:] = 0.0
@@ -109,12 +115,17 @@ def _plan(ssp: Path | str, stop: float | None) -> tuple[object, float, float, in
 def _outputs(system, variables: Iterable[str] | None) -> list[tuple[str, str]]:
     if variables is not None:
         return [tuple(v.split(".", 1)) for v in variables]  # type: ignore[misc]
-    return [(c.name, name) for c in system.components.values()
-            for name, kind, _ in c.connectors if kind == "output"]
+    return [
+        (c.name, name)
+        for c in system.components.values()
+        for name, kind, _ in c.connectors
+        if kind == "output"
+    ]
 
 
-def run_libcosim(ssp: Path | str, stop: float | None = None,
-                 variables: Iterable[str] | None = None) -> pd.DataFrame:
+def run_libcosim(
+    ssp: Path | str, stop: float | None = None, variables: Iterable[str] | None = None
+) -> pd.DataFrame:
     """Run the package in libcosim (``CosimExecution.from_ssp_file``), stepping one
     communication step at a time and reading a last-value observer after each: rows at
     t_1..t_N (libcosimpy initialises inside the first step, so t_0 cannot be observed).
@@ -132,8 +143,10 @@ def run_libcosim(ssp: Path | str, stop: float | None = None,
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
     index = {info.name.decode(): info.index for info in execution.slave_infos()}
-    refs = {name: {v.name.decode(): v.reference for v in execution.slave_variables(i)}
-            for name, i in index.items()}
+    refs = {
+        name: {v.name.decode(): v.reference for v in execution.slave_variables(i)}
+        for name, i in index.items()
+    }
     groups: dict[str, list[tuple[str, int]]] = {}
     for comp, var in wanted:
         groups.setdefault(comp, []).append((var, refs[comp][var]))
@@ -146,8 +159,9 @@ def run_libcosim(ssp: Path | str, stop: float | None = None,
             values.extend(observer.last_real_values(index[comp], [r for _, r in refs_]))
         rows[k] = values
     columns = [f"{c}.{v}" for c, refs_ in groups.items() for v, _ in refs_]
-    return pd.DataFrame(np.column_stack([_grid(system.start, step, n)[1:], rows]),
-                        columns=["time", *columns])
+    return pd.DataFrame(
+        np.column_stack([_grid(system.start, step, n)[1:], rows]), columns=["time", *columns]
+    )
 
 
 def load_ecospy():
@@ -161,8 +175,9 @@ def load_ecospy():
     return ecospy
 
 
-def run_ecos(ssp: Path | str, stop: float | None = None,
-             variables: Iterable[str] | None = None) -> pd.DataFrame:
+def run_ecos(
+    ssp: Path | str, stop: float | None = None, variables: Iterable[str] | None = None
+) -> pd.DataFrame:
     """Run the package in ecos (``EcosSimulation(ssp_path=...)``, parameter set
     :data:`~orchestrator.ssp.PARAMETER_SET`), reading ``Component::variable`` after each step.
     """
@@ -183,8 +198,10 @@ def run_ecos(ssp: Path | str, stop: float | None = None,
         sim.terminate()
     finally:
         sim.free()
-    return pd.DataFrame(np.column_stack([_grid(system.start, step, n), rows]),
-                        columns=["time", *(f"{c}.{v}" for c, v in wanted)])
+    return pd.DataFrame(
+        np.column_stack([_grid(system.start, step, n), rows]),
+        columns=["time", *(f"{c}.{v}" for c, v in wanted)],
+    )
 
 
 def run_fmpy_ssp(ssp: Path | str, stop: float | None = None) -> pd.DataFrame:

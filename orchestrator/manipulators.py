@@ -47,7 +47,6 @@ class Manipulator(ABC):
 class LoadTorqueManipulator(Manipulator):
     """Drives ``Shafting.load_torque`` from a :class:`LoadSchedule`."""
 
-
     def __init__(self, schedule: LoadSchedule, target: VariableRef | None = None) -> None:
         self.schedule = schedule
         """The load torque schedule."""

@@ -28,8 +28,9 @@ def window(t: np.ndarray, start: float | None = None, stop: float | None = None)
     return mask
 
 
-def peak(t: np.ndarray, x: np.ndarray, start: float | None = None,
-         stop: float | None = None) -> tuple[float, float]:
+def peak(
+    t: np.ndarray, x: np.ndarray, start: float | None = None, stop: float | None = None
+) -> tuple[float, float]:
     """Maximum of x over [start, stop] and its (first) time [s]; (nan, nan) if no sample."""
     mask = window(t, start, stop)
     if not mask.any():
@@ -75,12 +76,21 @@ def radial_max(x: np.ndarray, y: np.ndarray, refine: bool = True) -> float:
     return refined_max(r)
 
 
-def amplitudes(t: np.ndarray, x: np.ndarray, y: np.ndarray, start: float | None = None,
-               stop: float | None = None, refine: bool = True) -> tuple[float, float, float]:
+def amplitudes(
+    t: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    start: float | None = None,
+    stop: float | None = None,
+    refine: bool = True,
+) -> tuple[float, float, float]:
     """(max |x|, max |y|, max √(x²+y²)) over [start, stop], refined between samples."""
     mask = window(t, start, stop)
-    return (max_abs(x[mask], refine), max_abs(y[mask], refine),
-            radial_max(x[mask], y[mask], refine))
+    return (
+        max_abs(x[mask], refine),
+        max_abs(y[mask], refine),
+        radial_max(x[mask], y[mask], refine),
+    )
 
 
 def settled_window(t: np.ndarray, duration: float = 5.0) -> tuple[float, float]:
@@ -94,8 +104,9 @@ def relative_change(value: float, reference: float) -> float:
     return (value - reference) / reference if reference else math.nan
 
 
-def response_time(t: np.ndarray, x: np.ndarray, t_step: float, reference: float,
-                  band: float = 0.02) -> float:
+def response_time(
+    t: np.ndarray, x: np.ndarray, t_step: float, reference: float, band: float = 0.02
+) -> float:
     """Settling time after a disturbance at ``t_step`` [s].
 
     The deviation d = |x − reference| is compared with a band of ``band`` × its peak after
@@ -119,10 +130,14 @@ def response_time(t: np.ndarray, x: np.ndarray, t_step: float, reference: float,
     return float(tw[i] + frac * (tw[i + 1] - tw[i]) - t_step)
 
 
-def guarantee_check(speed_max: float, head_max: float, rated: float,
-                    speed_limit: float = SPEED_RISE_LIMIT,
-                    head_limit: float = HEAD_RISE_LIMIT,
-                    resolution: float = 0.0) -> tuple[float, float, bool]:
+def guarantee_check(
+    speed_max: float,
+    head_max: float,
+    rated: float,
+    speed_limit: float = SPEED_RISE_LIMIT,
+    head_limit: float = HEAD_RISE_LIMIT,
+    resolution: float = 0.0,
+) -> tuple[float, float, bool]:
     """NB/T 10342-2019 load-rejection guarantee (or a plant's own limits).
 
     ``rated`` is the rated value of speed and head in the formulation (1 per-unit, 0
@@ -137,6 +152,7 @@ def guarantee_check(speed_max: float, head_max: float, rated: float,
     def rounded(rise: float) -> float:
         return round(rise / resolution) * resolution if resolution > 0.0 else rise
 
-    passed = bool(rounded(speed_rise) <= speed_limit + _EPS
-                  and rounded(head_rise) <= head_limit + _EPS)
+    passed = bool(
+        rounded(speed_rise) <= speed_limit + _EPS and rounded(head_rise) <= head_limit + _EPS
+    )
     return speed_rise, head_rise, passed

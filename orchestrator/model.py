@@ -69,8 +69,9 @@ class ModelInfo:
         try:
             return self.variables[name]
         except KeyError:
-            raise ModelError(f"block {block} has no variable {name!r}; it has "
-                             f"{', '.join(self.variables)}") from None
+            raise ModelError(
+                f"block {block} has no variable {name!r}; it has {', '.join(self.variables)}"
+            ) from None
 
 
 def _unit_of(variable) -> str | None:
@@ -97,16 +98,27 @@ def read_model_info(path: Path) -> ModelInfo:
     if md.coSimulation is None:
         raise ModelError(f"{path} is not a co-simulation FMU (no <CoSimulation> element)")
     if md.fmiVersion not in ("2.0",) and not str(md.fmiVersion).startswith("3."):
-        raise ModelError(f"{path}: FMI version {md.fmiVersion} is not supported; "
-                         "expected 2.0 or 3.x")
+        raise ModelError(
+            f"{path}: FMI version {md.fmiVersion} is not supported; expected 2.0 or 3.x"
+        )
     variables = {
-        v.name: VariableInfo(name=v.name, value_reference=int(v.valueReference),
-                             causality=str(v.causality), type=str(v.type), unit=_unit_of(v),
-                             variability=v.variability, start=v.start)
+        v.name: VariableInfo(
+            name=v.name,
+            value_reference=int(v.valueReference),
+            causality=str(v.causality),
+            type=str(v.type),
+            unit=_unit_of(v),
+            variability=v.variability,
+            start=v.start,
+        )
         for v in md.modelVariables
     }
-    return ModelInfo(model_name=str(md.modelName), fmi_version=str(md.fmiVersion),
-                     variables=variables,
-                     model_identifier=str(md.coSimulation.modelIdentifier),
-                     guid=str(md.guid), version=md.version,
-                     generation_tool=md.generationTool)
+    return ModelInfo(
+        model_name=str(md.modelName),
+        fmi_version=str(md.fmiVersion),
+        variables=variables,
+        model_identifier=str(md.coSimulation.modelIdentifier),
+        guid=str(md.guid),
+        version=md.version,
+        generation_tool=md.generationTool,
+    )

@@ -18,8 +18,12 @@ from .errors import ScenarioError
 from .scenario import Scenario
 
 #: Solver settings of the reference (MODEL.md §8: agrees with DOP853 1e-12 to 4e-15 m).
-REFERENCE_OPTIONS: dict[str, float | str] = {"rtol": 1e-10, "atol": 1e-13, "max_step": 0.01,
-                                             "method": "DOP853"}
+REFERENCE_OPTIONS: dict[str, float | str] = {
+    "rtol": 1e-10,
+    "atol": 1e-13,
+    "max_step": 0.01,
+    "method": "DOP853",
+}
 
 
 def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> CoupledSystem:
@@ -28,9 +32,11 @@ def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> Couple
     overrides = {n: float(v) for n, v in scenario.parameters.items() if n in cat}
     unknown = [n for n in scenario.parameters if n not in cat and n != "start_on_rated_orbit"]
     if unknown:
-        raise ScenarioError(str(scenario_file), f"parameters.{unknown[0]}",
-                            "expected a model parameter of the catalogue for the monolithic "
-                            "reference")
+        raise ScenarioError(
+            str(scenario_file),
+            f"parameters.{unknown[0]}",
+            "expected a model parameter of the catalogue for the monolithic reference",
+        )
     try:
         values = parameter_values(scenario.scenario.parameter_set, overrides)
     except ParameterError as exc:
@@ -39,17 +45,28 @@ def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> Couple
     breakpoints = schedule.breakpoints()
     law = scenario.governor.closure_law() if scenario.is_closure_law else None
     start = bool(scenario.parameters.get("start_on_rated_orbit", True))
-    return CoupledSystem(values, scenario.scenario.formulation, scenario.governor.mode, law,
-                         schedule.value, breakpoints, start)
+    return CoupledSystem(
+        values,
+        scenario.scenario.formulation,
+        scenario.governor.mode,
+        law,
+        schedule.value,
+        breakpoints,
+        start,
+    )
 
 
-def reference_solution(scenario: Scenario, scenario_file: Path | str = "",
-                       **options: float | str) -> MonolithicSolution:
+def reference_solution(
+    scenario: Scenario, scenario_file: Path | str = "", **options: float | str
+) -> MonolithicSolution:
     """Dense monolithic solution of the scenario over [0, end_time]."""
     system = coupled_system(scenario, scenario_file)
-    return integrate_monolithic(system, scenario.scenario.end_time,
-                                stop_at_standstill=scenario.scenario.stop_at_standstill,
-                                **{**REFERENCE_OPTIONS, **options})  # type: ignore[arg-type]
+    return integrate_monolithic(
+        system,
+        scenario.scenario.end_time,
+        stop_at_standstill=scenario.scenario.stop_at_standstill,
+        **{**REFERENCE_OPTIONS, **options},
+    )  # type: ignore[arg-type]
 
 
 def output_times(scenario: Scenario) -> np.ndarray:
@@ -59,8 +76,9 @@ def output_times(scenario: Scenario) -> np.ndarray:
     return np.arange(n + 1) * interval
 
 
-def monolithic_frame(scenario: Scenario, scenario_file: Path | str = "",
-                     times: np.ndarray | None = None) -> pd.DataFrame:
+def monolithic_frame(
+    scenario: Scenario, scenario_file: Path | str = "", times: np.ndarray | None = None
+) -> pd.DataFrame:
     """Results of the monolithic reference on ``times`` (default: the scenario's output grid),
     with the co-simulation's columns (restricted to ``[output] variables`` if given)."""
     solution = reference_solution(scenario, scenario_file)

@@ -24,8 +24,9 @@ class TimeSeriesObserver:
     adds the last good point when it is not on the output grid.
     """
 
-    def __init__(self, variables: Sequence[VariableRef] | None = None,
-                 interval_steps: int = 1) -> None:
+    def __init__(
+        self, variables: Sequence[VariableRef] | None = None, interval_steps: int = 1
+    ) -> None:
         if interval_steps < 1:
             raise ValueError("interval_steps must be at least 1")
         self.variables = list(variables) if variables is not None else None
@@ -50,8 +51,9 @@ class TimeSeriesObserver:
             for ref in self.variables:
                 sim = simulators.get(ref.block)
                 if sim is None or ref.variable not in sim.output_names:
-                    raise ModelError(f"cannot record {ref}: not an output of a block "
-                                     f"({', '.join(simulators)})")
+                    raise ModelError(
+                        f"cannot record {ref}: not an output of a block ({', '.join(simulators)})"
+                    )
                 wanted.setdefault(ref.block, []).append(ref.variable)
         self._groups, self._columns = [], ["time"]
         col = 1

@@ -29,22 +29,26 @@ HTGS_PANELS = (
 )
 """Hydraulic/governing quantities plotted over time: column, label."""
 SHAFT_PANELS = (
-    ("Shafting.x1", "rotor x1"), ("Shafting.y1", "rotor y1"),
-    ("Shafting.x2", "runner x2"), ("Shafting.y2", "runner y2"),
+    ("Shafting.x1", "rotor x1"),
+    ("Shafting.y1", "rotor y1"),
+    ("Shafting.x2", "runner x2"),
+    ("Shafting.y2", "runner y2"),
 )
 """Displacements plotted over time [mm]."""
 
 
-def _figure(fig: Figure | None, rows: int, cols: int, size: tuple[float, float]
-            ) -> tuple[Figure, np.ndarray]:
+def _figure(
+    fig: Figure | None, rows: int, cols: int, size: tuple[float, float]
+) -> tuple[Figure, np.ndarray]:
     if fig is None:
         fig = Figure(figsize=size, layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
     return fig, axes
 
 
-def plot_time_series(frame: pd.DataFrame, formulation: str, title: str = "",
-                     fig: Figure | None = None) -> Figure:
+def plot_time_series(
+    frame: pd.DataFrame, formulation: str, title: str = "", fig: Figure | None = None
+) -> Figure:
     """Speed, head, flow, torque and opening over time (cf. Figs. 5–6, 8–9, 11–12 a–d)."""
     panels = [(c, label) for c, label in HTGS_PANELS if c in frame.columns]
     fig, axes = _figure(fig, max(len(panels), 1), 1, (8.0, 1.8 * max(len(panels), 1) + 0.6))
@@ -60,8 +64,7 @@ def plot_time_series(frame: pd.DataFrame, formulation: str, title: str = "",
     return fig
 
 
-def plot_displacements(frame: pd.DataFrame, title: str = "", fig: Figure | None = None
-                       ) -> Figure:
+def plot_displacements(frame: pd.DataFrame, title: str = "", fig: Figure | None = None) -> Figure:
     """Rotor (x1, y1) and runner (x2, y2) displacements over time [mm] (Figs. e–h)."""
     panels = [(c, label) for c, label in SHAFT_PANELS if c in frame.columns]
     fig, axes = _figure(fig, max(len(panels), 1), 1, (8.0, 1.8 * max(len(panels), 1) + 0.6))
@@ -82,15 +85,21 @@ def plot_comparison(records: Sequence[dict[str, Any]], fig: Figure | None = None
     rows = [r for r in records if r.get("closing_time") is not None]
     sets = sorted({r["parameter_set"] for r in rows})
     cases = sorted({r["case"] for r in rows}, key=_case_key)
-    quantities = (("speed_max", "max speed X [pu]"), ("head_max", "max head H [pu]"),
-                  ("rotor_radial_max_mm", "max rotor amplitude [mm]\n(sim. radial, paper x)"))
+    quantities = (
+        ("speed_max", "max speed X [pu]"),
+        ("head_max", "max head H [pu]"),
+        ("rotor_radial_max_mm", "max rotor amplitude [mm]\n(sim. radial, paper x)"),
+    )
     if fig is None:
         fig = Figure(figsize=(10.0, 8.0), layout="constrained")
     axes = fig.subplots(len(quantities), 1, sharex=True)
     x = np.arange(len(cases))
     width = 0.8 / (len(sets) + 1)
-    paper_keys = {"speed_max": "speed_max", "head_max": "head_max",
-                  "rotor_radial_max_mm": "rotor_x_max_mm"}
+    paper_keys = {
+        "speed_max": "speed_max",
+        "head_max": "head_max",
+        "rotor_radial_max_mm": "rotor_x_max_mm",
+    }
     for ax, (key, label) in zip(axes, quantities, strict=True):
         for j, s in enumerate(sets):
             by_case = {r["case"]: r.get(key) for r in rows if r["parameter_set"] == s}
@@ -107,8 +116,12 @@ def plot_comparison(records: Sequence[dict[str, Any]], fig: Figure | None = None
             ax.set_ylim(bottom=1.0)  # per-unit maxima: rises above rated
         ax.set_ylabel(label)
         ax.grid(True, axis="y", alpha=0.3)
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
-               ncol=len(sets) + 2, fontsize="small")
+    fig.legend(
+        *axes[0].get_legend_handles_labels(),
+        loc="outside lower center",
+        ncol=len(sets) + 2,
+        fontsize="small",
+    )
     axes[-1].set_xticks(x, [f"case {c}" for c in cases], rotation=45)
     fig.suptitle("Maxima over [0, T_close] across closure laws (cf. Fig. 13)")
     return fig
@@ -119,8 +132,7 @@ def plot_windows(summaries: Sequence[dict[str, Any]], fig: Figure | None = None)
     the windows shaded (the load rejections of Fig. 3). Reads each run's results.parquet."""
     from .results import read_parquet
 
-    rows = [s for s in summaries if s.get("out_dir") and any(
-        k.startswith("window_") for k in s)]
+    rows = [s for s in summaries if s.get("out_dir") and any(k.startswith("window_") for k in s)]
     if fig is None:
         fig = Figure(figsize=(10.0, 2.6 * max(1, len(rows))), layout="constrained")
     axes = np.atleast_1d(fig.subplots(max(1, len(rows)), 1, sharex=True))
@@ -147,21 +159,23 @@ def _case_key(case: str) -> tuple:
 def save_figure(fig: Figure, path: Path, dpi: int = 110) -> Path:
     """Write ``fig`` as PNG, atomically."""
     path = Path(path)
-    atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=dpi,
-                                             metadata={"Software": None}))
+    atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=dpi, metadata={"Software": None}))
     return path
 
 
-def save_run_plots(frame: pd.DataFrame, scenario: Scenario, out_dir: Path
-                   ) -> dict[str, Path]:
+def save_run_plots(frame: pd.DataFrame, scenario: Scenario, out_dir: Path) -> dict[str, Path]:
     """Write ``timeseries.png`` and ``displacements.png`` of one run into ``out_dir``."""
-    title = (f"case {scenario.scenario.case} ({scenario.scenario.parameter_set}, "
-             f"{scenario.scenario.formulation})")
+    title = (
+        f"case {scenario.scenario.case} ({scenario.scenario.parameter_set}, "
+        f"{scenario.scenario.formulation})"
+    )
     out_dir = Path(out_dir)
     return {
         "plot_timeseries": save_figure(
             plot_time_series(frame, scenario.scenario.formulation, title),
-            out_dir / "timeseries.png"),
-        "plot_displacements": save_figure(plot_displacements(frame, title),
-                                          out_dir / "displacements.png"),
+            out_dir / "timeseries.png",
+        ),
+        "plot_displacements": save_figure(
+            plot_displacements(frame, title), out_dir / "displacements.png"
+        ),
     }

@@ -102,7 +102,7 @@ def read_csv(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Results and metadata from a CSV file written by :func:`write_csv` (bit-exact floats)."""
     with Path(path).open() as fh:
         first = fh.readline()
-    meta = json.loads(first[len(CSV_PREFIX):]) if first.startswith(CSV_PREFIX) else {}
+    meta = json.loads(first[len(CSV_PREFIX) :]) if first.startswith(CSV_PREFIX) else {}
     # pandas >= 3 parses floats round-trip by default (and deprecates the option)
     exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
     frame = pd.read_csv(path, comment="#", **exact)
@@ -112,5 +112,7 @@ def read_csv(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
 def write_results(out_dir: Path, frame: pd.DataFrame, meta: dict[str, Any]) -> dict[str, Path]:
     """Write ``results.csv`` and ``results.parquet`` into ``out_dir``."""
     out_dir = Path(out_dir)
-    return {"csv": write_csv(out_dir / "results.csv", frame, meta),
-            "parquet": write_parquet(out_dir / "results.parquet", frame, meta)}
+    return {
+        "csv": write_csv(out_dir / "results.csv", frame, meta),
+        "parquet": write_parquet(out_dir / "results.parquet", frame, meta),
+    }

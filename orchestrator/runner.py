@@ -71,8 +71,9 @@ class RunOutput:
         return record(self.summary)
 
 
-def resolve_fmu_paths(scenario: Scenario, scenario_file: Path,
-                      defaults: Mapping[str, Path] | None = None) -> dict[str, Path]:
+def resolve_fmu_paths(
+    scenario: Scenario, scenario_file: Path, defaults: Mapping[str, Path] | None = None
+) -> dict[str, Path]:
     """FMU file per block: ``[fmus]`` entries (relative to the scenario file), else
     ``defaults``, else the FMUs built by :func:`fmus.build.ensure_fmus`."""
     paths: dict[str, Path] = {}
@@ -81,8 +82,11 @@ def resolve_fmu_paths(scenario: Scenario, scenario_file: Path,
         paths[block] = p if p.is_absolute() else (scenario_file.parent / p).resolve()
         if not paths[block].is_file():
             what = "is not a file" if paths[block].exists() else "does not exist"
-            raise ScenarioError(str(scenario_file), f"fmus.{block}",
-                                f"expected an existing FMU file, {paths[block]} {what}")
+            raise ScenarioError(
+                str(scenario_file),
+                f"fmus.{block}",
+                f"expected an existing FMU file, {paths[block]} {what}",
+            )
     missing = [b for b in BLOCKS if b not in paths]
     if missing:
         if defaults is None:
@@ -94,8 +98,9 @@ def resolve_fmu_paths(scenario: Scenario, scenario_file: Path,
     return paths
 
 
-def block_parameters(scenario: Scenario, models: Mapping[str, ModelInfo],
-                     scenario_file: Path) -> dict[str, dict[str, ParameterValue]]:
+def block_parameters(
+    scenario: Scenario, models: Mapping[str, ModelInfo], scenario_file: Path
+) -> dict[str, dict[str, ParameterValue]]:
     """Parameters to set in each block: the parameter set with ``[parameters]`` overrides,
     the formulation, and the governor mode and closure law.
 
@@ -109,13 +114,17 @@ def block_parameters(scenario: Scenario, models: Mapping[str, ModelInfo],
     extra: dict[str, ParameterValue] = {}
     for name, value in scenario.parameters.items():
         if name in MANAGED_PARAMETERS:
-            raise ScenarioError(file, f"parameters.{name}",
-                                f"set through {MANAGED_PARAMETERS[name]}, not [parameters]")
+            raise ScenarioError(
+                file,
+                f"parameters.{name}",
+                f"set through {MANAGED_PARAMETERS[name]}, not [parameters]",
+            )
         owners = [b for b, names in fmu_params.items() if name in names]
         if not owners:
             known = sorted(set().union(*fmu_params.values()) - set(MANAGED_PARAMETERS))
-            raise ScenarioError(file, f"parameters.{name}",
-                                f"expected a parameter of the FMUs ({', '.join(known)})")
+            raise ScenarioError(
+                file, f"parameters.{name}", f"expected a parameter of the FMUs ({', '.join(known)})"
+            )
         if name in cat:
             if isinstance(value, bool):
                 raise ScenarioError(file, f"parameters.{name}", "expected a number")
@@ -130,8 +139,7 @@ def block_parameters(scenario: Scenario, models: Mapping[str, ModelInfo],
             raise ScenarioError(file, "parameters", str(exc)) from None
         absent = [n for n in values if n not in fmu_params[block]]
         if absent:
-            raise ModelError(f"FMU of block {block} lacks catalogue parameters "
-                             f"{', '.join(absent)}")
+            raise ModelError(f"FMU of block {block} lacks catalogue parameters {', '.join(absent)}")
         params: dict[str, ParameterValue] = dict(values)
         params.update({n: v for n, v in extra.items() if n in fmu_params[block]})
         if "formulation" in fmu_params[block]:
@@ -153,9 +161,13 @@ def block_parameters(scenario: Scenario, models: Mapping[str, ModelInfo],
     return out
 
 
-def build_execution(scenario: Scenario, scenario_file: Path, fmu_paths: Mapping[str, Path],
-                    progress: ProgressCallback | None = None,
-                    factory: SimulatorFactory = FMUSimulator) -> Execution:
+def build_execution(
+    scenario: Scenario,
+    scenario_file: Path,
+    fmu_paths: Mapping[str, Path],
+    progress: ProgressCallback | None = None,
+    factory: SimulatorFactory = FMUSimulator,
+) -> Execution:
     """The execution of one scenario (simulators loaded, nothing instantiated yet).
 
     The FMUs' interfaces are checked here, before anything is instantiated: a block that lacks
@@ -184,42 +196,62 @@ def build_execution(scenario: Scenario, scenario_file: Path, fmu_paths: Mapping[
         params = block_parameters(scenario, models, scenario_file)
     except ModelError as exc:
         culprit = next((b for b in scenario.fmus if f"block {b} " in str(exc)), None)
-        raise (given(culprit, exc, f"an FMU with the parameters of {culprit}") if culprit
-               else exc) from None
+        raise (
+            given(culprit, exc, f"an FMU with the parameters of {culprit}") if culprit else exc
+        ) from None
     c = scenario.coupling
-    variables = ([VariableRef.parse(v) for v in scenario.output.variables]
-                 if scenario.output.variables else None)
+    variables = (
+        [VariableRef.parse(v) for v in scenario.output.variables]
+        if scenario.output.variables
+        else None
+    )
     return Execution(
-        sims, unit_connections(), make_algorithm(c.scheme, c.order, c.extrapolation),
-        start=0.0, stop=scenario.scenario.end_time, step=c.step,
+        sims,
+        unit_connections(),
+        make_algorithm(c.scheme, c.order, c.extrapolation),
+        start=0.0,
+        stop=scenario.scenario.end_time,
+        step=c.step,
         manipulators=[LoadTorqueManipulator(scenario.load.schedule())],
         observer=TimeSeriesObserver(variables, scenario.output_steps),
-        parameters=params, progress=progress,
-        stop_conditions=[StandstillStop()] if scenario.scenario.stop_at_standstill else [])
+        parameters=params,
+        progress=progress,
+        stop_conditions=[StandstillStop()] if scenario.scenario.stop_at_standstill else [],
+    )
 
 
-def default_out_dir(scenario: Scenario, scenario_file: Path, root: Path = Path("results")
-                    ) -> Path:
+def default_out_dir(scenario: Scenario, scenario_file: Path, root: Path = Path("results")) -> Path:
     """``results/<parameter_set>/<file stem>``, e.g. ``results/fit5/case-1.1``."""
     return root / scenario.scenario.parameter_set / scenario_file.stem
 
 
-def result_metadata(scenario: Scenario, scenario_file: Path, execution: Execution,
-                    result: RunResult) -> dict[str, Any]:
+def result_metadata(
+    scenario: Scenario, scenario_file: Path, execution: Execution, result: RunResult
+) -> dict[str, Any]:
     """Metadata stored with the results: scenario, versions, units, FMUs and run status."""
     units = {"time": "s"}
     fmus = {}
     for name, sim in execution.simulators.items():
         for v in sim.output_names:
             units[f"{name}.{v}"] = sim.model.variables[v].unit
-        fmus[name] = {"file": Path(getattr(sim, "path", name)).name, "guid": sim.model.guid,
-                      "generation_tool": sim.model.generation_tool,
-                      "version": sim.model.version}
-    return {"scenario": scenario.model_dump(mode="json"), "scenario_file": str(scenario_file),
-            "versions": results_io.package_versions(), "units": units, "fmus": fmus,
-            "complete": result.complete, "error": result.message,
-            "steps_done": result.steps_done, "n_steps": result.n_steps,
-            "fmu_messages": result.messages}
+        fmus[name] = {
+            "file": Path(getattr(sim, "path", name)).name,
+            "guid": sim.model.guid,
+            "generation_tool": sim.model.generation_tool,
+            "version": sim.model.version,
+        }
+    return {
+        "scenario": scenario.model_dump(mode="json"),
+        "scenario_file": str(scenario_file),
+        "versions": results_io.package_versions(),
+        "units": units,
+        "fmus": fmus,
+        "complete": result.complete,
+        "error": result.message,
+        "steps_done": result.steps_done,
+        "n_steps": result.n_steps,
+        "fmu_messages": result.messages,
+    }
 
 
 def run_monolithic(scenario: Scenario, scenario_file: Path) -> tuple[RunResult, dict[str, Any]]:
@@ -238,22 +270,37 @@ def run_monolithic(scenario: Scenario, scenario_file: Path) -> tuple[RunResult, 
     n = round(scenario.scenario.end_time / scenario.coupling.step)
     t_last = float(frame["time"].iloc[-1]) if len(frame) else 0.0
     early = error is None and t_last < scenario.scenario.end_time - 1e-9
-    result = RunResult(frame, complete=error is None, error=error, n_steps=n,
-                       steps_done=round(t_last / scenario.coupling.step),
-                       end_reason=f"unit at standstill (omega <= 0) after t = {t_last:.6g} s"
-                       if early else None)
-    meta = {"scenario": scenario.model_dump(mode="json"), "scenario_file": str(scenario_file),
-            "versions": results_io.package_versions(),
-            "solver": {"kind": "monolithic", **REFERENCE_OPTIONS},
-            "complete": result.complete, "error": result.message}
+    result = RunResult(
+        frame,
+        complete=error is None,
+        error=error,
+        n_steps=n,
+        steps_done=round(t_last / scenario.coupling.step),
+        end_reason=f"unit at standstill (omega <= 0) after t = {t_last:.6g} s" if early else None,
+    )
+    meta = {
+        "scenario": scenario.model_dump(mode="json"),
+        "scenario_file": str(scenario_file),
+        "versions": results_io.package_versions(),
+        "solver": {"kind": "monolithic", **REFERENCE_OPTIONS},
+        "complete": result.complete,
+        "error": result.message,
+    }
     return result, meta
 
 
-def run_scenario(scenario_file: Path | str, overrides: Mapping[str, Any] | None = None,
-                 out_dir: Path | None = None, *, fmu_paths: Mapping[str, Path] | None = None,
-                 progress: ProgressCallback | None = None, plots: bool = True,
-                 write: bool = True, factory: SimulatorFactory = FMUSimulator,
-                 monolithic: bool = False) -> RunOutput:
+def run_scenario(
+    scenario_file: Path | str,
+    overrides: Mapping[str, Any] | None = None,
+    out_dir: Path | None = None,
+    *,
+    fmu_paths: Mapping[str, Path] | None = None,
+    progress: ProgressCallback | None = None,
+    plots: bool = True,
+    write: bool = True,
+    factory: SimulatorFactory = FMUSimulator,
+    monolithic: bool = False,
+) -> RunOutput:
     """Run one scenario file and write its results (unless ``write`` is False).
 
     With ``monolithic`` the scenario is solved by the monolithic reference instead of the
@@ -270,12 +317,17 @@ def run_scenario(scenario_file: Path | str, overrides: Mapping[str, Any] | None 
         paths = resolve_fmu_paths(scenario, scenario_file, fmu_paths)
         execution = build_execution(scenario, scenario_file, paths, progress, factory)
         result = execution.run()
-    summary = summarize(result.frame, scenario, result.complete, result.message,
-                        str(scenario_file), result.end_reason)
+    summary = summarize(
+        result.frame,
+        scenario,
+        result.complete,
+        result.message,
+        str(scenario_file),
+        result.end_reason,
+    )
     out = RunOutput(scenario, scenario_file, result, summary, None)
     if write:
-        folder = Path(out_dir) if out_dir is not None else default_out_dir(scenario,
-                                                                            scenario_file)
+        folder = Path(out_dir) if out_dir is not None else default_out_dir(scenario, scenario_file)
         if monolithic and out_dir is None:
             folder = folder.with_name(folder.name + "-monolithic")
         if not monolithic:

@@ -127,8 +127,9 @@ class LoadConfig(_Section):
 
     def schedule(self) -> LoadSchedule:
         """The :class:`LoadSchedule` (``ValueError`` if changes overlap)."""
-        return LoadSchedule(self.initial, [LoadChange(c.time, c.value, c.ramp)
-                                           for c in self.changes])
+        return LoadSchedule(
+            self.initial, [LoadChange(c.time, c.value, c.ramp) for c in self.changes]
+        )
 
 
 class GovernorConfig(_Section):
@@ -263,21 +264,27 @@ class Scenario(_Section):
     def _grid(self) -> Scenario:
         step, end = self.coupling.step, self.scenario.end_time
         if step > end:
-            raise ValueError(f"coupling.step::expected a step <= scenario.end_time = {end} s, "
-                             f"got {step} s")
+            raise ValueError(
+                f"coupling.step::expected a step <= scenario.end_time = {end} s, got {step} s"
+            )
         ratio = end / step
         if not ratio <= MAX_STEPS:  # also catches an overflow to inf
-            raise ValueError(f"coupling.step::expected at most {MAX_STEPS} steps up to "
-                             f"scenario.end_time = {end} s, got {ratio:.3g} steps of {step} s")
+            raise ValueError(
+                f"coupling.step::expected at most {MAX_STEPS} steps up to "
+                f"scenario.end_time = {end} s, got {ratio:.3g} steps of {step} s"
+            )
         n = round(ratio)
         if n < 1 or not math.isclose(n * step, end, rel_tol=1e-9):
-            raise ValueError(f"scenario.end_time::{end} s is not a whole number of coupling "
-                             f"steps of {step} s")
+            raise ValueError(
+                f"scenario.end_time::{end} s is not a whole number of coupling steps of {step} s"
+            )
         if self.output.interval is not None:
             m = round(self.output.interval / step)
             if m < 1 or not math.isclose(m * step, self.output.interval, rel_tol=1e-9):
-                raise ValueError(f"output.interval::{self.output.interval} s is not a whole "
-                                 f"multiple of coupling.step {step} s")
+                raise ValueError(
+                    f"output.interval::{self.output.interval} s is not a whole "
+                    f"multiple of coupling.step {step} s"
+                )
         return self
 
     @property

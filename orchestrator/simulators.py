@@ -71,8 +71,10 @@ class Simulator(ABC):
             for n in names:
                 var = self.model.require(n, self.name)
                 if var.causality != causality or not var.is_real:
-                    raise ModelError(f"{self.name}.{n} is a {var.type} {var.causality}; "
-                                     f"expected a real {causality}")
+                    raise ModelError(
+                        f"{self.name}.{n} is a {var.type} {var.causality}; "
+                        f"expected a real {causality}"
+                    )
         self.input_names = tuple(inputs)
         self.output_names = tuple(outputs)
         self._allocate()
@@ -90,8 +92,9 @@ class Simulator(ABC):
         return self.output_names.index(name)
 
     @abstractmethod
-    def setup(self, start_time: float, stop_time: float,
-              parameters: Mapping[str, ParameterValue]) -> None:
+    def setup(
+        self, start_time: float, stop_time: float, parameters: Mapping[str, ParameterValue]
+    ) -> None:
         """Instantiate, set up the experiment [s], set parameters, enter initialisation mode."""
 
     @abstractmethod
@@ -150,10 +153,12 @@ class FMUSimulator(Simulator):
     def _allocate(self) -> None:
         vr_type = ctypes.c_uint32 if self._fmi3 else ctypes.c_uint
         nin, nout = len(self.input_names), len(self.output_names)
-        self._in_vr = (vr_type * nin)(*[self.model.variables[n].value_reference
-                                        for n in self.input_names])
-        self._out_vr = (vr_type * nout)(*[self.model.variables[n].value_reference
-                                          for n in self.output_names])
+        self._in_vr = (vr_type * nin)(
+            *[self.model.variables[n].value_reference for n in self.input_names]
+        )
+        self._out_vr = (vr_type * nout)(
+            *[self.model.variables[n].value_reference for n in self.output_names]
+        )
         self._in_c = (ctypes.c_double * max(nin, 1))()
         self._out_c = (ctypes.c_double * max(nout, 1))()
         # numpy views sharing memory with the ctypes arrays: no copy per call
@@ -213,7 +218,7 @@ class FMUSimulator(Simulator):
     def call_messages(self) -> list[str]:
         """The messages the FMU logged during its current (or last) call."""
         n = min(self._n_logged - self._mark, len(self.messages))
-        return list(self.messages)[len(self.messages) - n:] if n > 0 else []
+        return list(self.messages)[len(self.messages) - n :] if n > 0 else []
 
     def _fail(self, what: str, exc: Exception) -> FMUError:
         status = None
@@ -232,8 +237,9 @@ class FMUSimulator(Simulator):
         return FMUError(self.name, self._time, reason, status=status)
 
     # -- life cycle ------------------------------------------------------------------------
-    def setup(self, start_time: float, stop_time: float,
-              parameters: Mapping[str, ParameterValue]) -> None:
+    def setup(
+        self, start_time: float, stop_time: float, parameters: Mapping[str, ParameterValue]
+    ) -> None:
         from fmpy.fmi2 import FMU2Slave
         from fmpy.fmi3 import FMU3Slave
 
@@ -246,12 +252,16 @@ class FMUSimulator(Simulator):
         cls = FMU3Slave if self._fmi3 else FMU2Slave
         _import_host_pythonfmu(self.model.generation_tool)
         try:
-            self._fmu = cls(guid=self.model.guid, unzipDirectory=self._unzipdir,
-                            modelIdentifier=self.model.model_identifier,
-                            instanceName=self.name)
+            self._fmu = cls(
+                guid=self.model.guid,
+                unzipDirectory=self._unzipdir,
+                modelIdentifier=self.model.model_identifier,
+                instanceName=self.name,
+            )
         except Exception as exc:
-            raise ModelError(f"cannot load the binary of {self.path} for this platform: "
-                             f"{exc}") from exc
+            raise ModelError(
+                f"cannot load the binary of {self.path} for this platform: {exc}"
+            ) from exc
         self._callbacks = self._make_callbacks()
         try:
             if self._fmi3:
@@ -275,7 +285,7 @@ class FMUSimulator(Simulator):
         groups: dict[str, tuple[list[int], list]] = {}
         for name, value in parameters.items():
             var = self.model.require(name, self.name)
-            kind = ("real" if var.is_real else var.type.lower())
+            kind = "real" if var.is_real else var.type.lower()
             vrs, values = groups.setdefault(kind, ([], []))
             vrs.append(var.value_reference)
             values.append(value)
@@ -294,8 +304,9 @@ class FMUSimulator(Simulator):
                     raise ModelError(f"{self.name}: cannot set a parameter of type {kind}")
             except FMICallException as exc:
                 names = [n for n in parameters if self.model.variables[n].value_reference in vrs]
-                raise FMUError(self.name, self._time,
-                               f"setting parameters {', '.join(names)} failed ({exc})") from exc
+                raise FMUError(
+                    self.name, self._time, f"setting parameters {', '.join(names)} failed ({exc})"
+                ) from exc
 
     def exit_initialization(self) -> None:
         self._mark = self._n_logged
@@ -397,8 +408,12 @@ class FMUSimulator(Simulator):
         except Exception as exc:
             raise self._fail("doStep", exc) from exc
         if self._fmi3 and result is not None and result[1]:
-            raise FMUError(self.name, time, "the FMU requested to terminate the simulation"
-                           + (f" (FMU log: {self.last_message()})" if self.messages else ""))
+            raise FMUError(
+                self.name,
+                time,
+                "the FMU requested to terminate the simulation"
+                + (f" (FMU log: {self.last_message()})" if self.messages else ""),
+            )
         self._time = time + step  # a failing getReal/setReal is at the new point
 
     def close(self) -> None:
@@ -442,8 +457,13 @@ def _import_host_pythonfmu(generation_tool: str | None) -> None:
     FMU is closed), which breaks a later ``pythonfmu`` build in the same process.
     """
     tool = (generation_tool or "").lower()
-    name = ("pythonfmu3" if tool.startswith("pythonfmu3")
-            else "pythonfmu" if tool.startswith("pythonfmu") else None)
+    name = (
+        "pythonfmu3"
+        if tool.startswith("pythonfmu3")
+        else "pythonfmu"
+        if tool.startswith("pythonfmu")
+        else None
+    )
     if name is not None:
         with contextlib.suppress(ImportError):
             importlib.import_module(name)

@@ -100,8 +100,9 @@ class SspSystem:
         return first + [n for n in names if n not in first]
 
 
-def system_from_scenario(scenario: Scenario, scenario_file: Path,
-                         fmu_paths: Mapping[str, Path]) -> SspSystem:
+def system_from_scenario(
+    scenario: Scenario, scenario_file: Path, fmu_paths: Mapping[str, Path]
+) -> SspSystem:
     """The system of a validated scenario, with the FMUs of ``fmu_paths`` (block → file; a
     ``LoadSchedule`` entry is needed when the load has changes)."""
     from .runner import block_parameters
@@ -116,24 +117,36 @@ def system_from_scenario(scenario: Scenario, scenario_file: Path,
         models[LOAD_SCHEDULE] = read_model_info(Path(fmu_paths[LOAD_SCHEDULE]))
         from fmus.physics.load_schedule import LoadChange, LoadTable
 
-        table = LoadTable(load.initial, tuple(LoadChange(c.time, c.value, c.ramp)
-                                              for c in load.changes))
+        table = LoadTable(
+            load.initial, tuple(LoadChange(c.time, c.value, c.ramp) for c in load.changes)
+        )
         params[LOAD_SCHEDULE] = {"initial": table.initial, "changes": table.to_text()}
-        connections.append(Connection.parse(f"{LOAD_SCHEDULE}.load_torque",
-                                            f"{SHAFTING}.load_torque"))
+        connections.append(
+            Connection.parse(f"{LOAD_SCHEDULE}.load_torque", f"{SHAFTING}.load_torque")
+        )
     else:
         params[SHAFTING]["load_torque"] = float(load.initial)
     connected = {(c.target.block, c.target.variable) for c in connections}
     components = {}
     for name, model in models.items():
-        connectors = [(v.name, v.causality, v.unit) for v in model.variables.values()
-                      if v.is_real and (v.causality == "output" or (
-                          v.causality == "input" and (name, v.name) in connected))]
-        components[name] = SspComponent(name, f"resources/{name}.fmu", params[name],
-                                        connectors)
-    return SspSystem(f"hydrocosim-{scenario.scenario.case}", components, connections, 0.0,
-                     scenario.scenario.end_time, scenario.coupling.step,
-                     scenario.model_dump(mode="json"))
+        connectors = [
+            (v.name, v.causality, v.unit)
+            for v in model.variables.values()
+            if v.is_real
+            and (
+                v.causality == "output" or (v.causality == "input" and (name, v.name) in connected)
+            )
+        ]
+        components[name] = SspComponent(name, f"resources/{name}.fmu", params[name], connectors)
+    return SspSystem(
+        f"hydrocosim-{scenario.scenario.case}",
+        components,
+        connections,
+        0.0,
+        scenario.scenario.end_time,
+        scenario.coupling.step,
+        scenario.model_dump(mode="json"),
+    )
 
 
 # -- writing ---------------------------------------------------------------------------------
@@ -167,18 +180,26 @@ def _units_xml(used: set[str]) -> ET.Element:
 
 def ssd_xml(system: SspSystem) -> ET.Element:
     """The ``SystemStructure.ssd`` document of ``system`` (parameters in ``.ssv`` files)."""
-    root = ET.Element(_q("ssd", "SystemStructureDescription"),
-                      {"name": system.name, "version": "1.0"})
-    sys_el = ET.SubElement(root, _q("ssd", "System"), {
-        "name": "HydropowerUnit",
-        "description": "Penstock+turbine, governor+servo and shafting of a hydropower unit "
-                       "(hydrocosim, MODEL.md §7)"})
+    root = ET.Element(
+        _q("ssd", "SystemStructureDescription"), {"name": system.name, "version": "1.0"}
+    )
+    sys_el = ET.SubElement(
+        root,
+        _q("ssd", "System"),
+        {
+            "name": "HydropowerUnit",
+            "description": "Penstock+turbine, governor+servo and shafting of a hydropower unit "
+            "(hydrocosim, MODEL.md §7)",
+        },
+    )
     elements = ET.SubElement(sys_el, _q("ssd", "Elements"))
     used_units: set[str] = set()
     for comp in system.components.values():
-        c = ET.SubElement(elements, _q("ssd", "Component"), {
-            "name": comp.name, "source": comp.source,
-            "type": "application/x-fmu-sharedlibrary"})
+        c = ET.SubElement(
+            elements,
+            _q("ssd", "Component"),
+            {"name": comp.name, "source": comp.source, "type": "application/x-fmu-sharedlibrary"},
+        )
         connectors = ET.SubElement(c, _q("ssd", "Connectors"))
         for name, kind, unit in comp.connectors:
             k = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": name, "kind": kind})
@@ -187,29 +208,48 @@ def ssd_xml(system: SspSystem) -> ET.Element:
                 used_units.add(unit)
         if comp.parameters:
             bindings = ET.SubElement(c, _q("ssd", "ParameterBindings"))
-            ET.SubElement(bindings, _q("ssd", "ParameterBinding"), {
-                "source": f"resources/{comp.name}.ssv",
-                "type": "application/x-ssp-parameter-set"})
+            ET.SubElement(
+                bindings,
+                _q("ssd", "ParameterBinding"),
+                {"source": f"resources/{comp.name}.ssv", "type": "application/x-ssp-parameter-set"},
+            )
     conns = ET.SubElement(sys_el, _q("ssd", "Connections"))
     for conn in system.connections:
-        ET.SubElement(conns, _q("ssd", "Connection"), {
-            "startElement": conn.source.block, "startConnector": conn.source.variable,
-            "endElement": conn.target.block, "endConnector": conn.target.variable})
+        ET.SubElement(
+            conns,
+            _q("ssd", "Connection"),
+            {
+                "startElement": conn.source.block,
+                "startConnector": conn.source.variable,
+                "endElement": conn.target.block,
+                "endConnector": conn.target.variable,
+            },
+        )
     root.append(_units_xml(used_units))
     experiment = {"startTime": repr(system.start)}
     if system.stop is not None:
         experiment["stopTime"] = repr(system.stop)
     exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"), experiment)
     if system.step is not None:
-        ann = ET.SubElement(ET.SubElement(exp, _q("ssd", "Annotations")),
-                            _q("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
-        ET.SubElement(ET.SubElement(ann, _q("osp", "Algorithm")),
-                      _q("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(system.step)})
+        ann = ET.SubElement(
+            ET.SubElement(exp, _q("ssd", "Annotations")),
+            _q("ssc", "Annotation"),
+            {"type": "com.opensimulationplatform"},
+        )
+        ET.SubElement(
+            ET.SubElement(ann, _q("osp", "Algorithm")),
+            _q("osp", "FixedStepAlgorithm"),
+            {"baseStepSize": repr(system.step)},
+        )
     if system.scenario is not None:
-        ann = ET.SubElement(ET.SubElement(root, _q("ssd", "Annotations")),
-                            _q("ssc", "Annotation"), {"type": ANNOTATION_TYPE})
-        ET.SubElement(ann, _q("hc", "Scenario"),
-                      {"json": json.dumps(system.scenario, sort_keys=True)})
+        ann = ET.SubElement(
+            ET.SubElement(root, _q("ssd", "Annotations")),
+            _q("ssc", "Annotation"),
+            {"type": ANNOTATION_TYPE},
+        )
+        ET.SubElement(
+            ann, _q("hc", "Scenario"), {"json": json.dumps(system.scenario, sort_keys=True)}
+        )
     return root
 
 
@@ -228,16 +268,20 @@ def write_ssp(system: SspSystem, fmu_files: Mapping[str, Path], out: Path | str)
         z.writestr(SSD_FILE, _xml_bytes(ssd_xml(system)))
         for comp in system.components.values():
             if comp.parameters:
-                z.writestr(f"resources/{comp.name}.ssv",
-                           _xml_bytes(_parameter_set_xml(comp.parameters)))
+                z.writestr(
+                    f"resources/{comp.name}.ssv", _xml_bytes(_parameter_set_xml(comp.parameters))
+                )
             z.write(fmu_files[comp.name], comp.source)
     partial.replace(out)
     return out
 
 
-def export_ssp(scenario_file: Path | str, out: Path | str,
-               overrides: Mapping[str, Any] | None = None,
-               fmu_paths: Mapping[str, Path] | None = None) -> Path:
+def export_ssp(
+    scenario_file: Path | str,
+    out: Path | str,
+    overrides: Mapping[str, Any] | None = None,
+    fmu_paths: Mapping[str, Path] | None = None,
+) -> Path:
     """``hydrocosim export``: the scenario's coupled system as an SSP 1.0 package at ``out``.
 
     The FMUs are those of the scenario's ``[fmus]`` section, else ``fmu_paths``, else the built
@@ -294,24 +338,32 @@ def read_ssp(path: Path | str) -> SspSystem:
         comp = SspComponent(c.get("name", ""), c.get("source", ""))
         for k in c.findall("ssd:Connectors/ssd:Connector", NS):
             real = k.find("ssc:Real", NS)
-            comp.connectors.append((k.get("name", ""), k.get("kind", ""),
-                                    real.get("unit") if real is not None else None))
+            comp.connectors.append(
+                (
+                    k.get("name", ""),
+                    k.get("kind", ""),
+                    real.get("unit") if real is not None else None,
+                )
+            )
         for b in c.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
             if b.get("source"):
                 comp.parameters.update(_parameter_set(ET.fromstring(files[b.get("source")])))
             for ps in b.findall("ssd:ParameterValues/ssv:ParameterSet", NS):
                 comp.parameters.update(_parameter_set(ps))
         components[comp.name] = comp
-    connections = [Connection.parse(f"{c.get('startElement')}.{c.get('startConnector')}",
-                                    f"{c.get('endElement')}.{c.get('endConnector')}")
-                   for c in system_el.findall("ssd:Connections/ssd:Connection", NS)]
+    connections = [
+        Connection.parse(
+            f"{c.get('startElement')}.{c.get('startConnector')}",
+            f"{c.get('endElement')}.{c.get('endConnector')}",
+        )
+        for c in system_el.findall("ssd:Connections/ssd:Connection", NS)
+    ]
     system = SspSystem(root.get("name", path.stem), components, connections)
     exp = root.find("ssd:DefaultExperiment", NS)
     if exp is not None:
         system.start = float(exp.get("startTime", 0.0))
         system.stop = float(exp.get("stopTime")) if exp.get("stopTime") else None
-        fixed = exp.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm",
-                         NS)
+        fixed = exp.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
         if fixed is not None:
             system.step = float(fixed.get("baseStepSize"))
     for ann in root.findall("ssd:Annotations/ssc:Annotation", NS):

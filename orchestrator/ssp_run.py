@@ -26,15 +26,20 @@ from .stopping import StandstillStop
 from .summary import summarize
 
 
-def ssp_execution(system: SspSystem, fmu_files: Mapping[str, Path],
-                  algorithm: CouplingAlgorithm | None = None,
-                  progress: ProgressCallback | None = None,
-                  stop: float | None = None) -> Execution:
+def ssp_execution(
+    system: SspSystem,
+    fmu_files: Mapping[str, Path],
+    algorithm: CouplingAlgorithm | None = None,
+    progress: ProgressCallback | None = None,
+    stop: float | None = None,
+) -> Execution:
     """The execution of an SSP system with its FMUs unpacked at ``fmu_files``."""
     end = stop if stop is not None else system.stop
     if end is None or system.step is None:
-        raise ModelError(f"SSP {system.name}: the default experiment needs a stop time and an "
-                         "OSP FixedStepAlgorithm baseStepSize")
+        raise ModelError(
+            f"SSP {system.name}: the default experiment needs a stop time and an "
+            "OSP FixedStepAlgorithm baseStepSize"
+        )
     sims = {name: FMUSimulator(name, Path(fmu_files[name])) for name in system.components}
     scenario = Scenario.model_validate(system.scenario) if system.scenario else None
     if algorithm is None:
@@ -46,16 +51,30 @@ def ssp_execution(system: SspSystem, fmu_files: Mapping[str, Path],
             order = head + [n for n in scenario.coupling.order if n in sims]
         algorithm = make_algorithm(scheme, order, extrapolation)
     stops = [StandstillStop()] if scenario and scenario.scenario.stop_at_standstill else []
-    return Execution(sims, system.connections, algorithm, start=system.start, stop=end,
-                     step=system.step, observer=TimeSeriesObserver(),
-                     parameters={n: c.parameters for n, c in system.components.items()},
-                     progress=progress, stop_conditions=stops)
+    return Execution(
+        sims,
+        system.connections,
+        algorithm,
+        start=system.start,
+        stop=end,
+        step=system.step,
+        observer=TimeSeriesObserver(),
+        parameters={n: c.parameters for n, c in system.components.items()},
+        progress=progress,
+        stop_conditions=stops,
+    )
 
 
-def run_ssp(path: Path | str, out_dir: Path | None = None, *,
-            progress: ProgressCallback | None = None, plots: bool = True, write: bool = True,
-            algorithm: CouplingAlgorithm | None = None,
-            overrides: Mapping[str, Any] | None = None) -> RunOutput:
+def run_ssp(
+    path: Path | str,
+    out_dir: Path | None = None,
+    *,
+    progress: ProgressCallback | None = None,
+    plots: bool = True,
+    write: bool = True,
+    algorithm: CouplingAlgorithm | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> RunOutput:
     """Run an SSP package with the master and write its results like ``hydrocosim run``.
 
     ``overrides`` accepts ``scenario.end_time`` only (a shorter or longer run). Metrics need
@@ -75,22 +94,36 @@ def run_ssp(path: Path | str, out_dir: Path | None = None, *,
         execution = ssp_execution(system, extract_fmus(path, tmp), algorithm, progress, stop)
         result = execution.run()
     scenario = Scenario.model_validate(system.scenario) if system.scenario else None
-    summary: dict[str, Any] = {"ssp": str(path), "complete": result.complete,
-                               "error": result.message}
+    summary: dict[str, Any] = {
+        "ssp": str(path),
+        "complete": result.complete,
+        "error": result.message,
+    }
     if scenario is not None:
-        summary = summarize(result.frame, scenario, result.complete, result.message, str(path),
-                            result.end_reason)
+        summary = summarize(
+            result.frame, scenario, result.complete, result.message, str(path), result.end_reason
+        )
     out = RunOutput(scenario, path, result, summary, None)  # type: ignore[arg-type]
     if write:
         root = Path("results") / (scenario.scenario.parameter_set if scenario else "ssp")
         folder = Path(out_dir) if out_dir is not None else root / path.stem
-        meta = {"ssp": str(path), "scenario": system.scenario,
-                "versions": results_io.package_versions(),
-                "units": {"time": "s", **{f"{n}.{v}": s.model.variables[v].unit
-                                          for n, s in execution.simulators.items()
-                                          for v in s.output_names}},
-                "complete": result.complete, "error": result.message,
-                "steps_done": result.steps_done, "n_steps": result.n_steps}
+        meta = {
+            "ssp": str(path),
+            "scenario": system.scenario,
+            "versions": results_io.package_versions(),
+            "units": {
+                "time": "s",
+                **{
+                    f"{n}.{v}": s.model.variables[v].unit
+                    for n, s in execution.simulators.items()
+                    for v in s.output_names
+                },
+            },
+            "complete": result.complete,
+            "error": result.message,
+            "steps_done": result.steps_done,
+            "n_steps": result.n_steps,
+        }
         out.files.update(results_io.write_results(folder, result.frame, meta))
         out.files["summary"] = results_io.write_json(folder / "summary.json", summary)
         if plots and scenario is not None and len(result.frame):

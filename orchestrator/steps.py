@@ -35,8 +35,11 @@ SCHEMES: dict[str, tuple[str, str]] = {
 }
 DEFAULT_STEPS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
 
-SIGNALS = {"speed": "Shafting.speed", "head": "PenstockTurbine.head",
-           "torque": "PenstockTurbine.torque"}
+SIGNALS = {
+    "speed": "Shafting.speed",
+    "head": "PenstockTurbine.head",
+    "torque": "PenstockTurbine.torque",
+}
 
 
 @dataclass
@@ -85,11 +88,15 @@ def parse_steps(text: str) -> list[float]:
     return sorted(out)
 
 
-def observed_order(steps: Sequence[float], errors: Sequence[float], floor: float = 1e-13
-                   ) -> float | None:
+def observed_order(
+    steps: Sequence[float], errors: Sequence[float], floor: float = 1e-13
+) -> float | None:
     """Least-squares slope of log(error) against log(step), over errors above ``floor``."""
-    pts = [(math.log(h), math.log(e)) for h, e in zip(steps, errors, strict=True)
-           if e > floor and math.isfinite(e)]
+    pts = [
+        (math.log(h), math.log(e))
+        for h, e in zip(steps, errors, strict=True)
+        if e > floor and math.isfinite(e)
+    ]
     if len(pts) < 2:
         return None
     x, y = np.array(pts).T
@@ -107,8 +114,9 @@ def _errors(frame: pd.DataFrame, ref: dict[str, np.ndarray], rated: float) -> di
         if key != "torque":
             per_unit = ref[col] + (1.0 - rated)
             out[f"{key}_error_rel"] = out[f"{key}_error_max"] / float(np.max(np.abs(per_unit)))
-            out[f"{key}_error_rel_excursion"] = (out[f"{key}_error_max"]
-                                                 / (float(np.ptp(ref[col])) or 1.0))
+            out[f"{key}_error_rel_excursion"] = out[f"{key}_error_max"] / (
+                float(np.ptp(ref[col])) or 1.0
+            )
     dx = frame["Shafting.x1"].to_numpy() - ref["Shafting.x1"][: len(frame)]
     dy = frame["Shafting.y1"].to_numpy() - ref["Shafting.y1"][: len(frame)]
     dmax = np.maximum(np.abs(dx), np.abs(dy))
@@ -117,9 +125,13 @@ def _errors(frame: pd.DataFrame, ref: dict[str, np.ndarray], rated: float) -> di
     return out
 
 
-def run_study(scenario_file: Path | str, steps: Sequence[float] = DEFAULT_STEPS,
-              schemes: Sequence[str] = tuple(SCHEMES), end: float | None = None,
-              progress: bool = False) -> tuple[list[StepRow], dict[str, float | None], float]:
+def run_study(
+    scenario_file: Path | str,
+    steps: Sequence[float] = DEFAULT_STEPS,
+    schemes: Sequence[str] = tuple(SCHEMES),
+    end: float | None = None,
+    progress: bool = False,
+) -> tuple[list[StepRow], dict[str, float | None], float]:
     """Run the study; returns the rows, the observed order of the speed error per scheme, and
     the wall time of the monolithic reference [s]."""
     from .runner import run_scenario
@@ -127,8 +139,11 @@ def run_study(scenario_file: Path | str, steps: Sequence[float] = DEFAULT_STEPS,
     scenario_file = Path(scenario_file)
     bad = [s for s in schemes if s not in SCHEMES]
     if bad:
-        raise ScenarioError(str(scenario_file), "--schemes",
-                            f"expected some of {', '.join(SCHEMES)}, got {bad[0]!r}")
+        raise ScenarioError(
+            str(scenario_file),
+            "--schemes",
+            f"expected some of {', '.join(SCHEMES)}, got {bad[0]!r}",
+        )
     base_overrides = {} if end is None else {"scenario.end_time": end}
     scenario = load_scenario(scenario_file, base_overrides)
     t0 = time.perf_counter()
@@ -142,12 +157,19 @@ def run_study(scenario_file: Path | str, steps: Sequence[float] = DEFAULT_STEPS,
         for step in steps:
             n = round(end_time / step)
             if not math.isclose(n * step, end_time, rel_tol=1e-9):
-                raise ScenarioError(str(scenario_file), "--steps",
-                                    f"expected steps that divide end_time {end_time} s, "
-                                    f"got {step} s")
-            overrides = {**base_overrides, "coupling.step": step, "coupling.scheme": scheme,
-                         "coupling.extrapolation": extrapolation, "output.interval": step,
-                         "output.variables": []}
+                raise ScenarioError(
+                    str(scenario_file),
+                    "--steps",
+                    f"expected steps that divide end_time {end_time} s, got {step} s",
+                )
+            overrides = {
+                **base_overrides,
+                "coupling.step": step,
+                "coupling.scheme": scheme,
+                "coupling.extrapolation": extrapolation,
+                "output.interval": step,
+                "output.variables": [],
+            }
             t1 = time.perf_counter()
             run = run_scenario(scenario_file, overrides, write=False, plots=False)
             wall = time.perf_counter() - t1
@@ -156,15 +178,23 @@ def run_study(scenario_file: Path | str, steps: Sequence[float] = DEFAULT_STEPS,
             frame = frame[frame["time"] <= reference.t_end + 1e-12]
             ref = reference.outputs(frame["time"].to_numpy())
             errs = _errors(frame, ref, rated)
-            rows.append(StepRow(scheme=name, step=step, wall_s=wall,
-                                complete=run.result.complete, **errs))
+            rows.append(
+                StepRow(scheme=name, step=step, wall_s=wall, complete=run.result.complete, **errs)
+            )
             if progress:
-                print(f"  {name:28s} {step * 1e3:7.3g} ms  speed {errs['speed_error_max']:.3e}"
-                      f"  head {errs['head_error_max']:.3e}  x1 "
-                      f"{errs['displacement_error_max']:.3e} m  {wall:.2f} s", flush=True)
-    orders = {name: observed_order([r.step for r in rows if r.scheme == name],
-                                   [r.speed_error_max for r in rows if r.scheme == name])
-              for name in schemes}
+                print(
+                    f"  {name:28s} {step * 1e3:7.3g} ms  speed {errs['speed_error_max']:.3e}"
+                    f"  head {errs['head_error_max']:.3e}  x1 "
+                    f"{errs['displacement_error_max']:.3e} m  {wall:.2f} s",
+                    flush=True,
+                )
+    orders = {
+        name: observed_order(
+            [r.step for r in rows if r.scheme == name],
+            [r.speed_error_max for r in rows if r.scheme == name],
+        )
+        for name in schemes
+    }
     return rows, orders, reference_wall
 
 
@@ -175,15 +205,21 @@ def rows_frame(rows: Sequence[StepRow]) -> pd.DataFrame:
 
 def format_table(rows: Sequence[StepRow], orders: dict[str, float | None]) -> str:
     """Plain-text table of the study."""
-    lines = [f"{'scheme':28s} {'step':>8s} {'speed err':>10s} {'(rel)':>9s} {'head err':>10s} "
-             f"{'(rel)':>9s} {'torque err':>10s} {'x1/y1 err [m]':>13s} {'wall [s]':>9s}"]
+    lines = [
+        f"{'scheme':28s} {'step':>8s} {'speed err':>10s} {'(rel)':>9s} {'head err':>10s} "
+        f"{'(rel)':>9s} {'torque err':>10s} {'x1/y1 err [m]':>13s} {'wall [s]':>9s}"
+    ]
     for r in rows:
-        lines.append(f"{r.scheme:28s} {r.step * 1e3:6.3g}ms {r.speed_error_max:10.3e} "
-                     f"{r.speed_error_rel:9.2e} {r.head_error_max:10.3e} {r.head_error_rel:9.2e} "
-                     f"{r.torque_error_max:10.3e} {r.displacement_error_max:13.3e} "
-                     f"{r.wall_s:9.2f}")
-    lines.append("observed order of the speed error: " + ", ".join(
-        f"{k} {v:.2f}" if v is not None else f"{k} n/a" for k, v in orders.items()))
+        lines.append(
+            f"{r.scheme:28s} {r.step * 1e3:6.3g}ms {r.speed_error_max:10.3e} "
+            f"{r.speed_error_rel:9.2e} {r.head_error_max:10.3e} {r.head_error_rel:9.2e} "
+            f"{r.torque_error_max:10.3e} {r.displacement_error_max:13.3e} "
+            f"{r.wall_s:9.2f}"
+        )
+    lines.append(
+        "observed order of the speed error: "
+        + ", ".join(f"{k} {v:.2f}" if v is not None else f"{k} n/a" for k, v in orders.items())
+    )
     return "\n".join(lines)
 
 
@@ -198,14 +234,20 @@ def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
 
     frame = rows_frame(rows)
     files = {}
-    for xkey, xlabel, fname in (("step", "communication step [s]", "error_vs_step.png"),
-                                ("wall_s", "wall time [s]", "error_vs_wall.png")):
+    for xkey, xlabel, fname in (
+        ("step", "communication step [s]", "error_vs_step.png"),
+        ("wall_s", "wall time [s]", "error_vs_wall.png"),
+    ):
         fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
-        for ax, (col, label) in zip(axes, (("speed_error_max", "speed error [pu]"),
-                                           ("head_error_max", "head error [pu]"),
-                                           ("displacement_error_max", "rotor displacement "
-                                                                      "error [m]")),
-                                    strict=True):
+        for ax, (col, label) in zip(
+            axes,
+            (
+                ("speed_error_max", "speed error [pu]"),
+                ("head_error_max", "head error [pu]"),
+                ("displacement_error_max", "rotor displacement error [m]"),
+            ),
+            strict=True,
+        ):
             for scheme, group in frame.groupby("scheme", sort=False):
                 ax.loglog(group[xkey], group[col], "o-", label=scheme)
             ax.set_xlabel(xlabel)

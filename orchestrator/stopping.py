@@ -30,6 +30,8 @@ class StandstillStop:
         assert self._sim is not None
         omega = float(self._sim.outputs[self._index])
         if omega <= 0.0:
-            return f"unit at standstill ({self.block}.{self.variable} = {omega:.3g} rad/s) " \
-                   f"at t = {time:.6g} s"
+            return (
+                f"unit at standstill ({self.block}.{self.variable} = {omega:.3g} rad/s) "
+                f"at t = {time:.6g} s"
+            )
         return None

@@ -24,8 +24,13 @@ def discover(folder: Path) -> list[Path]:
     return sorted(p for p in folder.rglob("*.toml") if p.is_file())
 
 
-def run_case(path: Path, overrides: Mapping[str, Any], out_root: Path,
-             fmu_paths: Mapping[str, Path] | None, plots: bool) -> dict[str, Any]:
+def run_case(
+    path: Path,
+    overrides: Mapping[str, Any],
+    out_root: Path,
+    fmu_paths: Mapping[str, Path] | None,
+    plots: bool,
+) -> dict[str, Any]:
     """Run one scenario and return its summary; bad input gives a stub summary with
     ``bad_input = True`` instead of raising (so the other cases still run)."""
     from .runner import default_out_dir, run_scenario
@@ -33,23 +38,39 @@ def run_case(path: Path, overrides: Mapping[str, Any], out_root: Path,
 
     try:
         scenario = load_scenario(path, overrides)
-        out = run_scenario(path, overrides, default_out_dir(scenario, Path(path), out_root),
-                           fmu_paths=fmu_paths, plots=plots)
+        out = run_scenario(
+            path,
+            overrides,
+            default_out_dir(scenario, Path(path), out_root),
+            fmu_paths=fmu_paths,
+            plots=plots,
+        )
         summary = dict(out.summary)
         summary["out_dir"] = str(out.out_dir)
         summary["bad_input"] = False
         return summary
     except HydrocosimError as exc:
         stub = {k: None for k in RECORD_KEYS}
-        stub.update(case=Path(path).stem, complete=False, scenario=str(path), error=str(exc),
-                    bad_input=exc.exit_code == EXIT_BAD_INPUT, paper={})
+        stub.update(
+            case=Path(path).stem,
+            complete=False,
+            scenario=str(path),
+            error=str(exc),
+            bad_input=exc.exit_code == EXIT_BAD_INPUT,
+            paper={},
+        )
         return stub
 
 
-def run_suite(paths: Sequence[Path], overrides: Mapping[str, Any] | None = None,
-              out_root: Path = Path("results"), jobs: int = 1,
-              fmu_paths: Mapping[str, Path] | None = None, plots: bool = True,
-              on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+def run_suite(
+    paths: Sequence[Path],
+    overrides: Mapping[str, Any] | None = None,
+    out_root: Path = Path("results"),
+    jobs: int = 1,
+    fmu_paths: Mapping[str, Path] | None = None,
+    plots: bool = True,
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
     """Run every scenario (in ``jobs`` worker processes when > 1); summaries in path order."""
     overrides = dict(overrides or {})
     if fmu_paths is None:
@@ -100,21 +121,30 @@ def closure_table(summaries: Sequence[dict[str, Any]]) -> pd.DataFrame:
         if s.get("closing_time") is None:
             continue
         p = s.get("paper", {})
-        rows.append({
-            "case": s["case"], "set": s["parameter_set"],
-            "X_max": s.get("speed_max"), "X_paper": p.get("speed_max"),
-            "dX_%": _pct(s.get("speed_max"), p.get("speed_max")),
-            "t_X": s.get("speed_max_time"), "t_X_paper": p.get("speed_max_time"),
-            "H_max": s.get("head_max"), "H_paper": p.get("head_max"),
-            "dH_%": _pct(s.get("head_max"), p.get("head_max")),
-            "t_H": s.get("head_max_time"), "t_H_paper": p.get("head_max_time"),
-            "x1_mm": s.get("rotor_x_max_mm"), "x1_paper": p.get("rotor_x_max_mm"),
-            "y1_mm": s.get("rotor_y_max_mm"), "y1_paper": p.get("rotor_y_max_mm"),
-            "r2_mm": s.get("runner_radial_max_mm"),
-            "verdict": _verdict(s.get("guarantee_pass")),
-            "verdict_paper": _verdict(p.get("guarantee_pass")),
-            "complete": s.get("complete"),
-        })
+        rows.append(
+            {
+                "case": s["case"],
+                "set": s["parameter_set"],
+                "X_max": s.get("speed_max"),
+                "X_paper": p.get("speed_max"),
+                "dX_%": _pct(s.get("speed_max"), p.get("speed_max")),
+                "t_X": s.get("speed_max_time"),
+                "t_X_paper": p.get("speed_max_time"),
+                "H_max": s.get("head_max"),
+                "H_paper": p.get("head_max"),
+                "dH_%": _pct(s.get("head_max"), p.get("head_max")),
+                "t_H": s.get("head_max_time"),
+                "t_H_paper": p.get("head_max_time"),
+                "x1_mm": s.get("rotor_x_max_mm"),
+                "x1_paper": p.get("rotor_x_max_mm"),
+                "y1_mm": s.get("rotor_y_max_mm"),
+                "y1_paper": p.get("rotor_y_max_mm"),
+                "r2_mm": s.get("runner_radial_max_mm"),
+                "verdict": _verdict(s.get("guarantee_pass")),
+                "verdict_paper": _verdict(p.get("guarantee_pass")),
+                "complete": s.get("complete"),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -128,17 +158,25 @@ def load_table(summaries: Sequence[dict[str, Any]]) -> pd.DataFrame:
             continue
         p = s.get("paper", {})
         sc = s.get("settled_change_x")
-        rows.append({
-            "case": s["case"], "set": s["parameter_set"],
-            "x1_max_mm": s.get("rotor_x_max_mm"), "x1_paper": p.get("rotor_x_max_mm"),
-            "y1_max_mm": s.get("rotor_y_max_mm"), "y1_paper": p.get("rotor_y_max_mm"),
-            "settled_x1_mm": s.get("settled_x_max_mm"), "settled_paper": p.get("settled_x_mm"),
-            "settled_dx_%": None if sc is None else 100.0 * sc,
-            "settled_dx_paper_%": (None if p.get("settled_change_x") is None
-                                   else 100.0 * p["settled_change_x"]),
-            "t_resp": s.get("response_time"), "t_resp_paper": p.get("response_time"),
-            "complete": s.get("complete"),
-        })
+        rows.append(
+            {
+                "case": s["case"],
+                "set": s["parameter_set"],
+                "x1_max_mm": s.get("rotor_x_max_mm"),
+                "x1_paper": p.get("rotor_x_max_mm"),
+                "y1_max_mm": s.get("rotor_y_max_mm"),
+                "y1_paper": p.get("rotor_y_max_mm"),
+                "settled_x1_mm": s.get("settled_x_max_mm"),
+                "settled_paper": p.get("settled_x_mm"),
+                "settled_dx_%": None if sc is None else 100.0 * sc,
+                "settled_dx_paper_%": (
+                    None if p.get("settled_change_x") is None else 100.0 * p["settled_change_x"]
+                ),
+                "t_resp": s.get("response_time"),
+                "t_resp_paper": p.get("response_time"),
+                "complete": s.get("complete"),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -147,8 +185,11 @@ def window_table(summaries: Sequence[dict[str, Any]]) -> pd.DataFrame:
     window in x and y, beside the paper's steady values, and the validity verdict."""
     rows = []
     for s in summaries:
-        names = [k[len("window_"):-len("_x_max_mm")] for k in s
-                 if k.startswith("window_") and k.endswith("_x_max_mm")]
+        names = [
+            k[len("window_") : -len("_x_max_mm")]
+            for k in s
+            if k.startswith("window_") and k.endswith("_x_max_mm")
+        ]
         if not names:
             continue
         p = s.get("paper", {})

@@ -27,9 +27,19 @@ MM = 1e3
 SETTLE_SECONDS = 5.0
 """The settled amplitude is the maximum over the last 5 s of the run."""
 
-RECORD_KEYS = ("case", "parameter_set", "speed_max", "speed_max_time", "head_max",
-               "head_max_time", "rotor_amplitude_max", "runner_amplitude_max",
-               "settled_amplitude", "guarantee_pass", "complete")
+RECORD_KEYS = (
+    "case",
+    "parameter_set",
+    "speed_max",
+    "speed_max_time",
+    "head_max",
+    "head_max_time",
+    "rotor_amplitude_max",
+    "runner_amplitude_max",
+    "settled_amplitude",
+    "guarantee_pass",
+    "complete",
+)
 """Keys of the machine-readable record (contract), in order; extra keys follow."""
 
 
@@ -45,21 +55,37 @@ def _col(frame: pd.DataFrame, name: str) -> np.ndarray | None:
     return frame[name].to_numpy() if name in frame.columns else None
 
 
-def _amplitudes(frame: pd.DataFrame, names: tuple[str, str], start: float | None,
-                stop: float | None, prefix: str) -> dict[str, float | None]:
+def _amplitudes(
+    frame: pd.DataFrame,
+    names: tuple[str, str],
+    start: float | None,
+    stop: float | None,
+    prefix: str,
+) -> dict[str, float | None]:
     t = frame["time"].to_numpy()
     x, y = _col(frame, names[0]), _col(frame, names[1])
     if x is None or y is None or t.size == 0:
-        return {f"{prefix}_x_max_mm": None, f"{prefix}_y_max_mm": None,
-                f"{prefix}_radial_max_mm": None}
+        return {
+            f"{prefix}_x_max_mm": None,
+            f"{prefix}_y_max_mm": None,
+            f"{prefix}_radial_max_mm": None,
+        }
     ax, ay, ar = metrics.amplitudes(t, x, y, start, stop)
-    return {f"{prefix}_x_max_mm": _num(ax * MM), f"{prefix}_y_max_mm": _num(ay * MM),
-            f"{prefix}_radial_max_mm": _num(ar * MM)}
+    return {
+        f"{prefix}_x_max_mm": _num(ax * MM),
+        f"{prefix}_y_max_mm": _num(ay * MM),
+        f"{prefix}_radial_max_mm": _num(ar * MM),
+    }
 
 
-def summarize(frame: pd.DataFrame, scenario: Scenario, complete: bool,
-              error: str | None = None, scenario_file: str | None = None,
-              end_reason: str | None = None) -> dict[str, Any]:
+def summarize(
+    frame: pd.DataFrame,
+    scenario: Scenario,
+    complete: bool,
+    error: str | None = None,
+    scenario_file: str | None = None,
+    end_reason: str | None = None,
+) -> dict[str, Any]:
     """Every metric that applies to the scenario, as a JSON-ready dict.
 
     ``end_reason`` says why a complete run ended before ``end_time`` (a stop condition such as
@@ -69,11 +95,17 @@ def summarize(frame: pd.DataFrame, scenario: Scenario, complete: bool,
     t = frame["time"].to_numpy() if "time" in frame.columns else np.zeros(0)
     t_last = float(t[-1]) if t.size else None
     out: dict[str, Any] = {
-        "case": info.case, "parameter_set": info.parameter_set,
-        "formulation": info.formulation, "scenario": scenario_file,
-        "complete": bool(complete), "error": error, "end_reason": end_reason,
+        "case": info.case,
+        "parameter_set": info.parameter_set,
+        "formulation": info.formulation,
+        "scenario": scenario_file,
+        "complete": bool(complete),
+        "error": error,
+        "end_reason": end_reason,
         "end_time": info.end_time,
-        "last_time": t_last, "step": scenario.coupling.step, "scheme": scenario.coupling.scheme,
+        "last_time": t_last,
+        "step": scenario.coupling.step,
+        "scheme": scenario.coupling.scheme,
         "extrapolation": scenario.coupling.extrapolation,
     }
     start, stop = None, None
@@ -84,9 +116,11 @@ def summarize(frame: pd.DataFrame, scenario: Scenario, complete: bool,
         out["closing_time"] = t_close
     # the closure window [0, T_close] is covered if the run got there, or ended cleanly before
     # by a stop condition (standstill: the maxima lie long before)
-    covered = t_last is not None and ((stop is None and complete)
-                                      or (stop is not None and t_last >= stop - 1e-9)
-                                      or (complete and end_reason is not None))
+    covered = t_last is not None and (
+        (stop is None and complete)
+        or (stop is not None and t_last >= stop - 1e-9)
+        or (complete and end_reason is not None)
+    )
     for key, col in (("speed", SPEED), ("head", HEAD)):
         x = _col(frame, col)
         if x is None or t.size == 0:
@@ -138,7 +172,8 @@ def deviation_validity(frame: pd.DataFrame) -> list[str]:
             warnings.append(
                 f"opening Y = 1 + y = {1.0 + float(y.min()):.3f} falls below the turbine region "
                 f"limit {limit} at t = {t[i]:.3f} s: the deviation model keeps the rated-region "
-                f"coefficients of Eq. 2 (c = 1.548) and extrapolates past it")
+                f"coefficients of Eq. 2 (c = 1.548) and extrapolates past it"
+            )
     a_min = 0.17 + 0.4 * float(y.min())
     if a_min < 0.5 * 0.17:
         i = int(np.argmin(y))
@@ -146,20 +181,26 @@ def deviation_validity(frame: pd.DataFrame) -> list[str]:
             f"flow-head coefficient e_qh = 0.17 + 0.4 y falls to {a_min:.4f} at t = {t[i]:.3f} s"
             f" (rated 0.17): the head is {0.17 / max(a_min, 1e-12):.0f} times as sensitive to "
             f"flow as at rated, near the singularity e_qh = 0 (y = -0.425) of the deviation "
-            f"model; results there depend strongly on the coupling step")
+            f"model; results there depend strongly on the coupling step"
+        )
     return warnings
 
 
-def _closure_metrics(out: dict[str, Any], rated: float, covered: bool,
-                     scenario: Scenario) -> None:
+def _closure_metrics(out: dict[str, Any], rated: float, covered: bool, scenario: Scenario) -> None:
     if out["speed_max"] is None or out["head_max"] is None or not covered:
         return
     g = scenario.guarantee
     speed_rise, head_rise, passed = metrics.guarantee_check(
-        out["speed_max"], out["head_max"], rated, g.speed_rise_limit, g.head_rise_limit,
-        g.resolution)
-    strict = metrics.guarantee_check(out["speed_max"], out["head_max"], rated,
-                                     g.speed_rise_limit, g.head_rise_limit, 0.0)[2]
+        out["speed_max"],
+        out["head_max"],
+        rated,
+        g.speed_rise_limit,
+        g.head_rise_limit,
+        g.resolution,
+    )
+    strict = metrics.guarantee_check(
+        out["speed_max"], out["head_max"], rated, g.speed_rise_limit, g.head_rise_limit, 0.0
+    )[2]
     out["speed_rise"], out["head_rise"] = speed_rise, head_rise
     out["speed_rise_limit"], out["head_rise_limit"] = g.speed_rise_limit, g.head_rise_limit
     out["guarantee_resolution"] = g.resolution
@@ -168,8 +209,9 @@ def _closure_metrics(out: dict[str, Any], rated: float, covered: bool,
     """Verdict without rounding; differs from ``guarantee_pass`` only for a marginal case."""
 
 
-def _load_step_metrics(out: dict[str, Any], frame: pd.DataFrame, scenario: Scenario,
-                       rated: float, complete: bool) -> None:
+def _load_step_metrics(
+    out: dict[str, Any], frame: pd.DataFrame, scenario: Scenario, rated: float, complete: bool
+) -> None:
     t = frame["time"].to_numpy()
     t_step = scenario.load.changes[0].time
     out["load_change_time"] = t_step
@@ -184,8 +226,11 @@ def _load_step_metrics(out: dict[str, Any], frame: pd.DataFrame, scenario: Scena
         out["settled_amplitude"] = settled["settled_radial_max_mm"]
         for axis in ("x", "y", "radial"):
             ref, val = steady[f"steady_{axis}_max_mm"], settled[f"settled_{axis}_max_mm"]
-            out[f"settled_change_{axis}"] = (_num(metrics.relative_change(val, ref))
-                                             if ref is not None and val is not None else None)
+            out[f"settled_change_{axis}"] = (
+                _num(metrics.relative_change(val, ref))
+                if ref is not None and val is not None
+                else None
+            )
     x = _col(frame, SPEED)
     if x is not None and t.size:
         before = x[t < t_step]

@@ -12,12 +12,13 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 def short_scenario(tmp_path: Path, kind: str, end: float = 2.0) -> Path:
     """A short scenario file: ``steady``, ``load`` (−5 % at 1 s) or ``closure`` (case 1.1)."""
-    head = {"steady": '[scenario]\ncase = "steady"\nformulation = "deviation"\n'
-                      'parameter_set = "table1"\n',
-            "load": '[scenario]\ncase = "load-5"\nformulation = "deviation"\n'
-                    'parameter_set = "table1"\n',
-            "closure": '[scenario]\ncase = "1.1"\nformulation = "per-unit"\n'
-                       'parameter_set = "fit5"\n'}[kind]
+    head = {
+        "steady": '[scenario]\ncase = "steady"\nformulation = "deviation"\n'
+        'parameter_set = "table1"\n',
+        "load": '[scenario]\ncase = "load-5"\nformulation = "deviation"\n'
+        'parameter_set = "table1"\n',
+        "closure": '[scenario]\ncase = "1.1"\nformulation = "per-unit"\nparameter_set = "fit5"\n',
+    }[kind]
     body = f"end_time = {end}\n\n[coupling]\nstep = 0.01\n"
     if kind == "load":
         body += "\n[load]\nchanges = [{ time = 1.0, value = -0.05 }]\n"
@@ -35,8 +36,9 @@ def max_abs_diff(a, b) -> float:
 
 def require_libcosim():
     """Skip unless libcosimpy imports."""
-    return pytest.importorskip("libcosimpy", reason="libcosimpy not installed (pip install "
-                                                    "'hydrocosim[interop]')")
+    return pytest.importorskip(
+        "libcosimpy", reason="libcosimpy not installed (pip install 'hydrocosim[interop]')"
+    )
 
 
 def require_ecos():

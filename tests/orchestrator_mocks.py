@@ -20,22 +20,32 @@ OutputsFn = Callable[[float, State, Inputs, Params], dict[str, float]]
 StepFn = Callable[[float, float, State, Inputs, Params], State]
 
 
-def make_model(name: str, inputs: Mapping[str, str], outputs: Mapping[str, str],
-               parameters: Mapping[str, ParameterValue]) -> ModelInfo:
+def make_model(
+    name: str,
+    inputs: Mapping[str, str],
+    outputs: Mapping[str, str],
+    parameters: Mapping[str, ParameterValue],
+) -> ModelInfo:
     """A model description with real inputs/outputs (name → unit) and typed parameters."""
     variables: dict[str, VariableInfo] = {}
     vr = 0
     for pname, value in parameters.items():
-        kind = ("Boolean" if isinstance(value, bool) else "String" if isinstance(value, str)
-                else "Real")
+        kind = (
+            "Boolean" if isinstance(value, bool) else "String" if isinstance(value, str) else "Real"
+        )
         variables[pname] = VariableInfo(pname, vr, "parameter", kind, None, "fixed", str(value))
         vr += 1
     for causality, spec in (("input", inputs), ("output", outputs)):
         for vname, unit in spec.items():
             variables[vname] = VariableInfo(vname, vr, causality, "Real", unit)
             vr += 1
-    return ModelInfo(model_name=name, fmi_version="2.0", variables=variables,
-                     model_identifier=name, guid=f"mock-{name}")
+    return ModelInfo(
+        model_name=name,
+        fmi_version="2.0",
+        variables=variables,
+        model_identifier=name,
+        guid=f"mock-{name}",
+    )
 
 
 class MockSimulator(Simulator):
@@ -45,10 +55,18 @@ class MockSimulator(Simulator):
     first communication point >= fail_at. Every call is appended to ``calls``.
     """
 
-    def __init__(self, name: str, inputs: Mapping[str, str], outputs: Mapping[str, str],
-                 parameters: Mapping[str, ParameterValue], initial: Callable[[Params], State],
-                 outputs_fn: OutputsFn, step_fn: StepFn, fail_at: float | None = None,
-                 fail_kind: str = "discard") -> None:
+    def __init__(
+        self,
+        name: str,
+        inputs: Mapping[str, str],
+        outputs: Mapping[str, str],
+        parameters: Mapping[str, ParameterValue],
+        initial: Callable[[Params], State],
+        outputs_fn: OutputsFn,
+        step_fn: StepFn,
+        fail_at: float | None = None,
+        fail_kind: str = "discard",
+    ) -> None:
         super().__init__(name, make_model(name, inputs, outputs, parameters))
         self.defaults = dict(parameters)
         self.initial, self.outputs_fn, self.step_fn = initial, outputs_fn, step_fn
@@ -61,8 +79,9 @@ class MockSimulator(Simulator):
         self.step_inputs: list[tuple[float, dict[str, float]]] = []
         self.closed = False
 
-    def setup(self, start_time: float, stop_time: float,
-              parameters: Mapping[str, ParameterValue]) -> None:
+    def setup(
+        self, start_time: float, stop_time: float, parameters: Mapping[str, ParameterValue]
+    ) -> None:
         self.params = {**self.defaults, **parameters}
         self.state = list(self.initial(self.params))
         self.time = start_time
@@ -88,8 +107,9 @@ class MockSimulator(Simulator):
         if self.fail_at is not None and time >= self.fail_at - 1e-12:
             if self.fail_kind == "interrupt":
                 raise KeyboardInterrupt
-            raise FMUError(self.name, time, "fmi2DoStep returned discard (mock)",
-                           status=self.fail_kind)
+            raise FMUError(
+                self.name, time, "fmi2DoStep returned discard (mock)", status=self.fail_kind
+            )
         self.state = list(self.step_fn(time, step, self.state, self.u, self.params))
         self.time = time + step
 
@@ -105,21 +125,33 @@ def oscillator(extra_outputs: bool = False) -> dict[str, MockSimulator]:
     coupling error. B also outputs ``speed`` = y with derivative ``angular_acceleration`` = -x
     (direct feedthrough of its input) when ``extra_outputs``.
     """
-    a = MockSimulator("A", {"y": "1"}, {"x": "1"}, {}, lambda p: [1.0],
-                      lambda t, s, u, p: {"x": s[0]},
-                      lambda t, dt, s, u, p: [s[0] + dt * u["y"]])
+    a = MockSimulator(
+        "A",
+        {"y": "1"},
+        {"x": "1"},
+        {},
+        lambda p: [1.0],
+        lambda t, s, u, p: {"x": s[0]},
+        lambda t, dt, s, u, p: [s[0] + dt * u["y"]],
+    )
     outs = {"y": "1"} | ({"speed": "1", "angular_acceleration": "1/s"} if extra_outputs else {})
-    b = MockSimulator("B", {"x": "1"}, outs, {}, lambda p: [0.0],
-                      lambda t, s, u, p: {"y": s[0], "speed": s[0],
-                                          "angular_acceleration": -u["x"]},
-                      lambda t, dt, s, u, p: [s[0] - dt * u["x"]])
+    b = MockSimulator(
+        "B",
+        {"x": "1"},
+        outs,
+        {},
+        lambda p: [0.0],
+        lambda t, s, u, p: {"y": s[0], "speed": s[0], "angular_acceleration": -u["x"]},
+        lambda t, dt, s, u, p: [s[0] - dt * u["x"]],
+    )
     return {"A": a, "B": b}
 
 
 # -- a mock hydropower unit with the real blocks' names, variables and units -------------
 def _catalogue_params(block: str) -> dict[str, ParameterValue]:
-    out: dict[str, ParameterValue] = {p.name: p.value for p in catalogue().values()
-                                      if p.block == block}
+    out: dict[str, ParameterValue] = {
+        p.name: p.value for p in catalogue().values() if p.block == block
+    }
     out.update(formulation="deviation", substep=0.005)
     return out
 
@@ -138,17 +170,26 @@ def penstock_turbine(**kw) -> MockSimulator:
     def outputs(t: float, s: State, u: Inputs, p: Params) -> dict[str, float]:
         r = _rated(p)
         h = -drive(s, u, p)
-        return {"torque": r + (s[0] - r) + 0.5 * h - 0.3 * (u["speed"] - r), "flow": s[0],
-                "head": r + h}
+        return {
+            "torque": r + (s[0] - r) + 0.5 * h - 0.3 * (u["speed"] - r),
+            "flow": s[0],
+            "head": r + h,
+        }
 
     def step(t: float, dt: float, s: State, u: Inputs, p: Params) -> State:
         g = drive(s, u, p)
         return [s[0] + g * (1.0 - math.exp(-dt / float(p["T_w"])))]
 
-    return MockSimulator("PenstockTurbine", {"speed": "pu", "opening": "pu"},
-                         {"torque": "pu", "flow": "pu", "head": "pu"},
-                         _catalogue_params("PenstockTurbine"), lambda p: [_rated(p)],
-                         outputs, step, **kw)
+    return MockSimulator(
+        "PenstockTurbine",
+        {"speed": "pu", "opening": "pu"},
+        {"torque": "pu", "flow": "pu", "head": "pu"},
+        _catalogue_params("PenstockTurbine"),
+        lambda p: [_rated(p)],
+        outputs,
+        step,
+        **kw,
+    )
 
 
 def governor_servo(**kw) -> MockSimulator:
@@ -166,14 +207,24 @@ def governor_servo(**kw) -> MockSimulator:
         h = dt / n
         x = u["speed"] - _rated(p)
         for _ in range(n):
-            v = -float(p["k_p"]) * x - float(p["k_i"]) * z - float(p["k_d"]) * u[
-                "angular_acceleration"]
+            v = (
+                -float(p["k_p"]) * x
+                - float(p["k_i"]) * z
+                - float(p["k_d"]) * u["angular_acceleration"]
+            )
             z, y = z + h * x, y + h * (v - y) / float(p["T_y"])
         return [z, y]
 
-    return MockSimulator("GovernorServo", {"speed": "pu", "angular_acceleration": "1/s"},
-                         {"opening": "pu"}, params, lambda p: [0.0, 0.0],
-                         lambda t, s, u, p: {"opening": opening(t, s, p)}, step, **kw)
+    return MockSimulator(
+        "GovernorServo",
+        {"speed": "pu", "angular_acceleration": "1/s"},
+        {"opening": "pu"},
+        params,
+        lambda p: [0.0, 0.0],
+        lambda t, s, u, p: {"opening": opening(t, s, p)},
+        step,
+        **kw,
+    )
 
 
 def shafting(**kw) -> MockSimulator:
@@ -186,9 +237,19 @@ def shafting(**kw) -> MockSimulator:
         x, th = s
         w = float(p["omega_r"]) * (1.0 + x - _rated(p))
         c, sn = 2e-4 * math.cos(th), 2e-4 * math.sin(th)
-        return {"speed": x, "angular_acceleration": acc(u, p), "omega": w, "theta": th,
-                "x1": c, "y1": sn, "x2": c + 1e-6, "y2": sn, "r1": 2e-4, "r2": 2e-4,
-                "reaction_torque": 0.0}
+        return {
+            "speed": x,
+            "angular_acceleration": acc(u, p),
+            "omega": w,
+            "theta": th,
+            "x1": c,
+            "y1": sn,
+            "x2": c + 1e-6,
+            "y2": sn,
+            "r1": 2e-4,
+            "r2": 2e-4,
+            "reaction_torque": 0.0,
+        }
 
     def step(t: float, dt: float, s: State, u: Inputs, p: Params) -> State:
         x, th = s
@@ -197,16 +258,35 @@ def shafting(**kw) -> MockSimulator:
         return [x + a * dt, th + w_mean * dt]
 
     params = _catalogue_params("Shafting") | {"start_on_rated_orbit": True}
-    return MockSimulator("Shafting",
-                         {"torque": "pu", "load_torque": "pu", "flow": "pu", "head": "pu"},
-                         {"speed": "pu", "angular_acceleration": "1/s", "omega": "rad/s",
-                          "theta": "rad", "x1": "m", "y1": "m", "x2": "m", "y2": "m",
-                          "r1": "m", "r2": "m", "reaction_torque": "pu"},
-                         params, lambda p: [_rated(p), 0.0], outputs, step, **kw)
+    return MockSimulator(
+        "Shafting",
+        {"torque": "pu", "load_torque": "pu", "flow": "pu", "head": "pu"},
+        {
+            "speed": "pu",
+            "angular_acceleration": "1/s",
+            "omega": "rad/s",
+            "theta": "rad",
+            "x1": "m",
+            "y1": "m",
+            "x2": "m",
+            "y2": "m",
+            "r1": "m",
+            "r2": "m",
+            "reaction_torque": "pu",
+        },
+        params,
+        lambda p: [_rated(p), 0.0],
+        outputs,
+        step,
+        **kw,
+    )
 
 
-MOCK_BLOCKS = {"PenstockTurbine": penstock_turbine, "GovernorServo": governor_servo,
-               "Shafting": shafting}
+MOCK_BLOCKS = {
+    "PenstockTurbine": penstock_turbine,
+    "GovernorServo": governor_servo,
+    "Shafting": shafting,
+}
 
 
 def unit_mocks(**fail: dict) -> dict[str, MockSimulator]:
@@ -214,9 +294,9 @@ def unit_mocks(**fail: dict) -> dict[str, MockSimulator]:
     return {name: make(**fail.get(name, {})) for name, make in MOCK_BLOCKS.items()}
 
 
-def mock_factory(fail: Mapping[str, dict] | None = None,
-                 made: dict[str, MockSimulator] | None = None
-                 ) -> Callable[[str, Path], MockSimulator]:
+def mock_factory(
+    fail: Mapping[str, dict] | None = None, made: dict[str, MockSimulator] | None = None
+) -> Callable[[str, Path], MockSimulator]:
     """A :data:`orchestrator.runner.SimulatorFactory` making mock blocks (path ignored)."""
 
     def factory(name: str, path: Path) -> MockSimulator:

@@ -51,8 +51,9 @@ def write(folder: Path, text: str, name: str = "case.toml") -> Path:
     return path
 
 
-def assert_one_line_error(err: Exception, path: Path, field: str | None = None,
-                          expected: str | None = None) -> None:
+def assert_one_line_error(
+    err: Exception, path: Path, field: str | None = None, expected: str | None = None
+) -> None:
     """``err`` is a one-line ``<file>: <field>: <expected>`` message."""
     text = str(err)
     assert len(text.splitlines()) == 1, text
@@ -123,12 +124,13 @@ def variable_edit(name: str, old: str, new: str) -> Callable[[str], str]:
     """An edit replacing ``old`` by ``new`` inside the ScalarVariable ``name`` only."""
 
     def edit(xml: str) -> str:
-        pattern = re.compile(r'<ScalarVariable name="' + re.escape(name) + r'".*?</ScalarVariable>',
-                             re.S)
+        pattern = re.compile(
+            r'<ScalarVariable name="' + re.escape(name) + r'".*?</ScalarVariable>', re.S
+        )
         match = pattern.search(xml)
         assert match is not None, name
         block = match.group(0)
         assert old in block, (old, block)
-        return xml[: match.start()] + block.replace(old, new, 1) + xml[match.end():]
+        return xml[: match.start()] + block.replace(old, new, 1) + xml[match.end() :]
 
     return edit

@@ -17,14 +17,20 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import overhead  # noqa: E402
 import run  # noqa: E402
 
-KEYS = ("overhead_us_per_fmu_step", "libcosim_ratio", "loadstep_vs_monolithic_ratio",
-        "suite_wall_s", "peak_memory_mb")
+KEYS = (
+    "overhead_us_per_fmu_step",
+    "libcosim_ratio",
+    "loadstep_vs_monolithic_ratio",
+    "suite_wall_s",
+    "peak_memory_mb",
+)
 
 
 def test_libcosim_that_cannot_be_imported_is_reported_with_the_reason(tmp_path):
     fake = tmp_path / "python"
-    fake.write_text("#!/bin/sh\necho \"ModuleNotFoundError: No module named 'libcosimpy'\" >&2\n"
-                    "exit 1\n")
+    fake.write_text(
+        "#!/bin/sh\necho \"ModuleNotFoundError: No module named 'libcosimpy'\" >&2\nexit 1\n"
+    )
     fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
     value, reason, runs = overhead.libcosim_us(tmp_path / "x.fmu", 3, 10, python=str(fake))
     assert value is None and runs == {}

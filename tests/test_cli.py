@@ -26,15 +26,35 @@ def _fmus(monkeypatch):
 
 def test_run_writes_results_summary_plots_and_json(tmp_path, capsys):
     out = tmp_path / "out"
-    code = cli.main(["run", str(ROOT / "closure" / "fit5" / "case-1.1.toml"), "--end", "1",
-                     "--step", "0.005", "--scheme", "gauss-seidel", "--set", "T_w=2.5",
-                     "--out", str(out), "--json", str(tmp_path / "r.json"), "--no-progress"])
+    code = cli.main(
+        [
+            "run",
+            str(ROOT / "closure" / "fit5" / "case-1.1.toml"),
+            "--end",
+            "1",
+            "--step",
+            "0.005",
+            "--scheme",
+            "gauss-seidel",
+            "--set",
+            "T_w=2.5",
+            "--out",
+            str(out),
+            "--json",
+            str(tmp_path / "r.json"),
+            "--no-progress",
+        ]
+    )
     assert code == 0
     stdout = capsys.readouterr().out
     assert f"results written to {out}" in stdout and "max speed" in stdout
-    assert {p.name for p in out.iterdir()} >= {"results.csv", "results.parquet",
-                                                "summary.json", "timeseries.png",
-                                                "displacements.png"}
+    assert {p.name for p in out.iterdir()} >= {
+        "results.csv",
+        "results.parquet",
+        "summary.json",
+        "timeseries.png",
+        "displacements.png",
+    }
     records = json.loads((tmp_path / "r.json").read_text())
     assert isinstance(records, list) and len(records) == 1
     rec = records[0]
@@ -51,20 +71,24 @@ def test_run_writes_results_summary_plots_and_json(tmp_path, capsys):
 
 def test_run_default_out_dir(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    code = cli.main(["run", str(ROOT / "load" / "steady.toml"), "--end", "0.2", "--no-plots",
-                     "--no-progress"])
+    code = cli.main(
+        ["run", str(ROOT / "load" / "steady.toml"), "--end", "0.2", "--no-plots", "--no-progress"]
+    )
     assert code == 0
     assert (tmp_path / "results" / "table1" / "steady" / "summary.json").is_file()
 
 
-@pytest.mark.parametrize("argv", [
-    ["run", "nope.toml"],
-    ["run", "SCEN", "--set", "T_w"],
-    ["run", "SCEN", "--set", "T_w=fast"],
-    ["run", "SCEN", "--set", "nonsense=1"],
-    ["run", "SCEN", "--step", "-0.01"],
-    ["run", "SCEN", "--end", "0.005", "--step", "0.01"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "nope.toml"],
+        ["run", "SCEN", "--set", "T_w"],
+        ["run", "SCEN", "--set", "T_w=fast"],
+        ["run", "SCEN", "--set", "nonsense=1"],
+        ["run", "SCEN", "--step", "-0.01"],
+        ["run", "SCEN", "--end", "0.005", "--step", "0.01"],
+    ],
+)
 def test_bad_input_exits_2_with_one_line_and_no_traceback(argv, capsys):
     argv = [a.replace("SCEN", str(ROOT / "load" / "steady.toml")) for a in argv]
     assert cli.main([*argv, "--no-progress"]) == 2
@@ -75,8 +99,11 @@ def test_bad_input_exits_2_with_one_line_and_no_traceback(argv, capsys):
 
 def test_bad_scenario_file_names_file_and_field(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
-    bad.write_text((ROOT / "load" / "steady.toml").read_text().replace(
-        'scheme = "gauss-seidel"', 'scheme = "jacobbi"'))
+    bad.write_text(
+        (ROOT / "load" / "steady.toml")
+        .read_text()
+        .replace('scheme = "gauss-seidel"', 'scheme = "jacobbi"')
+    )
     assert cli.main(["run", str(bad)]) == 2
     err = capsys.readouterr().err
     assert f"{bad}: coupling.scheme: " in err and "'jacobbi'" in err
@@ -89,15 +116,28 @@ def test_debug_shows_the_traceback(capsys):
 
 def test_run_failure_exits_1_and_writes_partial_results(tmp_path, capsys):
     out = tmp_path / "out"
-    code = cli.main(["run", str(ROOT / "load" / "steady.toml"), "--end", "2", "--out",
-                     str(out), "--json", str(tmp_path / "r.json"), "--no-progress",
-                     "--no-plots"])
+    code = cli.main(
+        [
+            "run",
+            str(ROOT / "load" / "steady.toml"),
+            "--end",
+            "2",
+            "--out",
+            str(out),
+            "--json",
+            str(tmp_path / "r.json"),
+            "--no-progress",
+            "--no-plots",
+        ]
+    )
     assert code == 0
     bad = tmp_path / "absurd.toml"
-    bad.write_text((ROOT / "load" / "steady.toml").read_text().replace(
-        "initial = 0.0", "initial = -100.0"))
-    code = cli.main(["run", str(bad), "--out", str(out), "--json", str(tmp_path / "r.json"),
-                     "--no-progress"])
+    bad.write_text(
+        (ROOT / "load" / "steady.toml").read_text().replace("initial = 0.0", "initial = -100.0")
+    )
+    code = cli.main(
+        ["run", str(bad), "--out", str(out), "--json", str(tmp_path / "r.json"), "--no-progress"]
+    )
     assert code == 1
     assert "INCOMPLETE" in capsys.readouterr().out
     rec = json.loads((tmp_path / "r.json").read_text())[0]
@@ -116,8 +156,21 @@ def test_suite_runs_a_folder_in_parallel(tmp_path, capsys):
     shutil.copy(ROOT / "closure" / "fit5" / "case-1.2.toml", folder / "case-1.2.toml")
     shutil.copy(ROOT / "load" / "decrease-5.toml", folder / "sub" / "decrease-5.toml")
     out = tmp_path / "res"
-    code = cli.main(["suite", str(folder), "--end", "1", "--jobs", "2", "--out", str(out),
-                     "--json", str(tmp_path / "s.json"), "--no-progress"])
+    code = cli.main(
+        [
+            "suite",
+            str(folder),
+            "--end",
+            "1",
+            "--jobs",
+            "2",
+            "--out",
+            str(out),
+            "--json",
+            str(tmp_path / "s.json"),
+            "--no-progress",
+        ]
+    )
     assert code == 0
     stdout = capsys.readouterr().out
     assert "Closure laws" in stdout and "1.2" in stdout and "load-5" in stdout
@@ -135,8 +188,20 @@ def test_suite_with_a_bad_file_runs_the_others_and_exits_2(tmp_path, capsys):
     folder.mkdir()
     shutil.copy(ROOT / "load" / "steady.toml", folder / "steady.toml")
     (folder / "broken.toml").write_text("[scenario]\ncase = 'x'\n")
-    code = cli.main(["suite", str(folder), "--end", "0.1", "--out", str(tmp_path / "res"),
-                     "--json", str(tmp_path / "s.json"), "--no-progress", "--no-plots"])
+    code = cli.main(
+        [
+            "suite",
+            str(folder),
+            "--end",
+            "0.1",
+            "--out",
+            str(tmp_path / "res"),
+            "--json",
+            str(tmp_path / "s.json"),
+            "--no-progress",
+            "--no-plots",
+        ]
+    )
     assert code == 2
     records = {r["case"]: r for r in json.loads((tmp_path / "s.json").read_text())}
     assert records["steady"]["complete"] is True
@@ -152,8 +217,9 @@ def test_build_prints_the_folder(tmp_path, monkeypatch, capsys):
     import fmus.build
 
     def fake_build(out_dir=None):
-        return {b: Path(out_dir) / f"{b}.fmu" for b in
-                ("PenstockTurbine", "GovernorServo", "Shafting")}
+        return {
+            b: Path(out_dir) / f"{b}.fmu" for b in ("PenstockTurbine", "GovernorServo", "Shafting")
+        }
 
     monkeypatch.setattr(fmus.build, "build_fmus", fake_build)
     assert cli.main(["build", "--out", str(tmp_path)]) == 0

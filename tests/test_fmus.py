@@ -17,16 +17,31 @@ from fmus.physics.parameters import catalogue, parameter_values
 from fmus.physics.shafting import ShaftingModel, ShaftingParameters
 
 CONTRACT = {
-    "PenstockTurbine": {"speed": ("input", "pu"), "opening": ("input", "pu"),
-                        "torque": ("output", "pu"), "flow": ("output", "pu"),
-                        "head": ("output", "pu")},
-    "GovernorServo": {"speed": ("input", "pu"), "angular_acceleration": ("input", "1/s"),
-                      "opening": ("output", "pu")},
-    "Shafting": {"torque": ("input", "pu"), "load_torque": ("input", "pu"),
-                 "flow": ("input", "pu"), "head": ("input", "pu"), "speed": ("output", "pu"),
-                 "angular_acceleration": ("output", "1/s"), "omega": ("output", "rad/s"),
-                 "x1": ("output", "m"), "y1": ("output", "m"), "x2": ("output", "m"),
-                 "y2": ("output", "m")},
+    "PenstockTurbine": {
+        "speed": ("input", "pu"),
+        "opening": ("input", "pu"),
+        "torque": ("output", "pu"),
+        "flow": ("output", "pu"),
+        "head": ("output", "pu"),
+    },
+    "GovernorServo": {
+        "speed": ("input", "pu"),
+        "angular_acceleration": ("input", "1/s"),
+        "opening": ("output", "pu"),
+    },
+    "Shafting": {
+        "torque": ("input", "pu"),
+        "load_torque": ("input", "pu"),
+        "flow": ("input", "pu"),
+        "head": ("input", "pu"),
+        "speed": ("output", "pu"),
+        "angular_acceleration": ("output", "1/s"),
+        "omega": ("output", "rad/s"),
+        "x1": ("output", "m"),
+        "y1": ("output", "m"),
+        "x2": ("output", "m"),
+        "y2": ("output", "m"),
+    },
 }
 
 
@@ -73,9 +88,15 @@ def _inputs(names, values, stop):
 
 def test_penstock_turbine_alone_matches_independent_solution(built_fmus):
     x, y, T_w = 0.02, -0.03, 0.8
-    res = simulate_fmu(str(built_fmus["PenstockTurbine"]), stop_time=3.0, step_size=0.01,
-                       output_interval=0.01, input=_inputs(["speed", "opening"], [x, y], 3.0),
-                       start_values={"T_w": T_w}, output=["torque", "flow", "head"])
+    res = simulate_fmu(
+        str(built_fmus["PenstockTurbine"]),
+        stop_time=3.0,
+        step_size=0.01,
+        output_interval=0.01,
+        input=_inputs(["speed", "opening"], [x, y], 3.0),
+        start_values={"T_w": T_w},
+        output=["torque", "flow", "head"],
+    )
 
     def rhs(_t, s):
         h = turbine.turbine_head(s[0], x, y, "deviation")
@@ -94,13 +115,19 @@ def test_penstock_turbine_alone_matches_independent_solution(built_fmus):
 def test_penstock_turbine_region_switch_keeps_torque_continuous(built_fmus):
     """Opening ramp from 1 to 0.5 (per-unit): crosses 0.85 and 0.6 between communication points;
     the torque has no jump bigger than the ramp itself produces."""
-    signal = np.array([(0.0, 1.0, 1.0), (2.0, 1.05, 0.5)],
-                      dtype=[("time", np.float64), ("speed", np.float64),
-                             ("opening", np.float64)])
-    res = simulate_fmu(str(built_fmus["PenstockTurbine"]), stop_time=2.0, step_size=0.001,
-                       output_interval=0.001, input=signal,
-                       start_values={"formulation": "per-unit", "T_w": 2.0},
-                       output=["torque"])
+    signal = np.array(
+        [(0.0, 1.0, 1.0), (2.0, 1.05, 0.5)],
+        dtype=[("time", np.float64), ("speed", np.float64), ("opening", np.float64)],
+    )
+    res = simulate_fmu(
+        str(built_fmus["PenstockTurbine"]),
+        stop_time=2.0,
+        step_size=0.001,
+        output_interval=0.001,
+        input=signal,
+        start_values={"formulation": "per-unit", "T_w": 2.0},
+        output=["torque"],
+    )
     jumps = np.abs(np.diff(res["torque"]))
     assert jumps.max() < 5 * np.median(jumps)
 
@@ -108,10 +135,14 @@ def test_penstock_turbine_region_switch_keeps_torque_continuous(built_fmus):
 def test_governor_pid_alone_matches_analytic_solution(built_fmus):
     x, a = 0.01, 0.002
     kp, ki, kd, Ty = 3.0, 2.75, 3.0, 0.02
-    res = simulate_fmu(str(built_fmus["GovernorServo"]), stop_time=1.0, step_size=0.01,
-                       output_interval=0.01,
-                       input=_inputs(["speed", "angular_acceleration"], [x, a], 1.0),
-                       output=["opening"])
+    res = simulate_fmu(
+        str(built_fmus["GovernorServo"]),
+        stop_time=1.0,
+        step_size=0.01,
+        output_interval=0.01,
+        input=_inputs(["speed", "angular_acceleration"], [x, a], 1.0),
+        output=["opening"],
+    )
     t = res["time"]
     # z = x t, u = u0 + u1 t, y' = (u - y)/Ty, y(0) = 0
     u0, u1 = -kp * x - kd * a, -ki * x
@@ -120,28 +151,40 @@ def test_governor_pid_alone_matches_analytic_solution(built_fmus):
 
 
 def test_governor_law_alone_follows_the_closure_law(built_fmus):
-    res = simulate_fmu(str(built_fmus["GovernorServo"]), stop_time=25.0, step_size=0.5,
-                       output_interval=0.5,
-                       start_values={"mode": "law", "formulation": "per-unit",
-                                     "closure_law": "0 1; 4 0.6; 20 0"},
-                       output=["opening"])
+    res = simulate_fmu(
+        str(built_fmus["GovernorServo"]),
+        stop_time=25.0,
+        step_size=0.5,
+        output_interval=0.5,
+        start_values={"mode": "law", "formulation": "per-unit", "closure_law": "0 1; 4 0.6; 20 0"},
+        output=["opening"],
+    )
     expected = np.interp(res["time"], [0, 4, 20, 25], [1, 0.6, 0, 0])
     np.testing.assert_allclose(res["opening"], expected, atol=1e-12)
 
 
 def test_shafting_alone_matches_independent_solution(built_fmus):
     torque = 0.01
-    res = simulate_fmu(str(built_fmus["Shafting"]), stop_time=2.0, step_size=0.01,
-                       output_interval=0.01,
-                       input=_inputs(["torque", "load_torque", "flow", "head"],
-                                     [torque, 0.0, 0.0, 0.0], 2.0),
-                       output=["speed", "angular_acceleration", "omega", "x1", "y1", "x2",
-                               "y2"])
+    res = simulate_fmu(
+        str(built_fmus["Shafting"]),
+        stop_time=2.0,
+        step_size=0.01,
+        output_interval=0.01,
+        input=_inputs(["torque", "load_torque", "flow", "head"], [torque, 0.0, 0.0, 0.0], 2.0),
+        output=["speed", "angular_acceleration", "omega", "x1", "y1", "x2", "y2"],
+    )
     params = ShaftingParameters.from_mapping(parameter_values("table1"))
     model = ShaftingModel(params, "deviation")
     s0 = rated_shaft_state(params, "deviation")
-    sol = solve_ivp(lambda _t, s: model.derivatives(s, torque, 0.0, 1.0, 1.0), (0.0, 2.0), s0,
-                    method="DOP853", rtol=1e-11, atol=1e-14, dense_output=True)
+    sol = solve_ivp(
+        lambda _t, s: model.derivatives(s, torque, 0.0, 1.0, 1.0),
+        (0.0, 2.0),
+        s0,
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-14,
+        dense_output=True,
+    )
     ref = sol.sol(res["time"])
     np.testing.assert_allclose(res["speed"], ref[0], atol=1e-9)
     np.testing.assert_allclose(res["x1"], ref[2], atol=1e-9)

@@ -15,8 +15,9 @@ BLOCKS = ("PenstockTurbine", "GovernorServo", "Shafting")
 
 @pytest.fixture(scope="module")
 def fmi3_fmus(tmp_path_factory):
-    pytest.importorskip("pythonfmu3", reason="pythonfmu3 not installed (pip install "
-                                             "'hydrocosim[interop]')")
+    pytest.importorskip(
+        "pythonfmu3", reason="pythonfmu3 not installed (pip install 'hydrocosim[interop]')"
+    )
     from fmus.build import build_fmus
 
     return build_fmus(tmp_path_factory.mktemp("fmi3"), fmi_version=3)
@@ -41,14 +42,18 @@ def test_fmi3_fmu_declares_the_fmi2_interface(fmi3_fmus, built_fmus, block):
 
 
 @pytest.mark.parametrize("kind", ["load", "closure"])
-def test_mixed_fmi2_fmi3_system_matches_the_all_fmi2_run(fmi3_fmus, built_fmus, tmp_path,
-                                                           kind):
+def test_mixed_fmi2_fmi3_system_matches_the_all_fmi2_run(fmi3_fmus, built_fmus, tmp_path, kind):
     scenario = short_scenario(tmp_path, kind)
     reference = run_scenario(scenario, fmu_paths=built_fmus, write=False).result.frame
-    mixes = [{**built_fmus, "Shafting": fmi3_fmus["Shafting"],
-              "GovernorServo": fmi3_fmus["GovernorServo"]},
-             {**built_fmus, "PenstockTurbine": fmi3_fmus["PenstockTurbine"]},
-             dict(fmi3_fmus)]
+    mixes = [
+        {
+            **built_fmus,
+            "Shafting": fmi3_fmus["Shafting"],
+            "GovernorServo": fmi3_fmus["GovernorServo"],
+        },
+        {**built_fmus, "PenstockTurbine": fmi3_fmus["PenstockTurbine"]},
+        dict(fmi3_fmus),
+    ]
     for paths in mixes:
         frame = run_scenario(scenario, fmu_paths=paths, write=False).result.frame
         assert list(frame.columns) == list(reference.columns)

@@ -36,9 +36,12 @@ def test_load_schedule_fmu(tmp_path):
     from fmus.build import build_load_schedule
 
     fmu = build_load_schedule(tmp_path)
-    result = simulate_fmu(str(fmu), stop_time=2.0, output_interval=0.01,
-                          start_values={"initial": 0.0, "changes": "1 -0.05 0"},
-                          output=["load_torque"])
-    values = dict(zip((round(t, 6) for t in result["time"]), result["load_torque"],
-                      strict=True))
+    result = simulate_fmu(
+        str(fmu),
+        stop_time=2.0,
+        output_interval=0.01,
+        start_values={"initial": 0.0, "changes": "1 -0.05 0"},
+        output=["load_torque"],
+    )
+    values = dict(zip((round(t, 6) for t in result["time"]), result["load_torque"], strict=True))
     assert values[0.99] == 0.0 and values[1.0] == -0.05 and values[2.0] == -0.05

@@ -51,16 +51,19 @@ def packages(fmus, tmp_path_factory):
 @pytest.fixture(scope="module")
 def references(packages, fmus):
     """The master's Jacobi run of each scenario."""
-    return {kind: run_scenario(s, fmu_paths=fmus, write=False).result.frame
-            for kind, (s, _) in packages.items()}
+    return {
+        kind: run_scenario(s, fmu_paths=fmus, write=False).result.frame
+        for kind, (s, _) in packages.items()
+    }
 
 
 def lagged(ssp: Path, **options):
     """The master run of the package with the tools' coupling (LaggedJacobiAlgorithm)."""
     system = read_ssp(ssp)
     with ssp_temp_dir() as tmp:
-        execution = ssp_execution(system, extract_fmus(ssp, tmp),
-                                  LaggedJacobiAlgorithm(system.order(), **options))
+        execution = ssp_execution(
+            system, extract_fmus(ssp, tmp), LaggedJacobiAlgorithm(system.order(), **options)
+        )
         return execution.run().frame
 
 
@@ -69,16 +72,27 @@ def test_package_validates_against_the_ssp_schema_and_round_trips(packages):
 
     _, ssp = packages["load"]
     ssd = read_ssd(str(ssp))  # validates SystemStructure.ssd against the SSP 1.0 schema
-    assert {e.name for e in ssd.system.elements} == {"PenstockTurbine", "GovernorServo",
-                                                     "Shafting", "LoadSchedule"}
+    assert {e.name for e in ssd.system.elements} == {
+        "PenstockTurbine",
+        "GovernorServo",
+        "Shafting",
+        "LoadSchedule",
+    }
     names = set(zipfile.ZipFile(ssp).namelist())
-    assert {"SystemStructure.ssd", "resources/Shafting.fmu", "resources/LoadSchedule.fmu",
-            "resources/Shafting.ssv", "resources/LoadSchedule.ssv"} <= names
+    assert {
+        "SystemStructure.ssd",
+        "resources/Shafting.fmu",
+        "resources/LoadSchedule.fmu",
+        "resources/Shafting.ssv",
+        "resources/LoadSchedule.ssv",
+    } <= names
     system = read_ssp(ssp)
     assert (system.start, system.stop, system.step) == (0.0, 2.0, 0.01)
     assert len(system.connections) == 8
-    assert system.components["LoadSchedule"].parameters == {"initial": 0.0,
-                                                            "changes": "1.0 -0.05 0.0"}
+    assert system.components["LoadSchedule"].parameters == {
+        "initial": 0.0,
+        "changes": "1.0 -0.05 0.0",
+    }
     gov = system.components["GovernorServo"].parameters
     assert gov["formulation"] == "deviation" and gov["mode"] == "pid" and gov["k_d"] == 3.0
     assert system.scenario["scenario"]["case"] == "load-5"

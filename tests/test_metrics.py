@@ -54,9 +54,11 @@ def test_response_time_of_a_decaying_exponential():
     t = np.arange(0.0, 60.0, 0.001)
     x = np.where(t < t_step, 0.0, 0.1 * np.exp(-(t - t_step) / tau))
     assert metrics.response_time(t, x, t_step, 0.0, 0.02) == pytest.approx(
-        tau * math.log(50.0), abs=2e-3)
+        tau * math.log(50.0), abs=2e-3
+    )
     assert metrics.response_time(t, x, t_step, 0.0, 0.01) == pytest.approx(
-        tau * math.log(100.0), abs=2e-3)
+        tau * math.log(100.0), abs=2e-3
+    )
 
 
 def test_response_time_of_a_damped_oscillation_and_unsettled_signal():
@@ -75,9 +77,16 @@ def test_settled_window_and_relative_change():
     assert math.isnan(metrics.relative_change(1.0, 0.0))
 
 
-@pytest.mark.parametrize(("speed", "head", "ok"), [
-    (1.41, 1.22, True), (1.45, 1.30, True), (1.50, 1.16, False), (1.34, 1.301, False),
-    (1.66, 1.21, False)])
+@pytest.mark.parametrize(
+    ("speed", "head", "ok"),
+    [
+        (1.41, 1.22, True),
+        (1.45, 1.30, True),
+        (1.50, 1.16, False),
+        (1.34, 1.301, False),
+        (1.66, 1.21, False),
+    ],
+)
 def test_guarantee_check(speed, head, ok):
     speed_rise, head_rise, passed = metrics.guarantee_check(speed, head, 1.0)
     assert speed_rise == pytest.approx(speed - 1.0) and head_rise == pytest.approx(head - 1.0)
@@ -85,22 +94,37 @@ def test_guarantee_check(speed, head, ok):
 
 
 def _frame(t, speed, head, x1, y1):
-    return pd.DataFrame({"time": t, "Shafting.speed": speed, "PenstockTurbine.head": head,
-                         "Shafting.x1": x1, "Shafting.y1": y1, "Shafting.x2": x1,
-                         "Shafting.y2": y1})
+    return pd.DataFrame(
+        {
+            "time": t,
+            "Shafting.speed": speed,
+            "PenstockTurbine.head": head,
+            "Shafting.x1": x1,
+            "Shafting.y1": y1,
+            "Shafting.x2": x1,
+            "Shafting.y2": y1,
+        }
+    )
 
 
 def test_summary_of_a_closure_law():
     t = np.round(np.arange(0.0, 30.0001, 0.01), 10)
-    speed = 1.0 + 0.4 * np.sin(np.pi * t / 20.0)    # max 1.4 at t = 10
-    head = 1.0 + 0.25 * np.exp(-((t - 4.0) ** 2))   # max 1.25 at t = 4
-    speed[t > 25] = 3.0                              # after T_close: outside the window
+    speed = 1.0 + 0.4 * np.sin(np.pi * t / 20.0)  # max 1.4 at t = 10
+    head = 1.0 + 0.25 * np.exp(-((t - 4.0) ** 2))  # max 1.25 at t = 4
+    speed[t > 25] = 3.0  # after T_close: outside the window
     ring = 5e-4 * np.cos(20 * t), 5e-4 * np.sin(20 * t)
-    sc = Scenario.model_validate({
-        "scenario": {"case": "1.2", "formulation": "per-unit", "parameter_set": "fit5",
-                     "end_time": 30.0},
-        "governor": {"mode": "law", "law": [[0, 1], [4, 0.6], [20, 0]]},
-        "paper": {"speed_max": 1.41, "guarantee_pass": True}})
+    sc = Scenario.model_validate(
+        {
+            "scenario": {
+                "case": "1.2",
+                "formulation": "per-unit",
+                "parameter_set": "fit5",
+                "end_time": 30.0,
+            },
+            "governor": {"mode": "law", "law": [[0, 1], [4, 0.6], [20, 0]]},
+            "paper": {"speed_max": 1.41, "guarantee_pass": True},
+        }
+    )
     s = summarize(_frame(t, speed, head, *ring), sc, True)
     assert s["speed_max"] == pytest.approx(1.4) and s["speed_max_time"] == pytest.approx(10.0)
     assert s["speed_max_full"] == 3.0
@@ -119,9 +143,12 @@ def test_summary_of_a_load_step():
     amp = np.where(t < 20.0, 2e-4, 2.4e-4)
     x1, y1 = amp * np.cos(20 * t), amp * np.sin(20 * t)
     speed = np.where(t < 20.0, 0.0, 0.01 * np.exp(-(t - 20.0) / 4.0))
-    sc = Scenario.model_validate({
-        "scenario": {"case": "load-5", "formulation": "deviation", "end_time": 60.0},
-        "load": {"changes": [{"time": 20.0, "value": -0.05}]}})
+    sc = Scenario.model_validate(
+        {
+            "scenario": {"case": "load-5", "formulation": "deviation", "end_time": 60.0},
+            "load": {"changes": [{"time": 20.0, "value": -0.05}]},
+        }
+    )
     s = summarize(_frame(t, speed, np.zeros_like(t), x1, y1), sc, True)
     assert s["steady_x_max_mm"] == pytest.approx(0.2, rel=1e-3)
     assert s["settled_x_max_mm"] == pytest.approx(0.24, rel=1e-3)

@@ -18,11 +18,25 @@ from orchestrator.observers import TimeSeriesObserver
 OSC = [Connection.parse("B.y", "A.y"), Connection.parse("A.x", "B.x")]
 
 
-def run_oscillator(scheme: str, step: float, extrapolation: str = "none", stop: float = 2.0,
-                   sims=None, order=("A", "B"), interval_steps: int = 1):
+def run_oscillator(
+    scheme: str,
+    step: float,
+    extrapolation: str = "none",
+    stop: float = 2.0,
+    sims=None,
+    order=("A", "B"),
+    interval_steps: int = 1,
+):
     sims = sims or oscillator()
-    ex = Execution(sims, OSC, make_algorithm(scheme, order, extrapolation), start=0.0,
-                   stop=stop, step=step, observer=TimeSeriesObserver(None, interval_steps))
+    ex = Execution(
+        sims,
+        OSC,
+        make_algorithm(scheme, order, extrapolation),
+        start=0.0,
+        stop=stop,
+        step=step,
+        observer=TimeSeriesObserver(None, interval_steps),
+    )
     return ex.run()
 
 
@@ -54,8 +68,7 @@ def test_plain_coupling_is_first_order(scheme):
 
 @pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
 def test_linear_extrapolation_is_second_order(scheme):
-    e1, e2 = (oscillator_error(scheme, 0.02, "linear"),
-              oscillator_error(scheme, 0.01, "linear"))
+    e1, e2 = (oscillator_error(scheme, 0.02, "linear"), oscillator_error(scheme, 0.01, "linear"))
     assert 3.4 < e1 / e2 < 4.6
     assert e2 < 0.1 * oscillator_error(scheme, 0.01)
 
@@ -64,13 +77,14 @@ def test_speed_input_uses_the_angular_acceleration():
     # B.speed -> A.y with B.angular_acceleration = d(speed)/dt = -x: midpoint value y + y'dt/2
     sims = oscillator(extra_outputs=True)
     conns = [Connection.parse("B.speed", "A.y"), Connection.parse("A.x", "B.x")]
-    ex = Execution(sims, conns, JacobiAlgorithm(("A", "B"), "linear"), start=0.0, stop=0.2,
-                   step=0.1)
+    ex = Execution(
+        sims, conns, JacobiAlgorithm(("A", "B"), "linear"), start=0.0, stop=0.2, step=0.1
+    )
     ex.run()
     (t0, u0), (t1, u1) = sims["A"].step_inputs[:2]
     assert t0 == 0.0 and u0["y"] == pytest.approx(0.0 - 1.0 * 0.05)  # y0 + (-x0) dt/2
-    x1 = 1.0 + 0.1 * u0["y"]      # A held its midpoint input over the first step
-    y1 = 0.0 - 0.1 * 1.0          # B: first step holds x0 (no history to extrapolate from)
+    x1 = 1.0 + 0.1 * u0["y"]  # A held its midpoint input over the first step
+    y1 = 0.0 - 0.1 * 1.0  # B: first step holds x0 (no history to extrapolate from)
     assert t1 == pytest.approx(0.1) and u1["y"] == pytest.approx(y1 - x1 * 0.05)
 
 
@@ -79,7 +93,7 @@ def test_jacobi_steps_every_block_from_the_values_at_t_k():
     run_oscillator("jacobi", 0.1, stop=0.3, sims=sims)
     # B's input at step k is A's x at t_k, i.e. A's state before its step k
     xa = [1.0]
-    for (_, u) in sims["A"].step_inputs:
+    for _, u in sims["A"].step_inputs:
         xa.append(xa[-1] + 0.1 * u["y"])
     for k, (_, u) in enumerate(sims["B"].step_inputs):
         assert u["x"] == xa[k]
@@ -89,7 +103,7 @@ def test_gauss_seidel_uses_fresh_outputs_of_earlier_blocks():
     sims = oscillator()
     run_oscillator("gauss-seidel", 0.1, stop=0.3, sims=sims, order=("A", "B"))
     xa = [1.0]
-    for (_, u) in sims["A"].step_inputs:
+    for _, u in sims["A"].step_inputs:
         xa.append(xa[-1] + 0.1 * u["y"])
     for k, (_, u) in enumerate(sims["B"].step_inputs):
         assert u["x"] == xa[k + 1]  # A already stepped to t_{k+1}
@@ -97,9 +111,15 @@ def test_gauss_seidel_uses_fresh_outputs_of_earlier_blocks():
 
 def test_batched_calls_per_step():
     sims = unit_mocks()
-    ex = Execution(sims, unit_connections(), JacobiAlgorithm(
-        ("PenstockTurbine", "Shafting", "GovernorServo")), start=0.0, stop=0.1, step=0.01,
-        manipulators=[LoadTorqueManipulator(LoadSchedule(0.0))])
+    ex = Execution(
+        sims,
+        unit_connections(),
+        JacobiAlgorithm(("PenstockTurbine", "Shafting", "GovernorServo")),
+        start=0.0,
+        stop=0.1,
+        step=0.01,
+        manipulators=[LoadTorqueManipulator(LoadSchedule(0.0))],
+    )
     ex.run()
     for name, sim in sims.items():
         steps = [c for c in sim.calls if c[0] == "do_step"]
@@ -114,9 +134,15 @@ def test_batched_calls_per_step():
 def test_load_step_reaches_the_shafting_at_its_time():
     sims = unit_mocks()
     schedule = LoadSchedule(0.0, [LoadChange(0.05, -0.05)])
-    ex = Execution(sims, unit_connections(), GaussSeidelAlgorithm(
-        ("PenstockTurbine", "Shafting", "GovernorServo")), start=0.0, stop=0.1, step=0.01,
-        manipulators=[LoadTorqueManipulator(schedule)])
+    ex = Execution(
+        sims,
+        unit_connections(),
+        GaussSeidelAlgorithm(("PenstockTurbine", "Shafting", "GovernorServo")),
+        start=0.0,
+        stop=0.1,
+        step=0.01,
+        manipulators=[LoadTorqueManipulator(schedule)],
+    )
     ex.run()
     loads = {round(t, 9): u["load_torque"] for t, u in sims["Shafting"].step_inputs}
     assert loads[0.04] == 0.0 and loads[0.05] == -0.05 and loads[0.09] == -0.05
@@ -129,10 +155,16 @@ def test_output_interval_records_every_nth_point_and_the_last():
 
 def test_discard_stops_the_run_and_keeps_results_up_to_the_last_good_step():
     sims = unit_mocks(Shafting={"fail_at": 0.05})
-    ex = Execution(sims, unit_connections(), JacobiAlgorithm(
-        ("PenstockTurbine", "Shafting", "GovernorServo")), start=0.0, stop=0.1, step=0.01,
+    ex = Execution(
+        sims,
+        unit_connections(),
+        JacobiAlgorithm(("PenstockTurbine", "Shafting", "GovernorServo")),
+        start=0.0,
+        stop=0.1,
+        step=0.01,
         manipulators=[LoadTorqueManipulator(LoadSchedule(0.0))],
-        observer=TimeSeriesObserver(None, 2))
+        observer=TimeSeriesObserver(None, 2),
+    )
     result = ex.run()
     assert not result.complete
     assert isinstance(result.error, FMUError)
@@ -145,9 +177,15 @@ def test_discard_stops_the_run_and_keeps_results_up_to_the_last_good_step():
 
 def test_jacobi_collects_every_failing_block_into_one_error():
     sims = unit_mocks(Shafting={"fail_at": 0.02}, PenstockTurbine={"fail_at": 0.02})
-    ex = Execution(sims, unit_connections(), JacobiAlgorithm(
-        ("PenstockTurbine", "Shafting", "GovernorServo")), start=0.0, stop=0.1, step=0.01,
-        manipulators=[LoadTorqueManipulator(LoadSchedule(0.0))])
+    ex = Execution(
+        sims,
+        unit_connections(),
+        JacobiAlgorithm(("PenstockTurbine", "Shafting", "GovernorServo")),
+        start=0.0,
+        stop=0.1,
+        step=0.01,
+        manipulators=[LoadTorqueManipulator(LoadSchedule(0.0))],
+    )
     result = ex.run()
     assert "PenstockTurbine" in result.message and "Shafting" in result.message
     # every block was still stepped at the failing point
@@ -183,8 +221,7 @@ def test_identical_inputs_give_bit_identical_results():
 
 def test_order_must_list_every_block():
     with pytest.raises(ValueError, match="each block once"):
-        Execution(oscillator(), OSC, JacobiAlgorithm(("A",)), start=0.0, stop=1.0,
-                  step=0.1).run()
+        Execution(oscillator(), OSC, JacobiAlgorithm(("A",)), start=0.0, stop=1.0, step=0.1).run()
 
 
 def test_unknown_scheme_and_extrapolation():

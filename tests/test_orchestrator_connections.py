@@ -43,26 +43,33 @@ def test_wrong_block_name(models):
 
 def test_wrong_causality(models):
     bad = [Connection.parse("Shafting.torque", "PenstockTurbine.speed")]
-    with pytest.raises(InvalidConnectionError,
-                       match=r"source Shafting.torque has causality 'input'; expected 'output'"):
+    with pytest.raises(
+        InvalidConnectionError,
+        match=r"source Shafting.torque has causality 'input'; expected 'output'",
+    ):
         check_connections(models, bad)
     bad = [Connection.parse("Shafting.speed", "PenstockTurbine.torque")]
-    with pytest.raises(InvalidConnectionError,
-                       match=r"target PenstockTurbine.torque has causality 'output'"):
+    with pytest.raises(
+        InvalidConnectionError, match=r"target PenstockTurbine.torque has causality 'output'"
+    ):
         check_connections(models, bad)
 
 
 def test_unit_mismatch(models):
     bad = [Connection.parse("Shafting.angular_acceleration", "PenstockTurbine.speed")]
-    with pytest.raises(InvalidConnectionError,
-                       match=r"unit of Shafting.angular_acceleration is '1/s' but "
-                             r"PenstockTurbine.speed expects 'pu'"):
+    with pytest.raises(
+        InvalidConnectionError,
+        match=r"unit of Shafting.angular_acceleration is '1/s' but "
+        r"PenstockTurbine.speed expects 'pu'",
+    ):
         check_connections(models, bad)
 
 
 def test_input_driven_twice_and_master_input_connected(models):
-    bad = [Connection.parse("Shafting.speed", "PenstockTurbine.speed"),
-           Connection.parse("GovernorServo.opening", "PenstockTurbine.speed")]
+    bad = [
+        Connection.parse("Shafting.speed", "PenstockTurbine.speed"),
+        Connection.parse("GovernorServo.opening", "PenstockTurbine.speed"),
+    ]
     with pytest.raises(InvalidConnectionError, match=r"already driven by Shafting\.speed"):
         check_connections(models, bad)
     conns = [Connection.parse("PenstockTurbine.torque", "Shafting.load_torque")]
@@ -71,8 +78,10 @@ def test_input_driven_twice_and_master_input_connected(models):
 
 
 def test_all_problems_are_reported_at_once(models):
-    bad = [Connection.parse("PenstockTurbine.tork", "Shafting.torque"),
-           Connection.parse("Shafting.angular_acceleration", "PenstockTurbine.speed")]
+    bad = [
+        Connection.parse("PenstockTurbine.tork", "Shafting.torque"),
+        Connection.parse("Shafting.angular_acceleration", "PenstockTurbine.speed"),
+    ]
     with pytest.raises(InvalidConnectionError) as exc:
         check_connections(models, bad)
     assert "tork" in str(exc.value) and "'1/s'" in str(exc.value)
@@ -91,11 +100,12 @@ def test_real_model_descriptions():
     # the real FMUs declare 'pu' on the exchanged signals: change one unit and it is caught
     pt = models["PenstockTurbine"]
     var = dataclasses.replace(pt.variables["speed"], unit="rad/s")
-    models["PenstockTurbine"] = dataclasses.replace(pt, variables={**pt.variables,
-                                                                   "speed": var})
-    with pytest.raises(InvalidConnectionError,
-                       match=r"unit of Shafting\.speed is 'pu' but PenstockTurbine\.speed "
-                             r"expects 'rad/s'"):
+    models["PenstockTurbine"] = dataclasses.replace(pt, variables={**pt.variables, "speed": var})
+    with pytest.raises(
+        InvalidConnectionError,
+        match=r"unit of Shafting\.speed is 'pu' but PenstockTurbine\.speed "
+        r"expects 'rad/s'",
+    ):
         check_connections(models, unit_connections())
 
 

@@ -19,7 +19,7 @@ from orchestrator.connections import Connection
 from orchestrator.execution import Execution
 from orchestrator.simulators import FMUSimulator
 
-SLAVE = '''
+SLAVE = """
 from pythonfmu3 import Fmi3Slave, Fmi3Causality, Fmi3Variability, Float64
 
 
@@ -43,7 +43,7 @@ class Fmi3Integrator(Fmi3Slave):
     def do_step(self, current_time, step_size):
         self.x = self.x + step_size * self.gain * self.u
         return True
-'''
+"""
 
 
 @pytest.fixture(scope="module")
@@ -51,24 +51,39 @@ def fmi3_fmu(tmp_path_factory):
     pytest.importorskip("pythonfmu3")
     folder = tmp_path_factory.mktemp("fmi3")
     (folder / "fmi3integrator.py").write_text(SLAVE)
-    subprocess.run([sys.executable, "-m", "pythonfmu3", "build", "-f", "fmi3integrator.py"],
-                   cwd=folder, check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "pythonfmu3", "build", "-f", "fmi3integrator.py"],
+        cwd=folder,
+        check=True,
+        capture_output=True,
+    )
     return folder / "Fmi3Integrator.fmu"
 
 
-@pytest.mark.parametrize(("scheme", "extrapolation"), [("jacobi", "none"),
-                                                        ("gauss-seidel", "linear")])
+@pytest.mark.parametrize(
+    ("scheme", "extrapolation"), [("jacobi", "none"), ("gauss-seidel", "linear")]
+)
 def test_fmi3_fmus_match_the_mock_oscillator(fmi3_fmu, scheme, extrapolation):
     sims = {"A": FMUSimulator("A", fmi3_fmu), "B": FMUSimulator("B", fmi3_fmu)}
     assert sims["A"].model.fmi_version == "3.0"
     conns = [Connection.parse("B.x", "A.u"), Connection.parse("A.x", "B.u")]
-    result = Execution(sims, conns, make_algorithm(scheme, ("A", "B"), extrapolation),
-                       start=0.0, stop=1.0, step=0.1,
-                       parameters={"A": {"gain": 1.0, "x0": 1.0},
-                                   "B": {"gain": -1.0, "x0": 0.0}}).run()
+    result = Execution(
+        sims,
+        conns,
+        make_algorithm(scheme, ("A", "B"), extrapolation),
+        start=0.0,
+        stop=1.0,
+        step=0.1,
+        parameters={"A": {"gain": 1.0, "x0": 1.0}, "B": {"gain": -1.0, "x0": 0.0}},
+    ).run()
     assert result.complete, result.message
-    mock = Execution(oscillator(), [Connection.parse("B.y", "A.y"), Connection.parse("A.x", "B.x")],
-                     make_algorithm(scheme, ("A", "B"), extrapolation), start=0.0, stop=1.0,
-                     step=0.1).run()
+    mock = Execution(
+        oscillator(),
+        [Connection.parse("B.y", "A.y"), Connection.parse("A.x", "B.x")],
+        make_algorithm(scheme, ("A", "B"), extrapolation),
+        start=0.0,
+        stop=1.0,
+        step=0.1,
+    ).run()
     assert np.array_equal(result.frame["A.x"].to_numpy(), mock.frame["A.x"].to_numpy())
     assert np.array_equal(result.frame["B.x"].to_numpy(), mock.frame["B.y"].to_numpy())

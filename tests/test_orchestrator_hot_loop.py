@@ -38,15 +38,24 @@ class WrappedCalls(FullReads):
         return None
 
 
-@pytest.mark.parametrize(("scheme", "extrapolation"),
-                         [("jacobi", "none"), ("jacobi", "linear"),
-                          ("gauss-seidel", "none"), ("gauss-seidel", "linear")])
+@pytest.mark.parametrize(
+    ("scheme", "extrapolation"),
+    [
+        ("jacobi", "none"),
+        ("jacobi", "linear"),
+        ("gauss-seidel", "none"),
+        ("gauss-seidel", "linear"),
+    ],
+)
 def test_partial_reads_and_direct_calls_give_bit_identical_results(scheme, extrapolation):
     paths = real_fmus()
     overrides = {**SHORT, "coupling.scheme": scheme, "coupling.extrapolation": extrapolation}
-    frames = [run_scenario(LOAD, overrides, write=False, plots=False, fmu_paths=paths,
-                           factory=cls).result.frame.to_numpy()
-              for cls in (FMUSimulator, FullReads, WrappedCalls)]
+    frames = [
+        run_scenario(
+            LOAD, overrides, write=False, plots=False, fmu_paths=paths, factory=cls
+        ).result.frame.to_numpy()
+        for cls in (FMUSimulator, FullReads, WrappedCalls)
+    ]
     assert frames[0].tobytes() == frames[1].tobytes() == frames[2].tobytes()
 
 
@@ -72,8 +81,9 @@ def test_output_reader_refreshes_only_the_chosen_outputs():
         sim.close()
 
 
-@pytest.mark.parametrize(("slot", "function"), [(0, "fmi2GetReal"), (1, "fmi2SetReal"),
-                                                (2, "fmi2DoStep")])
+@pytest.mark.parametrize(
+    ("slot", "function"), [(0, "fmi2GetReal"), (1, "fmi2SetReal"), (2, "fmi2DoStep")]
+)
 def test_direct_calls_fail_like_fmpy(slot, function):
     paths = real_fmus()
     sim = FMUSimulator("PenstockTurbine", paths["PenstockTurbine"])
@@ -85,13 +95,12 @@ def test_direct_calls_fail_like_fmpy(slot, function):
         fast = list(sim._fast)
         fast[slot] = lambda *args: 3  # fmi2Error
         sim._fast = tuple(fast)
-        action = {0: sim.read_outputs, 1: sim.write_inputs,
-                  2: lambda: sim.do_step(0.0, 0.01)}[slot]
+        action = {0: sim.read_outputs, 1: sim.write_inputs, 2: lambda: sim.do_step(0.0, 0.01)}[slot]
         with pytest.raises(FMUError) as info:
             action()
         assert info.value.status == "error"
         assert info.value.reason.startswith(f"{function} returned error")
-        sim._fast = tuple([*fast[:slot], lambda *args: 1, *fast[slot + 1:]])  # Warning is OK
+        sim._fast = tuple([*fast[:slot], lambda *args: 1, *fast[slot + 1 :]])  # Warning is OK
         action()
     finally:
         sim._worst = 0

@@ -12,8 +12,7 @@ from fmus.physics.parameters import parameter_values
 
 @pytest.mark.parametrize(("formulation", "load"), [("deviation", 0.0), ("per-unit", 1.0)])
 def test_rated_state_has_zero_residuals(formulation, load):
-    system = CoupledSystem(parameter_values("table1"), formulation, "pid", None,
-                           lambda _t: load)
+    system = CoupledSystem(parameter_values("table1"), formulation, "pid", None, lambda _t: load)
     deriv, out = system.evaluate(0.0, system.initial_state())
     dq, dz, dy, dspeed = deriv[:4]
     assert abs(dq) < 1e-15

@@ -16,16 +16,22 @@ P = parameter_values("table1")
 def oil_film_literal(x, y, vx, vy, sigma):
     """Eq. 14-15 exactly as printed, with the sign-based boundary angle alpha."""
     a, b = x - 2 * vy, y + 2 * vx
-    alpha = (math.atan(b / a) - math.pi / 2 * np.sign(b / a) - math.pi / 2 * np.sign(b))
+    alpha = math.atan(b / a) - math.pi / 2 * np.sign(b / a) - math.pi / 2 * np.sign(b)
     d = 1 - x * x - y * y
-    G = 2 / math.sqrt(d) * (math.pi / 2 + math.atan((y * math.cos(alpha) - x * math.sin(alpha))
-                                                    / math.sqrt(d)))
+    G = (
+        2
+        / math.sqrt(d)
+        * (math.pi / 2 + math.atan((y * math.cos(alpha) - x * math.sin(alpha)) / math.sqrt(d)))
+    )
     V = (2 + (y * math.cos(alpha) - x * math.sin(alpha)) * G) / d
     S = (x * math.cos(alpha) + y * math.sin(alpha)) / (
-        1 - (x * math.cos(alpha) + y * math.sin(alpha)) ** 2)
+        1 - (x * math.cos(alpha) + y * math.sin(alpha)) ** 2
+    )
     scale = -sigma * math.sqrt(a * a + b * b) / d
-    return (scale * (3 * x * V - G * math.sin(alpha) - 2 * S * math.cos(alpha)),
-            scale * (3 * y * V + G * math.cos(alpha) - 2 * S * math.sin(alpha)))
+    return (
+        scale * (3 * x * V - G * math.sin(alpha) - 2 * S * math.cos(alpha)),
+        scale * (3 * y * V + G * math.cos(alpha) - 2 * S * math.sin(alpha)),
+    )
 
 
 @pytest.mark.parametrize(("sa", "sb"), [(1, 1), (-1, 1), (-1, -1), (1, -1)])
@@ -67,16 +73,31 @@ def ump_literal(r1, R, L, k, current, mu0, delta0):
     s = math.sqrt(1 - eps * eps)
     p = (1 - s) / eps
     lam = [mu0 / delta0 / s] + [2 * mu0 / delta0 / s * p**n for n in (1, 2, 3)]
-    return R * L * math.pi * k * k * current**2 / (4 * mu0 * r1) * (
-        2 * lam[0] * lam[1] + lam[1] * lam[2] + lam[2] * lam[3])
+    return (
+        R
+        * L
+        * math.pi
+        * k
+        * k
+        * current**2
+        / (4 * mu0 * r1)
+        * (2 * lam[0] * lam[1] + lam[1] * lam[2] + lam[2] * lam[3])
+    )
 
 
 def test_ump_equals_literal_eq12_13_and_its_small_eccentricity_limit():
     args = (P["R"], P["L"], P["k_j"], P["I_j"], P["mu0"], P["delta0"])
     for r1 in (1e-5, 2e-4, 1e-3, 4e-3, 7e-3):
         assert sf.ump_stiffness(r1, *args) == pytest.approx(ump_literal(r1, *args), rel=1e-9)
-    k0 = P["R"] * P["L"] * math.pi * P["k_j"] ** 2 * P["I_j"] ** 2 * P["mu0"] / (
-        2 * P["delta0"] ** 3)
+    k0 = (
+        P["R"]
+        * P["L"]
+        * math.pi
+        * P["k_j"] ** 2
+        * P["I_j"] ** 2
+        * P["mu0"]
+        / (2 * P["delta0"] ** 3)
+    )
     assert sf.ump_stiffness(0.0, *args) == pytest.approx(k0, rel=1e-15)
     assert k0 == pytest.approx(6.017e7, rel=1e-3)  # MODEL.md §3.6
     assert sf.ump_stiffness(1e-7, *args) == pytest.approx(k0, rel=1e-9)

@@ -31,13 +31,13 @@ from fmus.physics.shafting import ShaftingModel, ShaftingParameters
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [("table1", "deviation"), ("fit5", "per-unit"), ("table1-literal-d", "deviation")]
 COMPILED = kernel.compiled()
-needs_numba = pytest.mark.skipif(COMPILED is None,
-                                 reason=f"numba kernels unavailable: {kernel.backend_note()}")
+needs_numba = pytest.mark.skipif(
+    COMPILED is None, reason=f"numba kernels unavailable: {kernel.backend_note()}"
+)
 
 
 def model(set_name: str, formulation: str) -> ShaftingModel:
-    return ShaftingModel(ShaftingParameters.from_mapping(parameter_values(set_name)),
-                         formulation)
+    return ShaftingModel(ShaftingParameters.from_mapping(parameter_values(set_name)), formulation)
 
 
 def random_states(m: ShaftingModel, n: int, seed: int = 6):
@@ -45,11 +45,20 @@ def random_states(m: ShaftingModel, n: int, seed: int = 6):
     rng = random.Random(seed)
     rated = 0.0 if m.formulation == "deviation" else 1.0
     for _ in range(n):
-        state = [rated + rng.uniform(-0.2, 0.2), rng.uniform(0.0, 2 * math.pi),
-                 rng.uniform(-4e-4, 4e-4), rng.uniform(-4e-4, 4e-4),
-                 rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)]
-        inputs = (rated + rng.uniform(-0.3, 0.3), rated + rng.uniform(-0.3, 0.3),
-                  rng.uniform(0.0, 1.3), rng.uniform(-0.1, 1.5))
+        state = [
+            rated + rng.uniform(-0.2, 0.2),
+            rng.uniform(0.0, 2 * math.pi),
+            rng.uniform(-4e-4, 4e-4),
+            rng.uniform(-4e-4, 4e-4),
+            rng.uniform(-0.1, 0.1),
+            rng.uniform(-0.1, 0.1),
+        ]
+        inputs = (
+            rated + rng.uniform(-0.3, 0.3),
+            rated + rng.uniform(-0.3, 0.3),
+            rng.uniform(0.0, 1.3),
+            rng.uniform(-0.1, 1.5),
+        )
         yield state, inputs
 
 
@@ -57,6 +66,7 @@ def reference_derivatives(m: ShaftingModel, inputs):
     def f(_t, s):
         thdd, xdd, ydd = m.reference_accelerations(s, *inputs)
         return [thdd / m.params.omega_r, m.omega(s[0]), s[4], s[5], xdd, ydd]
+
     return f
 
 
@@ -108,8 +118,10 @@ def test_compiled_kernels_agree_with_the_pure_ones_to_1e12(set_name, formulation
         *pure, _ = kernel.PURE["integrate"](m.constants, *state, *inputs, 0.005, 2)
         assert close(fast, pure)
     h = 2.0 * math.pi / m.params.omega_r / 40
-    assert close(COMPILED["revolution"](m.constants, 1e-4, 0.0, 0.0, 0.01, h, 40)[:4],
-                 kernel.PURE["revolution"](m.constants, 1e-4, 0.0, 0.0, 0.01, h, 40)[:4])
+    assert close(
+        COMPILED["revolution"](m.constants, 1e-4, 0.0, 0.0, 0.01, h, 40)[:4],
+        kernel.PURE["revolution"](m.constants, 1e-4, 0.0, 0.0, 0.01, h, 40)[:4],
+    )
 
 
 @needs_numba
@@ -152,15 +164,16 @@ def test_block_step_out_of_range_raises_the_reference_error():
 
 def test_integer_arguments_give_the_float_results():
     m = model("table1", "deviation")
-    assert m.accelerations([0, 0, 0, 0, 0, 0], 0, 0, 1, 1) == \
-        m.accelerations([0.0] * 6, 0.0, 0.0, 1.0, 1.0)
+    assert m.accelerations([0, 0, 0, 0, 0, 0], 0, 0, 1, 1) == m.accelerations(
+        [0.0] * 6, 0.0, 0.0, 1.0, 1.0
+    )
 
 
 def test_kernel_constants_follow_their_names():
     m = model("fit5", "per-unit")
     c = dict(zip(kernel.CONSTANT_NAMES, m.constants, strict=True))
     assert c["omega_r"] == m.params.omega_r and c["Ue"] == m.Ue and c["speed_offset"] == 0.0
-    assert c["delta0_cubed"] == m.params.delta0 ** 3
+    assert c["delta0_cubed"] == m.params.delta0**3
     assert all(isinstance(v, float) for v in m.constants)
 
 
@@ -170,8 +183,9 @@ def test_numba_can_be_switched_off():
         print(k.backend(), "|", k.backend_note())
     """)
     env = {**os.environ, "HYDROCOSIM_NUMBA": "0"}
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         env=env, cwd=ROOT, check=True).stdout.strip()
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT, check=True
+    ).stdout.strip()
     assert out == "python | disabled by HYDROCOSIM_NUMBA"
 
 
@@ -195,8 +209,14 @@ def test_fmus_run_where_numba_is_absent(built_fmus):
                           "notes": [m.backend_note() for m in kernels],
                           "last": out.result.frame.iloc[-1].tolist()}}))
     """)
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          cwd=ROOT, check=False, env={**os.environ, "HYDROCOSIM_NUMBA": "1"})
+    proc = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+        env={**os.environ, "HYDROCOSIM_NUMBA": "1"},
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     child = json.loads(proc.stdout.strip().splitlines()[-1])
     assert child["complete"] and child["backends"] and set(child["backends"]) == {"python"}

@@ -29,8 +29,9 @@ def test_flow_head_relation_of_repaired_eq3(formulation):
         h = turbine.turbine_head(q, x, y, formulation)
         h_dev = h if formulation == "deviation" else h - 1.0
         # q = q_s(x, y) + e_qh(y) h : a positive head coefficient (Eq. 2, e_qh = 0.17 + 0.4y)
-        assert q == pytest.approx(turbine.flow_at_rated_head(x, y)
-                                  + (0.17 + 0.4 * y) * h_dev, rel=1e-13, abs=1e-13)
+        assert q == pytest.approx(
+            turbine.flow_at_rated_head(x, y) + (0.17 + 0.4 * y) * h_dev, rel=1e-13, abs=1e-13
+        )
         # the flow rises with the head at fixed speed and opening
         assert turbine.turbine_head(q + 0.01, x, y, formulation) > h
 
@@ -41,8 +42,10 @@ def test_head_rate_formula_of_eq8_is_derivative_of_algebraic_head():
     x, y, q = 0.1 * np.sin(t), 0.3 + 0.2 * np.cos(1.3 * t), 0.2 * np.sin(0.7 * t)
     xd, yd, qd = 0.1 * np.cos(t), -0.26 * np.sin(1.3 * t), 0.14 * np.cos(0.7 * t)
     a = 0.17 + 0.4 * y
-    hd_paper = (a * (qd - 1.65 * yd + y * yd + 0.15 * xd)
-                - (0.4 * q * yd - 0.66 * y * yd + 0.2 * yd * y**2 + 0.06 * x * yd)) / a**2
+    hd_paper = (
+        a * (qd - 1.65 * yd + y * yd + 0.15 * xd)
+        - (0.4 * q * yd - 0.66 * y * yd + 0.2 * yd * y**2 + 0.06 * x * yd)
+    ) / a**2
     h = np.array([turbine.turbine_head(*v, "deviation") for v in zip(q, x, y, strict=True)])
     np.testing.assert_allclose(np.gradient(h, t)[5:-5], hd_paper[5:-5], atol=2e-6)
 
@@ -62,11 +65,13 @@ def test_torque_continuous_across_region_limit(formulation, limit, speed):
     # without the offset the torque would jump by (c+ - c-) g
     jump = abs(turbine.turbine_torque(speed, above, head, d_below, formulation) - m_below)
     g = abs(turbine.opening_term_factor(speed, limit, formulation))
-    assert jump == pytest.approx(abs(np.diff(turbine.REGION_COEFFICIENTS)[
-        turbine.REGION_LIMITS.index(limit)]) * g, rel=1e-6)
+    assert jump == pytest.approx(
+        abs(np.diff(turbine.REGION_COEFFICIENTS)[turbine.REGION_LIMITS.index(limit)]) * g, rel=1e-6
+    )
     # and going back restores the offset
     assert turbine.region_switch_offset(d_above, speed, above, below, formulation) == (
-        pytest.approx(d_below, abs=1e-15))
+        pytest.approx(d_below, abs=1e-15)
+    )
 
 
 def test_offset_path_over_both_limits_equals_two_single_switches():
@@ -92,11 +97,18 @@ def test_algebraic_torque_matches_paper_ode_form_eq28():
         a = 0.17 + 0.4 * Y
         Xd = M / T_ab
         Qd = -(Q - 1.65 * Y + 0.5 * Y * Y + 0.15 * X) / (a * T_w)
-        Hd = (a * (Qd - 1.65 * Yd + Y * Yd + 0.15 * Xd)
-              - (0.4 * Q * Yd - 0.66 * Y * Yd + 0.2 * Yd * Y * Y + 0.06 * X * Yd)) / a**2
+        Hd = (
+            a * (Qd - 1.65 * Yd + Y * Yd + 0.15 * Xd)
+            - (0.4 * Q * Yd - 0.66 * Y * Yd + 0.2 * Yd * Y * Y + 0.06 * X * Yd)
+        ) / a**2
         c = turbine.opening_coefficient(Y)
-        Md = (-0.16 * X * Xd - 0.3 * Xd + 1.67 * Yd * H + 1.67 * Y * Hd
-              + c * ((1 - 0.6 * X) * Yd - 0.6 * Xd * (Y - 1)))
+        Md = (
+            -0.16 * X * Xd
+            - 0.3 * Xd
+            + 1.67 * Yd * H
+            + 1.67 * Y * Hd
+            + c * ((1 - 0.6 * X) * Yd - 0.6 * Xd * (Y - 1))
+        )
         return [Xd, Qd, Hd, Md]
 
     def algebraic(t, s):
@@ -114,8 +126,9 @@ def test_algebraic_torque_matches_paper_ode_form_eq28():
         s_alg = solve_ivp(algebraic, (t0, t1), s_alg, **kw).y[:, -1]
         if t1 in crossings:
             new = turbine.opening_region(law.opening(t1 + 1e-6))
-            state["D"] = turbine.region_change_offset(state["D"], s_alg[0], state["region"],
-                                                      new, "per-unit")
+            state["D"] = turbine.region_change_offset(
+                state["D"], s_alg[0], state["region"], new, "per-unit"
+            )
             state["region"] = new
         np.testing.assert_allclose(s_alg, s_ode[:2], atol=1e-7)
     assert state["region"] == 0  # both limits were crossed

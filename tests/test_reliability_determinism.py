@@ -17,7 +17,8 @@ from orchestrator import results
 from orchestrator.runner import run_scenario
 
 SCENARIO = CLOSURE.replace("end_time = 0.1", "end_time = 0.3").replace(
-    "step = 0.01", 'step = 0.01\nscheme = "gauss-seidel"\nextrapolation = "linear"')
+    "step = 0.01", 'step = 0.01\nscheme = "gauss-seidel"\nextrapolation = "linear"'
+)
 FILES = ("results.csv", "results.parquet", "summary.json")
 
 
@@ -59,13 +60,20 @@ def test_same_scenario_in_another_process_is_bit_identical(tmp_path):
     _run(path, tmp_path / "here")
     fmus = json.dumps({b: str(p) for b, p in real_fmus().items()})  # the same FMUs
     env = {**os.environ, "PYTHONHASHSEED": "12345", "MPLBACKEND": "Agg"}
-    code = ("import json, sys; from pathlib import Path; "
-            "from orchestrator.runner import run_scenario; "
-            "r = run_scenario(Path(sys.argv[1]), out_dir=Path(sys.argv[2]), plots=False, "
-            "fmu_paths={b: Path(p) for b, p in json.loads(sys.argv[3]).items()}); "
-            "sys.exit(0 if r.result.complete else 1)")
-    proc = subprocess.run([sys.executable, "-c", code, str(path), str(tmp_path / "there"),
-                           fmus], env=env, capture_output=True, text=True, timeout=300,
-                          cwd=Path(__file__).resolve().parents[1])
+    code = (
+        "import json, sys; from pathlib import Path; "
+        "from orchestrator.runner import run_scenario; "
+        "r = run_scenario(Path(sys.argv[1]), out_dir=Path(sys.argv[2]), plots=False, "
+        "fmu_paths={b: Path(p) for b, p in json.loads(sys.argv[3]).items()}); "
+        "sys.exit(0 if r.result.complete else 1)"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(path), str(tmp_path / "there"), fmus],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=Path(__file__).resolve().parents[1],
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     _assert_identical(tmp_path / "here", tmp_path / "there")

@@ -52,15 +52,20 @@ def _assert_stopped_and_kept(out, block: str, time: float, variable: str | None 
 def _fmu_physics(slave) -> types.SimpleNamespace:
     """The block models and errors of the package copy that a loaded FMU's slave runs (the
     package of the shell core its class is built on)."""
-    shells = next(v.__module__ for v in vars(slave).values()
-                  if isinstance(v, type) and v.__module__.endswith(".shells"))
+    shells = next(
+        v.__module__
+        for v in vars(slave).values()
+        if isinstance(v, type) and v.__module__.endswith(".shells")
+    )
     package = shells.rsplit(".", 1)[0]
     blocks = sys.modules[package + ".physics.blocks"]
     errors = sys.modules[package + ".physics.errors"]
-    return types.SimpleNamespace(PenstockTurbineModel=blocks.PenstockTurbineModel,
-                                 ShaftingBlock=blocks.ShaftingBlock,
-                                 GovernorServoModel=blocks.GovernorServoModel,
-                                 ModelRangeError=errors.ModelRangeError)
+    return types.SimpleNamespace(
+        PenstockTurbineModel=blocks.PenstockTurbineModel,
+        ShaftingBlock=blocks.ShaftingBlock,
+        GovernorServoModel=blocks.GovernorServoModel,
+        ModelRangeError=errors.ModelRangeError,
+    )
 
 
 def _patched_fmu_factory(block: str, patch):
@@ -102,14 +107,20 @@ def test_discard_names_the_fmu_with_its_own_log_message(tmp_path, monkeypatch):
 
         monkeypatch.setattr(model, "step", singular)
 
-    out = run_scenario(write(tmp_path, LOAD_STEP), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=real_fmus(),
-                       factory=_patched_fmu_factory("PenstockTurbine", patch))
+    out = run_scenario(
+        write(tmp_path, LOAD_STEP),
+        out_dir=tmp_path / "out",
+        plots=False,
+        fmu_paths=real_fmus(),
+        factory=_patched_fmu_factory("PenstockTurbine", patch),
+    )
     err, frame = _assert_stopped_and_kept(out, "PenstockTurbine", 0.03)
     assert err.status == "discard"
-    assert str(err) == ("FMU PenstockTurbine at t = 0.03 s: fmi2DoStep returned discard (FMU "
-                        "log: [ERROR] logStatusError: PenstockTurbine: flow-head coefficient "
-                        "e_qh = -0.01 <= 0 (test) in the step to t = 0.04 s)")
+    assert str(err) == (
+        "FMU PenstockTurbine at t = 0.03 s: fmi2DoStep returned discard (FMU "
+        "log: [ERROR] logStatusError: PenstockTurbine: flow-head coefficient "
+        "e_qh = -0.01 <= 0 (test) in the step to t = 0.04 s)"
+    )
     assert frame["time"].iloc[-1] == pytest.approx(0.03)
     # each FMU's messages reach its own simulator (fmpy's logger proxy has one callback)
     assert out.result.messages["PenstockTurbine"] == [str(err).split("(FMU log: ")[1][:-1]]
@@ -120,11 +131,22 @@ class FaultyFMUSimulator(FMUSimulator):
     """A real FMU whose fmpy call ``function`` fails with ``status`` from ``fail_at`` on, after
     the FMU logged ``message``, as a failing FMU from another tool would."""
 
-    def __init__(self, name, path, fail_at: float, function: str, status: int,
-                 message: bytes = b"servo position sensor lost"):
+    def __init__(
+        self,
+        name,
+        path,
+        fail_at: float,
+        function: str,
+        status: int,
+        message: bytes = b"servo position sensor lost",
+    ):
         super().__init__(name, path)
-        self.fail_at, self.function, self.status, self.message = (fail_at, function, status,
-                                                                  message)
+        self.fail_at, self.function, self.status, self.message = (
+            fail_at,
+            function,
+            status,
+            message,
+        )
         self.armed = False
 
     def setup(self, start_time, stop_time, parameters):
@@ -140,7 +162,7 @@ class FaultyFMUSimulator(FMUSimulator):
                     return self.status
                 return real_c(*args)
 
-            self._fast = (*fast[:i], failing_c, *fast[i + 1:])
+            self._fast = (*fast[:i], failing_c, *fast[i + 1 :])
         fmu = self._fmu
         name = {"fmi2DoStep": "doStep", "fmi2GetReal": "fmi2GetReal"}[self.function]
         real = getattr(fmu, name)
@@ -159,10 +181,13 @@ class FaultyFMUSimulator(FMUSimulator):
         self.armed = self.function == "fmi2GetReal" and time + step >= self.fail_at - 1e-9
 
 
-@pytest.mark.parametrize(("function", "status", "label"), [
-    ("fmi2DoStep", 3, "error"), ("fmi2DoStep", 4, "fatal"), ("fmi2GetReal", 3, "error")])
+@pytest.mark.parametrize(
+    ("function", "status", "label"),
+    [("fmi2DoStep", 3, "error"), ("fmi2DoStep", 4, "fatal"), ("fmi2GetReal", 3, "error")],
+)
 def test_error_and_fatal_stop_the_run_with_the_fmu_log_and_keep_the_results(
-        tmp_path, function, status, label):
+    tmp_path, function, status, label
+):
     made = {}
 
     def factory(name, path):
@@ -172,22 +197,27 @@ def test_error_and_fatal_stop_the_run_with_the_fmu_log_and_keep_the_results(
             made[name] = FMUSimulator(name, path)
         return made[name]
 
-    out = run_scenario(write(tmp_path, CLOSURE), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=real_fmus(), factory=factory)
+    out = run_scenario(
+        write(tmp_path, CLOSURE),
+        out_dir=tmp_path / "out",
+        plots=False,
+        fmu_paths=real_fmus(),
+        factory=factory,
+    )
     # doStep from 0.05 fails: 0.05 is the last good point; getReal at 0.05 fails: 0.04 is
     err, frame = _assert_stopped_and_kept(out, "GovernorServo", 0.05)
     assert err.status == label
     assert f"{function} returned {label}" in str(err)
     assert "(FMU log: [" + label.upper() + "] logStatusError: servo position sensor lost)" in (
-        str(err))
+        str(err)
+    )
     assert frame["time"].iloc[-1] == pytest.approx(0.05 if function == "fmi2DoStep" else 0.04)
     gov = made["GovernorServo"]
     assert gov._fmu is None and gov._worst == status  # closed as the FMI state machine allows
     gc.collect()  # the interpreter survives the failed instance
 
 
-def test_python_exception_inside_an_fmu_is_fatal_with_the_exception_named(tmp_path,
-                                                                          monkeypatch):
+def test_python_exception_inside_an_fmu_is_fatal_with_the_exception_named(tmp_path, monkeypatch):
     def patch(slave):
         calls = {"n": 0}
         step = slave.ShaftingBlock.step
@@ -200,8 +230,13 @@ def test_python_exception_inside_an_fmu_is_fatal_with_the_exception_named(tmp_pa
 
         monkeypatch.setattr(slave.ShaftingBlock, "step", seizing)
 
-    out = run_scenario(write(tmp_path, CLOSURE), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=real_fmus(), factory=_patched_fmu_factory("Shafting", patch))
+    out = run_scenario(
+        write(tmp_path, CLOSURE),
+        out_dir=tmp_path / "out",
+        plots=False,
+        fmu_paths=real_fmus(),
+        factory=_patched_fmu_factory("Shafting", patch),
+    )
     err, frame = _assert_stopped_and_kept(out, "Shafting", 0.03)
     assert err.status == "fatal" and "fmi2DoStep returned fatal" in str(err)
     assert "RuntimeError('guide bearing seized')" in str(err)
@@ -226,9 +261,13 @@ def test_nan_output_of_an_fmu_names_the_variable_and_the_time(tmp_path, monkeypa
         monkeypatch.setattr(model, "step", counting_step)
         monkeypatch.setattr(model, "outputs", nan_torque)
 
-    out = run_scenario(write(tmp_path, CLOSURE), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=real_fmus(),
-                       factory=_patched_fmu_factory("PenstockTurbine", patch))
+    out = run_scenario(
+        write(tmp_path, CLOSURE),
+        out_dir=tmp_path / "out",
+        plots=False,
+        fmu_paths=real_fmus(),
+        factory=_patched_fmu_factory("PenstockTurbine", patch),
+    )
     err, frame = _assert_stopped_and_kept(out, "PenstockTurbine", 0.03, "torque")
     assert str(err) == "FMU PenstockTurbine.torque at t = 0.03 s: output is nan"
     assert frame["time"].iloc[-1] == pytest.approx(0.02)  # the last good point
@@ -241,12 +280,19 @@ def test_inf_or_nan_from_a_mock_block_stops_the_run(tmp_path, bad):
             return mock_factory()(name, path)
         sim = shafting()
         good = sim.outputs_fn
-        sim.outputs_fn = lambda t, s, u, p: {**good(t, s, u, p),
-                                             **({"x2": bad} if t >= 0.07 - 1e-9 else {})}
+        sim.outputs_fn = lambda t, s, u, p: {
+            **good(t, s, u, p),
+            **({"x2": bad} if t >= 0.07 - 1e-9 else {}),
+        }
         return sim
 
-    out = run_scenario(write(tmp_path, CLOSURE), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=MOCK_PATHS, factory=factory)
+    out = run_scenario(
+        write(tmp_path, CLOSURE),
+        out_dir=tmp_path / "out",
+        plots=False,
+        fmu_paths=MOCK_PATHS,
+        factory=factory,
+    )
     err, frame = _assert_stopped_and_kept(out, "Shafting", 0.07, "x2")
     assert str(err) == f"FMU Shafting.x2 at t = 0.07 s: output is {bad}"
     assert len(frame) == 7
@@ -266,12 +312,18 @@ def test_an_unexpected_exception_keeps_the_results_too(tmp_path):
             sim.step_fn = broken
         return sim
 
-    out = run_scenario(write(tmp_path, CLOSURE), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=MOCK_PATHS, factory=factory)
+    out = run_scenario(
+        write(tmp_path, CLOSURE),
+        out_dir=tmp_path / "out",
+        plots=False,
+        fmu_paths=MOCK_PATHS,
+        factory=factory,
+    )
     err = out.result.error
     assert isinstance(err, RunError) and not out.result.complete
-    assert str(err) == ("run stopped at t = 0.05 s by an unexpected error: ZeroDivisionError: "
-                        "adapter bug")
+    assert str(err) == (
+        "run stopped at t = 0.05 s by an unexpected error: ZeroDivisionError: adapter bug"
+    )
     assert isinstance(err.__cause__, ZeroDivisionError)
     assert out.result.frame["time"].iloc[-1] == pytest.approx(0.05)
     assert json.loads(out.files["summary"].read_text())["complete"] is False
@@ -281,15 +333,19 @@ def test_an_unexpected_exception_keeps_the_results_too(tmp_path):
 def test_seal_singularity_stops_the_run_at_the_step_that_reaches_it(tmp_path):
     # started centred at rest, the rotor's whirl overshoots its 0.2 mm orbit: with a 0.3 mm
     # seal clearance the seal eccentricity reaches 1 within the first revolution
-    path = write(tmp_path, LOAD_STEP + "\n[parameters]\nstart_on_rated_orbit = false\n"
-                                       "c_s = 3.0e-4\n")
+    path = write(
+        tmp_path, LOAD_STEP + "\n[parameters]\nstart_on_rated_orbit = false\nc_s = 3.0e-4\n"
+    )
     out = run_scenario(path, out_dir=tmp_path / "out", plots=False, fmu_paths=real_fmus())
     t = out.result.error.time
     err, frame = _assert_stopped_and_kept(out, "Shafting", t)
     assert err.status == "discard" and 0.0 < t < 0.5
-    log = re.search(r"\(FMU log: \[ERROR\] logStatusError: Shafting: seal eccentricity "
-                    r"e = r1/c_s = ([0-9.]+) reaches 1 \(r1 = ([0-9.e-]+) m, c_s = 0\.0003 m\) "
-                    r"in the step to t = ([0-9.]+) s\)$", str(err))
+    log = re.search(
+        r"\(FMU log: \[ERROR\] logStatusError: Shafting: seal eccentricity "
+        r"e = r1/c_s = ([0-9.]+) reaches 1 \(r1 = ([0-9.e-]+) m, c_s = 0\.0003 m\) "
+        r"in the step to t = ([0-9.]+) s\)$",
+        str(err),
+    )
     assert log is not None, str(err)
     assert float(log.group(1)) >= 1.0 and float(log.group(3)) == pytest.approx(t + 0.01)
     assert frame["time"].iloc[-1] == pytest.approx(t)
@@ -300,16 +356,20 @@ def test_oil_film_singularity_of_a_numerical_blow_up(tmp_path):
     # RK4 with a 0.25 s substep is unstable for the lateral modes: the orbit grows without
     # bound; with the seal and the air gap moved out of the way it reaches the oil film's
     # limit x1^2 + y1^2 = 1 (Eq. 14-15)
-    text = (CLOSURE.replace("end_time = 0.1", "end_time = 5.0")
-            .replace("step = 0.01", "step = 0.25")
-            + "\n[parameters]\nsubstep = 0.25\nc_s = 1.0e4\ndelta0 = 1.0e4\n")
-    out = run_scenario(write(tmp_path, text), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=real_fmus())
+    text = (
+        CLOSURE.replace("end_time = 0.1", "end_time = 5.0").replace("step = 0.01", "step = 0.25")
+        + "\n[parameters]\nsubstep = 0.25\nc_s = 1.0e4\ndelta0 = 1.0e4\n"
+    )
+    out = run_scenario(
+        write(tmp_path, text), out_dir=tmp_path / "out", plots=False, fmu_paths=real_fmus()
+    )
     err = out.result.error
     assert isinstance(err, FMUError) and err.block == "Shafting" and err.status == "discard"
-    assert str(err).startswith(f"FMU Shafting at t = {err.time:.6g} s: fmi2DoStep returned "
-                               "discard (FMU log: [ERROR] logStatusError: Shafting: oil film "
-                               "singular: x1^2 + y1^2 = ")
+    assert str(err).startswith(
+        f"FMU Shafting at t = {err.time:.6g} s: fmi2DoStep returned "
+        "discard (FMU log: [ERROR] logStatusError: Shafting: oil film "
+        "singular: x1^2 + y1^2 = "
+    )
     assert f"reaches 1 (Eq. 14-15) in the step to t = {err.time + 0.25:.6g} s)" in str(err)
     frame = out.result.frame
     assert frame["time"].iloc[-1] == pytest.approx(err.time) and err.time < 5.0
@@ -325,9 +385,12 @@ def test_seal_clearance_below_the_orbit_fails_initialisation_naming_c_s(tmp_path
     assert isinstance(err, FMUError) and err.block == "Shafting" and err.time == 0.0
     assert err.status == "fatal" and len(str(err).splitlines()) == 1
     assert "fmi2EnterInitializationMode returned fatal" in str(err)
-    assert re.search(r"Shafting: cannot start on the rated orbit: the seal clearance parameter "
-                     r"c_s = 0\.0002 m is too small for the rated orbit of radius "
-                     r"r1 = 0\.000201\d* m", str(err)), str(err)
+    assert re.search(
+        r"Shafting: cannot start on the rated orbit: the seal clearance parameter "
+        r"c_s = 0\.0002 m is too small for the rated orbit of radius "
+        r"r1 = 0\.000201\d* m",
+        str(err),
+    ), str(err)
     assert len(out.result.frame) == 0
     summary = json.loads(out.files["summary"].read_text())
     assert summary["complete"] is False and summary["error"] == str(err)
@@ -348,8 +411,10 @@ def test_shafting_outputs_are_nan_outside_the_range_never_an_exception(slave):
     assert math.isnan(slave.angular_acceleration) and math.isnan(slave.reaction_torque)
     assert slave.x1 == 1.5 * c_s and slave.speed == 0.0 and math.isfinite(slave.omega)
     messages = [m.msg for m in slave.log_queue]
-    assert any("output angular_acceleration is undefined" in m and "seal eccentricity" in m
-               for m in messages), messages
+    assert any(
+        "output angular_acceleration is undefined" in m and "seal eccentricity" in m
+        for m in messages
+    ), messages
     slave._block.state = [0.0, math.inf, 0.0, 0.0, 0.0, 0.0]
     assert math.isnan(slave.x2) and math.isnan(slave.y2)  # cos(inf) raises ValueError
 
@@ -380,5 +445,6 @@ def test_shafting_start_failure_names_the_air_gap_when_the_seal_is_not_the_cause
     text = str(exc.value)
     assert text.startswith("Shafting: cannot start on the rated orbit: rotor eccentricity r1 = ")
     assert "reaches the air gap delta0 = 0.0001 m" in text and "check the parameters delta0" in (
-        text)
+        text
+    )
     assert [m.msg for m in slave.log_queue] == [text]  # logged too (pythonfmu may drop either)

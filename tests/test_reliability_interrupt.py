@@ -22,8 +22,10 @@ from orchestrator import runner as runner_module
 from orchestrator.errors import RunInterrupted
 from orchestrator.runner import run_scenario
 
-pytestmark = pytest.mark.skipif(threading.current_thread() is not threading.main_thread(),
-                                reason="signals are delivered to the main thread only")
+pytestmark = pytest.mark.skipif(
+    threading.current_thread() is not threading.main_thread(),
+    reason="signals are delivered to the main thread only",
+)
 
 
 def _ctrl_c_factory(at: float, presses: int = 1):
@@ -67,33 +69,50 @@ def _assert_partial(out, last_time: float) -> None:
 
 def test_ctrl_c_stops_between_steps_and_writes_the_partial_results(tmp_path):
     handler = signal.getsignal(signal.SIGINT)
-    out = run_scenario(write(tmp_path, CLOSURE), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=MOCK_PATHS, factory=_ctrl_c_factory(0.05))
+    out = run_scenario(
+        write(tmp_path, CLOSURE),
+        out_dir=tmp_path / "out",
+        plots=False,
+        fmu_paths=MOCK_PATHS,
+        factory=_ctrl_c_factory(0.05),
+    )
     # the step from 0.05 s finished (the flag is checked between steps): 0.06 s is kept
     _assert_partial(out, 0.06)
     assert signal.getsignal(signal.SIGINT) is handler  # the handler is restored
 
 
 def test_second_ctrl_c_interrupts_at_once_and_still_keeps_the_results(tmp_path):
-    out = run_scenario(write(tmp_path, CLOSURE), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=MOCK_PATHS, factory=_ctrl_c_factory(0.05, presses=2))
+    out = run_scenario(
+        write(tmp_path, CLOSURE),
+        out_dir=tmp_path / "out",
+        plots=False,
+        fmu_paths=MOCK_PATHS,
+        factory=_ctrl_c_factory(0.05, presses=2),
+    )
     _assert_partial(out, 0.05)  # inside the step from 0.05 s: 0.05 s is the last good point
 
 
 def test_keyboard_interrupt_raised_inside_a_block_keeps_the_results(tmp_path):
-    out = run_scenario(write(tmp_path, CLOSURE), out_dir=tmp_path / "out", plots=False,
-                       fmu_paths=MOCK_PATHS,
-                       factory=mock_factory({"Shafting": {"fail_at": 0.07,
-                                                          "fail_kind": "interrupt"}}))
+    out = run_scenario(
+        write(tmp_path, CLOSURE),
+        out_dir=tmp_path / "out",
+        plots=False,
+        fmu_paths=MOCK_PATHS,
+        factory=mock_factory({"Shafting": {"fail_at": 0.07, "fail_kind": "interrupt"}}),
+    )
     _assert_partial(out, 0.07)
 
 
 def test_cli_ctrl_c_exits_1_with_the_partial_results(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(runner_module, "run_scenario", functools.partial(
-        run_scenario, fmu_paths=MOCK_PATHS, factory=_ctrl_c_factory(0.05)))
+    monkeypatch.setattr(
+        runner_module,
+        "run_scenario",
+        functools.partial(run_scenario, fmu_paths=MOCK_PATHS, factory=_ctrl_c_factory(0.05)),
+    )
     out = tmp_path / "out"
-    code = cli.main(["run", str(write(tmp_path, CLOSURE)), "--out", str(out), "--no-progress",
-                     "--no-plots"])
+    code = cli.main(
+        ["run", str(write(tmp_path, CLOSURE)), "--out", str(out), "--no-progress", "--no-plots"]
+    )
     assert code == 1
     stdout = capsys.readouterr().out
     assert "INCOMPLETE" in stdout and "interrupted at t = 0.06 s" in stdout
@@ -111,7 +130,7 @@ def test_ctrl_c_during_a_write_leaves_no_file_and_no_temporary(tmp_path):
     target = tmp_path / "results.csv"
 
     def interrupted(p):
-        p.write_text("# hydrocosim: {\"complete\": true}\ntime,Shafting.speed\n0.0,1.0\n")
+        p.write_text('# hydrocosim: {"complete": true}\ntime,Shafting.speed\n0.0,1.0\n')
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
@@ -137,13 +156,17 @@ def test_kill_during_a_write_leaves_no_truncated_file_that_looks_complete(tmp_pa
 
             def half(p):
                 with p.open("w") as fh:
-                    fh.write("# hydrocosim: {\"complete\": true}\ntime\n" + "0.0\n" * 5000)
+                    fh.write('# hydrocosim: {"complete": true}\ntime\n' + "0.0\n" * 5000)
                     fh.flush()
                     os.write(write_end, b"x")
                     time.sleep(30)
 
-            threads = [threading.Thread(target=results.atomic_write, args=(tmp_path / n, half),
-                                        daemon=True) for n in ("new.csv", "old.csv")]
+            threads = [
+                threading.Thread(
+                    target=results.atomic_write, args=(tmp_path / n, half), daemon=True
+                )
+                for n in ("new.csv", "old.csv")
+            ]
             for t in threads:
                 t.start()
             time.sleep(30)

@@ -37,43 +37,82 @@ def _edit(old: str, new: str, base: str = CLOSURE) -> str:
 
 # (scenario text, field, expected) for every kind of error of the issue, and a few more
 FILE_ERRORS = {
-    "unknown key": (_edit("step = 0.01", "step = 0.01\nstpe = 0.02"), "coupling.stpe",
-                    "unknown field"),
+    "unknown key": (
+        _edit("step = 0.01", "step = 0.01\nstpe = 0.02"),
+        "coupling.stpe",
+        "unknown field",
+    ),
     "unknown section": (CLOSURE + "[solver]\nmethod = 'rk4'\n", "solver", "unknown field"),
-    "wrong type (text for a number)": (_edit("step = 0.01", 'step = "fast"'), "coupling.step",
-                                       "valid number"),
-    "wrong type (Boolean for a number)": (_edit("end_time = 0.1", "end_time = true"),
-                                          "scenario.end_time", "not a Boolean"),
-    "wrong type (number for a table)": ("load = 3\n" + CLOSURE, "load",
-                                        "valid dictionary"),
-    "negative step": (_edit("step = 0.01", "step = -0.01"), "coupling.step",
-                      "greater than 0"),
+    "wrong type (text for a number)": (
+        _edit("step = 0.01", 'step = "fast"'),
+        "coupling.step",
+        "valid number",
+    ),
+    "wrong type (Boolean for a number)": (
+        _edit("end_time = 0.1", "end_time = true"),
+        "scenario.end_time",
+        "not a Boolean",
+    ),
+    "wrong type (number for a table)": ("load = 3\n" + CLOSURE, "load", "valid dictionary"),
+    "negative step": (_edit("step = 0.01", "step = -0.01"), "coupling.step", "greater than 0"),
     "zero step": (_edit("step = 0.01", "step = 0.0"), "coupling.step", "greater than 0"),
-    "step larger than the end time": (_edit("step = 0.01", "step = 0.5"), "coupling.step",
-                                      "expected a step <= scenario.end_time = 0.1 s"),
-    "end not a whole number of steps": (_edit("end_time = 0.1", "end_time = 0.105"),
-                                        "scenario.end_time", "whole number"),
-    "too many steps": (_edit("step = 0.01", "step = 1e-12"), "coupling.step",
-                       "expected at most 10000000 steps"),
-    "infinite end time": (_edit("end_time = 0.1", "end_time = inf"), "scenario.end_time",
-                          "finite number"),
+    "step larger than the end time": (
+        _edit("step = 0.01", "step = 0.5"),
+        "coupling.step",
+        "expected a step <= scenario.end_time = 0.1 s",
+    ),
+    "end not a whole number of steps": (
+        _edit("end_time = 0.1", "end_time = 0.105"),
+        "scenario.end_time",
+        "whole number",
+    ),
+    "too many steps": (
+        _edit("step = 0.01", "step = 1e-12"),
+        "coupling.step",
+        "expected at most 10000000 steps",
+    ),
+    "infinite end time": (
+        _edit("end_time = 0.1", "end_time = inf"),
+        "scenario.end_time",
+        "finite number",
+    ),
     "nan step": (_edit("step = 0.01", "step = nan"), "coupling.step", "finite number"),
-    "law times do not increase": (_edit("[4.0, 0.7]", "[0.0, 0.7]"), "governor.law",
-                                  "times must increase strictly"),
-    "law times go back": (_edit("[20.0, 0.0]", "[3.0, 0.0]"), "governor.law",
-                          "times must increase strictly"),
-    "law opening above 1": (_edit("[4.0, 0.7]", "[4.0, 1.2]"), "governor.law",
-                            "openings must lie in [0, 1]"),
-    "law opening below 0": (_edit("[20.0, 0.0]", "[20.0, -0.1]"), "governor.law",
-                            "openings must lie in [0, 1]"),
-    "law infinite time": (_edit("[20.0, 0.0]", "[inf, 0.0]"), "governor.law.2.0",
-                          "finite number"),
-    "law without mode": (_edit('mode = "law"\n', ""), "governor.law",
-                         "only used with mode = 'law'"),
-    "unknown scheme": (_edit("step = 0.01", 'step = 0.01\nscheme = "newton"'),
-                       "coupling.scheme", "'jacobi' or 'gauss-seidel'"),
-    "missing required field": (_edit('case = "1.1"\n', ""), "scenario.case",
-                               "required field is missing"),
+    "law times do not increase": (
+        _edit("[4.0, 0.7]", "[0.0, 0.7]"),
+        "governor.law",
+        "times must increase strictly",
+    ),
+    "law times go back": (
+        _edit("[20.0, 0.0]", "[3.0, 0.0]"),
+        "governor.law",
+        "times must increase strictly",
+    ),
+    "law opening above 1": (
+        _edit("[4.0, 0.7]", "[4.0, 1.2]"),
+        "governor.law",
+        "openings must lie in [0, 1]",
+    ),
+    "law opening below 0": (
+        _edit("[20.0, 0.0]", "[20.0, -0.1]"),
+        "governor.law",
+        "openings must lie in [0, 1]",
+    ),
+    "law infinite time": (_edit("[20.0, 0.0]", "[inf, 0.0]"), "governor.law.2.0", "finite number"),
+    "law without mode": (
+        _edit('mode = "law"\n', ""),
+        "governor.law",
+        "only used with mode = 'law'",
+    ),
+    "unknown scheme": (
+        _edit("step = 0.01", 'step = 0.01\nscheme = "newton"'),
+        "coupling.scheme",
+        "'jacobi' or 'gauss-seidel'",
+    ),
+    "missing required field": (
+        _edit('case = "1.1"\n', ""),
+        "scenario.case",
+        "required field is missing",
+    ),
     "not TOML": ("[scenario\ncase = 1", "(syntax)", "not valid TOML"),
 }
 
@@ -130,15 +169,22 @@ def bad_fmus(tmp_path_factory) -> Path:
     return folder
 
 
-@pytest.mark.parametrize(("file", "expected"), [
-    ("missing.fmu", "expected an existing FMU file"),
-    ("folder.fmu", "expected an existing FMU file, "),
-    ("text.fmu", "expected an FMI 2.0 or 3.0 co-simulation FMU: cannot read the model "
-                 "description"),
-    ("empty.fmu", "expected an FMI 2.0 or 3.0 co-simulation FMU: cannot read the model "
-                  "description"),
-    ("me.fmu", "expected an FMI 2.0 or 3.0 co-simulation FMU: "),
-])
+@pytest.mark.parametrize(
+    ("file", "expected"),
+    [
+        ("missing.fmu", "expected an existing FMU file"),
+        ("folder.fmu", "expected an existing FMU file, "),
+        (
+            "text.fmu",
+            "expected an FMI 2.0 or 3.0 co-simulation FMU: cannot read the model description",
+        ),
+        (
+            "empty.fmu",
+            "expected an FMI 2.0 or 3.0 co-simulation FMU: cannot read the model description",
+        ),
+        ("me.fmu", "expected an FMI 2.0 or 3.0 co-simulation FMU: "),
+    ],
+)
 def test_bad_fmu_file_is_a_scenario_error_on_its_field(bad_fmus, file, expected):
     path = write(bad_fmus, _with_fmu("PenstockTurbine", file), f"with-{file}.toml")
     with pytest.raises(ScenarioError) as exc:
@@ -181,8 +227,7 @@ CLI_CASES = {
 
 
 @pytest.mark.parametrize("kind", list(CLI_CASES))
-def test_cli_bad_input_exits_2_with_one_line_and_no_traceback(tmp_path, capsys, cli_fmus,
-                                                               kind):
+def test_cli_bad_input_exits_2_with_one_line_and_no_traceback(tmp_path, capsys, cli_fmus, kind):
     path = write(tmp_path, CLI_CASES[kind])
     out = tmp_path / "out"
     assert cli.main(["run", str(path), "--out", str(out), "--no-progress", "--no-plots"]) == 2
@@ -197,23 +242,72 @@ def test_cli_bad_input_exits_2_with_one_line_and_no_traceback(tmp_path, capsys, 
 
 # -- property: random and mutated files either load or fail with the one-line error -------
 BASES = [tomllib.loads(p.read_text()) for p in discover(ROOT)[:6]] + [
-    tomllib.loads(CLOSURE), tomllib.loads(LOAD_STEP)]
-FIELDS = sorted({f"{s}.{k}" for b in BASES for s, t in b.items() if isinstance(t, dict)
-                 for k in t} | {"coupling.order", "output.interval", "output.variables",
-                                "load.changes", "parameters.T_w", "parameters.substep",
-                                "fmus.Shafting", "guarantee.resolution", "metrics.windows"})
+    tomllib.loads(CLOSURE),
+    tomllib.loads(LOAD_STEP),
+]
+FIELDS = sorted(
+    {f"{s}.{k}" for b in BASES for s, t in b.items() if isinstance(t, dict) for k in t}
+    | {
+        "coupling.order",
+        "output.interval",
+        "output.variables",
+        "load.changes",
+        "parameters.T_w",
+        "parameters.substep",
+        "fmus.Shafting",
+        "guarantee.resolution",
+        "metrics.windows",
+    }
+)
 
 scalars = st.one_of(
-    st.booleans(), st.integers(min_value=-(2**63), max_value=2**63 - 1),
+    st.booleans(),
+    st.integers(min_value=-(2**63), max_value=2**63 - 1),
     st.floats(allow_nan=True, allow_infinity=True),
-    st.sampled_from([0.0, -0.0, 1e-300, 1e300, 0.01, 0.1, 1.0, 1.5, 30.0, -1.0,
-                     float("inf"), float("-inf"), float("nan")]),
-    st.text(max_size=12), st.sampled_from(["jacobi", "gauss-seidel", "law", "pid", "per-unit",
-                                           "deviation", "fit5", "table1", "Shafting.speed",
-                                           "a::b", "Shafting", "none", "linear"]),
-    st.dates())
-values = st.recursive(scalars, lambda inner: st.lists(inner, max_size=4)
-                      | st.dictionaries(st.text(max_size=8), inner, max_size=3), max_leaves=8)
+    st.sampled_from(
+        [
+            0.0,
+            -0.0,
+            1e-300,
+            1e300,
+            0.01,
+            0.1,
+            1.0,
+            1.5,
+            30.0,
+            -1.0,
+            float("inf"),
+            float("-inf"),
+            float("nan"),
+        ]
+    ),
+    st.text(max_size=12),
+    st.sampled_from(
+        [
+            "jacobi",
+            "gauss-seidel",
+            "law",
+            "pid",
+            "per-unit",
+            "deviation",
+            "fit5",
+            "table1",
+            "Shafting.speed",
+            "a::b",
+            "Shafting",
+            "none",
+            "linear",
+        ]
+    ),
+    st.dates(),
+)
+values = st.recursive(
+    scalars,
+    lambda inner: (
+        st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=3)
+    ),
+    max_leaves=8,
+)
 
 
 @st.composite
@@ -240,8 +334,7 @@ def mutated_data(draw) -> dict:
 
 @st.composite
 def text_mutations(draw) -> str:
-    base = draw(st.sampled_from([CLOSURE, LOAD_STEP, *(p.read_text()
-                                                       for p in discover(ROOT)[:3])]))
+    base = draw(st.sampled_from([CLOSURE, LOAD_STEP, *(p.read_text() for p in discover(ROOT)[:3])]))
     for _ in range(draw(st.integers(1, 3))):
         i = draw(st.integers(0, len(base)))
         j = draw(st.integers(i, min(len(base), i + 12)))
@@ -267,23 +360,29 @@ def _loads_or_one_line_error(path: Path, override: dict | None = None) -> None:
         assert isinstance(scenario, Scenario)
 
 
-@settings(max_examples=200, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
-@given(content=st.one_of(
-    st.binary(max_size=200),
-    st.text(max_size=200).map(str.encode),
-    text_mutations().map(str.encode),
-    mutated_data().map(lambda d: toml_dumps(d).encode()),
-), override=st.one_of(st.none(), overrides))
-def test_random_and_mutated_files_load_or_fail_with_the_one_line_error(fuzz_dir, content,
-                                                                        override):
+@settings(
+    max_examples=200,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    content=st.one_of(
+        st.binary(max_size=200),
+        st.text(max_size=200).map(str.encode),
+        text_mutations().map(str.encode),
+        mutated_data().map(lambda d: toml_dumps(d).encode()),
+    ),
+    override=st.one_of(st.none(), overrides),
+)
+def test_random_and_mutated_files_load_or_fail_with_the_one_line_error(fuzz_dir, content, override):
     path = fuzz_dir / "fuzz.toml"
     path.write_bytes(content)
     _loads_or_one_line_error(path, override)
 
 
-@settings(max_examples=100, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(data=mutated_data())
 def test_mutated_scenarios_round_trip_through_the_writer(fuzz_dir, data):
     # the generator itself: what it writes is what tomllib reads back (so the property test

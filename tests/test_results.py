@@ -16,13 +16,23 @@ from orchestrator.runner import run_scenario
 def sample_frame() -> pd.DataFrame:
     rng = np.random.default_rng(1)
     t = np.arange(0.0, 1.0, 0.01)
-    return pd.DataFrame({"time": t, "Shafting.speed": 1.0 + rng.normal(size=t.size) * 1e-3,
-                         "Shafting.x1": rng.normal(size=t.size) * 1e-4,
-                         "PenstockTurbine.head": np.full(t.size, 1.0 / 3.0)})
+    return pd.DataFrame(
+        {
+            "time": t,
+            "Shafting.speed": 1.0 + rng.normal(size=t.size) * 1e-3,
+            "Shafting.x1": rng.normal(size=t.size) * 1e-4,
+            "PenstockTurbine.head": np.full(t.size, 1.0 / 3.0),
+        }
+    )
 
 
-META = {"scenario": {"scenario": {"case": "1.1"}}, "versions": {"hydrocosim": "0.1.0"},
-        "units": {"time": "s", "Shafting.x1": "m"}, "complete": False, "error": "x"}
+META = {
+    "scenario": {"scenario": {"case": "1.1"}},
+    "versions": {"hydrocosim": "0.1.0"},
+    "units": {"time": "s", "Shafting.x1": "m"},
+    "complete": False,
+    "error": "x",
+}
 
 
 def test_parquet_round_trip_is_exact_with_metadata(tmp_path):
@@ -83,8 +93,13 @@ def test_run_writes_results_that_round_trip(tmp_path):
     out = run_scenario(sc, {}, tmp_path / "out", fmu_paths=MOCK_PATHS, factory=mock_factory())
     assert out.result.complete
     names = {p.name for p in (tmp_path / "out").iterdir()}
-    assert {"results.csv", "results.parquet", "summary.json", "timeseries.png",
-            "displacements.png"} <= names
+    assert {
+        "results.csv",
+        "results.parquet",
+        "summary.json",
+        "timeseries.png",
+        "displacements.png",
+    } <= names
     pq_frame, pq_meta = results.read_parquet(out.files["parquet"])
     csv_frame, csv_meta = results.read_csv(out.files["csv"])
     pd.testing.assert_frame_equal(pq_frame, out.result.frame, check_exact=True)
@@ -101,8 +116,14 @@ def test_run_writes_results_that_round_trip(tmp_path):
 def test_failed_run_writes_partial_results_marked_incomplete(tmp_path):
     sc = tmp_path / "s.toml"
     sc.write_text(SCENARIO)
-    out = run_scenario(sc, {}, tmp_path / "out", fmu_paths=MOCK_PATHS,
-                       factory=mock_factory({"Shafting": {"fail_at": 0.3}}), plots=False)
+    out = run_scenario(
+        sc,
+        {},
+        tmp_path / "out",
+        fmu_paths=MOCK_PATHS,
+        factory=mock_factory({"Shafting": {"fail_at": 0.3}}),
+        plots=False,
+    )
     frame, meta = results.read_parquet(out.files["parquet"])
     assert frame["time"].iloc[-1] == pytest.approx(0.3)
     assert meta["complete"] is False and "Shafting" in meta["error"]

@@ -14,17 +14,44 @@ ROOT = Path(__file__).resolve().parents[1] / "scenarios"
 FILES = discover(ROOT)
 
 CLOSURE_LAWS = {  # MODEL.md §6, paper Tables 2-3
-    "1.1": [(0, 1), (4, 0.7), (20, 0)], "1.2": [(0, 1), (4, 0.6), (20, 0)],
-    "1.3": [(0, 1), (4, 0.5), (20, 0)], "2.1": [(0, 1), (16, 0.3), (20, 0)],
-    "2.2": [(0, 1), (16, 0.4), (20, 0)], "2.3": [(0, 1), (16, 0.5), (20, 0)],
-    "3.1": [(0, 1), (3, 0.7), (5, 0.8), (15, 0)], "3.2": [(0, 1), (3, 0.7), (5, 0.8), (20, 0)],
-    "3.3": [(0, 1), (3, 0.7), (5, 0.8), (25, 0)], "4.1": [(0, 1), (3, 0.7), (5, 0.7), (20, 0)],
+    "1.1": [(0, 1), (4, 0.7), (20, 0)],
+    "1.2": [(0, 1), (4, 0.6), (20, 0)],
+    "1.3": [(0, 1), (4, 0.5), (20, 0)],
+    "2.1": [(0, 1), (16, 0.3), (20, 0)],
+    "2.2": [(0, 1), (16, 0.4), (20, 0)],
+    "2.3": [(0, 1), (16, 0.5), (20, 0)],
+    "3.1": [(0, 1), (3, 0.7), (5, 0.8), (15, 0)],
+    "3.2": [(0, 1), (3, 0.7), (5, 0.8), (20, 0)],
+    "3.3": [(0, 1), (3, 0.7), (5, 0.8), (25, 0)],
+    "4.1": [(0, 1), (3, 0.7), (5, 0.7), (20, 0)],
     "4.2": [(0, 1), (3, 0.7), (5, 0.6), (20, 0)],
 }
-PAPER_SPEED = {"1.1": 1.50, "1.2": 1.41, "1.3": 1.34, "2.1": 1.66, "2.2": 1.72, "2.3": 1.79,
-               "3.1": 1.55, "3.2": 1.59, "3.3": 1.63, "4.1": 1.49, "4.2": 1.43}
-PAPER_HEAD = {"1.1": 1.16, "1.2": 1.22, "1.3": 1.30, "2.1": 1.21, "2.2": 1.31, "2.3": 1.41,
-              "3.1": 1.23, "3.2": 1.203, "3.3": 1.203, "4.1": 1.203, "4.2": 1.203}
+PAPER_SPEED = {
+    "1.1": 1.50,
+    "1.2": 1.41,
+    "1.3": 1.34,
+    "2.1": 1.66,
+    "2.2": 1.72,
+    "2.3": 1.79,
+    "3.1": 1.55,
+    "3.2": 1.59,
+    "3.3": 1.63,
+    "4.1": 1.49,
+    "4.2": 1.43,
+}
+PAPER_HEAD = {
+    "1.1": 1.16,
+    "1.2": 1.22,
+    "1.3": 1.30,
+    "2.1": 1.21,
+    "2.2": 1.31,
+    "2.3": 1.41,
+    "3.1": 1.23,
+    "3.2": 1.203,
+    "3.3": 1.203,
+    "4.1": 1.203,
+    "4.2": 1.203,
+}
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))
@@ -85,23 +112,34 @@ def write(tmp_path, text: str) -> Path:
     return p
 
 
-@pytest.mark.parametrize(("edit", "field", "expected"), [
-    (("[governor]", "[governor]\nfoo = 1"), "governor.foo", "unknown field"),
-    (('case = "1.1"', 'case = "1.1"\nspeed = 2'), "scenario.speed", "unknown field"),
-    (('formulation = "per-unit"', 'formulation = "pu"'), "scenario.formulation",
-     "'deviation' or 'per-unit'"),
-    (('parameter_set = "fit5"', 'parameter_set = "fit6"'), "scenario.parameter_set",
-     "expected one of table1, fit5"),
-    (("end_time = 30.0", "end_time = -1.0"), "scenario.end_time", "greater than 0"),
-    (("end_time = 30.0", "end_time = 30.005"), "scenario.end_time", "whole number"),
-    (("end_time = 30.0", 'end_time = "long"'), "scenario.end_time", "valid number"),
-    (("[0.0, 1.0], [4.0, 0.7]", "[0.0, 1.0], [0.0, 0.7]"), "governor.law",
-     "increase strictly"),
-    (("[4.0, 0.7]", "[4.0, 1.7]"), "governor.law", "[0, 1]"),
-    (('mode = "law"', 'mode = "pid"'), "governor.law", "only used with mode = 'law'"),
-    (("[governor]", '[coupling]\nscheme = "newton"\n[governor]'), "coupling.scheme",
-     "'jacobi' or 'gauss-seidel'"),
-])
+@pytest.mark.parametrize(
+    ("edit", "field", "expected"),
+    [
+        (("[governor]", "[governor]\nfoo = 1"), "governor.foo", "unknown field"),
+        (('case = "1.1"', 'case = "1.1"\nspeed = 2'), "scenario.speed", "unknown field"),
+        (
+            ('formulation = "per-unit"', 'formulation = "pu"'),
+            "scenario.formulation",
+            "'deviation' or 'per-unit'",
+        ),
+        (
+            ('parameter_set = "fit5"', 'parameter_set = "fit6"'),
+            "scenario.parameter_set",
+            "expected one of table1, fit5",
+        ),
+        (("end_time = 30.0", "end_time = -1.0"), "scenario.end_time", "greater than 0"),
+        (("end_time = 30.0", "end_time = 30.005"), "scenario.end_time", "whole number"),
+        (("end_time = 30.0", 'end_time = "long"'), "scenario.end_time", "valid number"),
+        (("[0.0, 1.0], [4.0, 0.7]", "[0.0, 1.0], [0.0, 0.7]"), "governor.law", "increase strictly"),
+        (("[4.0, 0.7]", "[4.0, 1.7]"), "governor.law", "[0, 1]"),
+        (('mode = "law"', 'mode = "pid"'), "governor.law", "only used with mode = 'law'"),
+        (
+            ("[governor]", '[coupling]\nscheme = "newton"\n[governor]'),
+            "coupling.scheme",
+            "'jacobi' or 'gauss-seidel'",
+        ),
+    ],
+)
 def test_schema_errors_name_file_field_and_expectation(tmp_path, edit, field, expected):
     text = GOOD.replace(*edit, 1)
     assert text != GOOD
@@ -124,16 +162,24 @@ def test_missing_section_and_syntax_error(tmp_path):
 
 
 def test_overlapping_load_changes(tmp_path):
-    text = GOOD + "[load]\nchanges = [{time = 1.0, value = 0.1, ramp = 2.0}, " \
-                  "{time = 2.0, value = 0.0}]\n"
+    text = (
+        GOOD + "[load]\nchanges = [{time = 1.0, value = 0.1, ramp = 2.0}, "
+        "{time = 2.0, value = 0.0}]\n"
+    )
     with pytest.raises(ScenarioError, match=r"load\.changes: .*before the previous"):
         load_scenario(write(tmp_path, text))
 
 
 def test_overrides(tmp_path):
-    sc = load_scenario(write(tmp_path, GOOD), {"coupling.step": 0.005, "scenario.end_time": 1.0,
-                                               "coupling.scheme": "gauss-seidel",
-                                               "parameters.T_w": 1.5})
+    sc = load_scenario(
+        write(tmp_path, GOOD),
+        {
+            "coupling.step": 0.005,
+            "scenario.end_time": 1.0,
+            "coupling.scheme": "gauss-seidel",
+            "parameters.T_w": 1.5,
+        },
+    )
     assert sc.coupling.step == 0.005 and sc.scenario.end_time == 1.0
     assert sc.coupling.scheme == "gauss-seidel" and sc.parameters == {"T_w": 1.5}
     with pytest.raises(ScenarioError, match=r"coupling\.step: Input should be greater than 0"):

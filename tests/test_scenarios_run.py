@@ -23,8 +23,12 @@ SHORT = 1.0
 @pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_scenario_runs(path, scheme):
-    out = run_scenario(path, {"scenario.end_time": SHORT, "coupling.scheme": scheme},
-                       write=False, fmu_paths=real_fmus())
+    out = run_scenario(
+        path,
+        {"scenario.end_time": SHORT, "coupling.scheme": scheme},
+        write=False,
+        fmu_paths=real_fmus(),
+    )
     assert out.result.complete, out.result.message
     frame = out.result.frame
     steps = round(SHORT / out.scenario.coupling.step)
@@ -38,11 +42,22 @@ def test_scenario_runs(path, scheme):
 def test_load_step_with_both_schemes_and_extrapolation():
     path = ROOT / "load" / "decrease-5.toml"
     speeds = []
-    for scheme, extrapolation in (("jacobi", "none"), ("gauss-seidel", "none"),
-                                  ("jacobi", "linear"), ("gauss-seidel", "linear")):
-        out = run_scenario(path, {"scenario.end_time": 23.0, "coupling.scheme": scheme,
-                                  "coupling.extrapolation": extrapolation},
-                           write=False, fmu_paths=real_fmus())
+    for scheme, extrapolation in (
+        ("jacobi", "none"),
+        ("gauss-seidel", "none"),
+        ("jacobi", "linear"),
+        ("gauss-seidel", "linear"),
+    ):
+        out = run_scenario(
+            path,
+            {
+                "scenario.end_time": 23.0,
+                "coupling.scheme": scheme,
+                "coupling.extrapolation": extrapolation,
+            },
+            write=False,
+            fmu_paths=real_fmus(),
+        )
         assert out.result.complete
         speeds.append(out.summary["speed_max"])
     assert min(speeds) > 0.0  # a load decrease speeds the unit up
@@ -56,20 +71,24 @@ def test_copy_of_an_fmu_gives_identical_results(tmp_path):
     shutil.copy2(paths["PenstockTurbine"], copy)
     original = (ROOT / "closure" / "fit5" / "case-1.1.toml").read_text()
     scenario = tmp_path / "case.toml"
-    scenario.write_text(original.replace("[coupling]",
-                                         '[fmus]\nPenstockTurbine = "copies/PT.fmu"\n\n'
-                                         "[coupling]", 1))
+    scenario.write_text(
+        original.replace("[coupling]", '[fmus]\nPenstockTurbine = "copies/PT.fmu"\n\n[coupling]', 1)
+    )
     overrides = {"scenario.end_time": 2.0}
-    a = run_scenario(ROOT / "closure" / "fit5" / "case-1.1.toml", overrides, write=False,
-                     fmu_paths=paths)
+    a = run_scenario(
+        ROOT / "closure" / "fit5" / "case-1.1.toml", overrides, write=False, fmu_paths=paths
+    )
     b = run_scenario(scenario, overrides, write=False, fmu_paths=paths)
     assert b.scenario.fmus == {"PenstockTurbine": "copies/PT.fmu"}
     assert a.result.frame.to_numpy().tobytes() == b.result.frame.to_numpy().tobytes()
 
 
 def test_missing_fmu_copy_is_bad_input(tmp_path):
-    text = (ROOT / "load" / "steady.toml").read_text().replace(
-        "[coupling]", '[fmus]\nShafting = "missing.fmu"\n\n[coupling]', 1)
+    text = (
+        (ROOT / "load" / "steady.toml")
+        .read_text()
+        .replace("[coupling]", '[fmus]\nShafting = "missing.fmu"\n\n[coupling]', 1)
+    )
     (tmp_path / "s.toml").write_text(text)
     with pytest.raises(ScenarioError, match=r"fmus\.Shafting: expected an existing FMU file"):
         run_scenario(tmp_path / "s.toml", write=False, fmu_paths=real_fmus())
@@ -85,8 +104,9 @@ def test_parameters_are_checked_against_the_fmus():
     with pytest.raises(ScenarioError, match=r"parameters\.start_on_rated_orbit: expected true"):
         run_scenario(path, {"parameters.start_on_rated_orbit": 1.0}, write=False, fmu_paths=fm)
     # a non-catalogue FMU parameter is passed to the FMUs that have it
-    out = run_scenario(path, {"parameters.substep": 0.0025, "scenario.end_time": 0.1},
-                       write=False, fmu_paths=fm)
+    out = run_scenario(
+        path, {"parameters.substep": 0.0025, "scenario.end_time": 0.1}, write=False, fmu_paths=fm
+    )
     assert out.result.complete
 
 
@@ -101,9 +121,12 @@ def test_not_an_fmu_is_bad_input(tmp_path):
 def test_fmu_discard_stops_the_run_and_keeps_the_last_good_step():
     # past standstill after a full closure the oil film turns into negative damping and the
     # orbit grows into the seal clearance or the air gap, where the models are singular
-    out = run_scenario(ROOT / "closure" / "fit5" / "case-1.2.toml",
-                       {"scenario.stop_at_standstill": False}, write=False,
-                       fmu_paths=real_fmus())
+    out = run_scenario(
+        ROOT / "closure" / "fit5" / "case-1.2.toml",
+        {"scenario.stop_at_standstill": False},
+        write=False,
+        fmu_paths=real_fmus(),
+    )
     assert not out.result.complete
     err = out.result.error
     assert err.block == "Shafting" and err.status == "discard"
@@ -117,9 +140,12 @@ def test_fmu_discard_stops_the_run_and_keeps_the_last_good_step():
 
 def test_fmu_failing_in_initialisation_is_a_run_failure_without_results():
     # a seal clearance below the rated orbit: the Shafting FMU cannot initialise
-    out = run_scenario(ROOT / "load" / "steady.toml",
-                       {"parameters.c_s": 2.0e-4, "scenario.end_time": 1.0},
-                       write=False, fmu_paths=real_fmus())
+    out = run_scenario(
+        ROOT / "load" / "steady.toml",
+        {"parameters.c_s": 2.0e-4, "scenario.end_time": 1.0},
+        write=False,
+        fmu_paths=real_fmus(),
+    )
     assert not out.result.complete and out.result.error.block == "Shafting"
     assert out.result.error.status in ("error", "fatal")
     assert len(out.result.frame) == 0
@@ -135,21 +161,30 @@ def test_cosimulation_converges_to_the_monolithic_solution():
     from fmus.physics.parameters import parameter_values
 
     law = ClosureLaw.from_points([(0, 1), (4, 0.7), (20, 0)])
-    system = coupled.CoupledSystem(parameter_values("fit5"), "per-unit", "law", law,
-                                   lambda t: 0.0)  # M_g = 0: 100 % load rejection at t = 0
+    system = coupled.CoupledSystem(
+        parameter_values("fit5"), "per-unit", "law", law, lambda t: 0.0
+    )  # M_g = 0: 100 % load rejection at t = 0
     t = np.array([k * 0.02 for k in range(501)])  # the co-simulation's output grid
     ref = coupled.solve_monolithic(system, 10.0, t)
     errors = {}
     for step, extrapolation in ((0.02, "none"), (0.01, "none"), (0.01, "linear")):
-        out = run_scenario(ROOT / "closure" / "fit5" / "case-1.1.toml",
-                           {"scenario.end_time": 10.0, "coupling.step": step,
-                            "output.interval": 0.02, "coupling.extrapolation": extrapolation},
-                           write=False, fmu_paths=real_fmus())
+        out = run_scenario(
+            ROOT / "closure" / "fit5" / "case-1.1.toml",
+            {
+                "scenario.end_time": 10.0,
+                "coupling.step": step,
+                "output.interval": 0.02,
+                "coupling.extrapolation": extrapolation,
+            },
+            write=False,
+            fmu_paths=real_fmus(),
+        )
         f = out.result.frame
         assert np.allclose(f["time"].to_numpy(), t, rtol=0.0, atol=1e-12)
         errors[(step, extrapolation)] = max(
             np.max(np.abs(f["Shafting.speed"].to_numpy() - ref["Shafting.speed"])),
-            np.max(np.abs(f["PenstockTurbine.head"].to_numpy() - ref["PenstockTurbine.head"])))
+            np.max(np.abs(f["PenstockTurbine.head"].to_numpy() - ref["PenstockTurbine.head"])),
+        )
     assert errors[(0.01, "none")] < 5e-3
     assert 1.6 < errors[(0.02, "none")] / errors[(0.01, "none")] < 2.4  # first order
     assert errors[(0.01, "linear")] < 0.2 * errors[(0.01, "none")]

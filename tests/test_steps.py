@@ -33,9 +33,15 @@ def _rows(study, scheme):
     return [r for r in study[0] if r.scheme == scheme]
 
 
-@pytest.mark.parametrize(("scheme", "order"), [
-    ("jacobi", 1.0), ("gauss-seidel", 1.0),
-    ("jacobi+extrapolation", 2.0), ("gauss-seidel+extrapolation", 2.0)])
+@pytest.mark.parametrize(
+    ("scheme", "order"),
+    [
+        ("jacobi", 1.0),
+        ("gauss-seidel", 1.0),
+        ("jacobi+extrapolation", 2.0),
+        ("gauss-seidel+extrapolation", 2.0),
+    ],
+)
 def test_errors_fall_with_the_step_at_the_expected_order(closure_study, scheme, order):
     rows = _rows(closure_study, scheme)
     assert all(r.complete for r in rows)
@@ -47,8 +53,10 @@ def test_errors_fall_with_the_step_at_the_expected_order(closure_study, scheme, 
 
 def test_gauss_seidel_no_worse_than_jacobi(closure_study):
     for suffix in ("", "+extrapolation"):
-        jac, gs = _rows(closure_study, "jacobi" + suffix), _rows(closure_study,
-                                                                 "gauss-seidel" + suffix)
+        jac, gs = (
+            _rows(closure_study, "jacobi" + suffix),
+            _rows(closure_study, "gauss-seidel" + suffix),
+        )
         for rj, rg in zip(jac, gs, strict=True):
             assert rg.speed_error_max <= rj.speed_error_max
             assert rg.displacement_error_max <= rj.displacement_error_max * 1.05
@@ -65,8 +73,9 @@ def test_one_millisecond_agrees_with_the_monolithic_reference(closure_study):
 
 def test_load_step_converges_too(built_fmus):
     """Deviation formulation with the PID governor: load step at 20 s, shortened to 21 s."""
-    rows, orders, _ = run_study(LOAD, [0.002, 0.005, 0.01], ["jacobi", "jacobi+extrapolation"],
-                                end=21.0)
+    rows, orders, _ = run_study(
+        LOAD, [0.002, 0.005, 0.01], ["jacobi", "jacobi+extrapolation"], end=21.0
+    )
     assert orders["jacobi"] == pytest.approx(1.0, abs=0.25)
     assert orders["jacobi+extrapolation"] == pytest.approx(2.0, abs=0.3)
     assert all(r.displacement_error_max < 1e-6 for r in rows if r.step <= 0.005)

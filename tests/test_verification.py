@@ -15,9 +15,15 @@ FOLDER = Path(__file__).resolve().parents[1] / "scenarios" / "verification"
 @pytest.fixture(scope="module")
 def runs(built_fmus):
     # up to the end of the rejection process (20-42 s); the windows before/during are complete
-    return {pct: run_scenario(FOLDER / f"rejection-{pct}.toml", {"scenario.end_time": 42.0},
-                              write=False, fmu_paths=built_fmus).summary
-            for pct in (0, 20, 50)}
+    return {
+        pct: run_scenario(
+            FOLDER / f"rejection-{pct}.toml",
+            {"scenario.end_time": 42.0},
+            write=False,
+            fmu_paths=built_fmus,
+        ).summary
+        for pct in (0, 20, 50)
+    }
 
 
 def test_amplitude_before_rejection_is_the_steady_one(runs):

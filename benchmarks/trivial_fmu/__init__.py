@@ -78,8 +78,17 @@ def build_c_fmu(out_dir: Path, compiler: str | None = None) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="trivial_c_") as tmp:
         lib = Path(tmp) / f"TrivialC{suffix}"
-        cmd = [cc, "-O2", "-shared", "-fPIC", "-I", str(fmi_headers()), str(HERE / "trivial.c"),
-               "-o", str(lib)]
+        cmd = [
+            cc,
+            "-O2",
+            "-shared",
+            "-fPIC",
+            "-I",
+            str(fmi_headers()),
+            str(HERE / "trivial.c"),
+            "-o",
+            str(lib),
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             raise RuntimeError(f"compiling trivial.c failed: {proc.stderr.strip()}")

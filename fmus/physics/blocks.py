@@ -44,8 +44,7 @@ class PenstockTurbineModel:
 
     def flow_derivative(self, flow: float, speed: float, opening: float) -> float:
         """dq/dt = -h/T_w (Eq. 4/8)."""
-        return penstock.flow_derivative(self.head(flow, speed, opening), self.T_w,
-                                        self.formulation)
+        return penstock.flow_derivative(self.head(flow, speed, opening), self.T_w, self.formulation)
 
     def update_region(self, speed: float, opening: float) -> None:
         """State event: if the opening entered another region of Eq. 2, shift D so that the
@@ -63,8 +62,9 @@ class PenstockTurbineModel:
             limit = turbine.REGION_LIMITS[min(region, nxt)]
             frac = (limit - old_opening) / (opening - old_opening)
             speed_at_limit = old_speed + frac * (speed - old_speed)
-            self.offset = turbine.region_change_offset(self.offset, speed_at_limit, region, nxt,
-                                                       self.formulation)
+            self.offset = turbine.region_change_offset(
+                self.offset, speed_at_limit, region, nxt, self.formulation
+            )
             region = nxt
         self.region_opening, self.region_speed = opening, speed
 
@@ -79,8 +79,12 @@ class PenstockTurbineModel:
         """Advance the flow over ``dt`` with the inputs held."""
         self.update_region(speed, opening)
         [self.flow] = rk4_integrate(
-            lambda _t, s: (self.flow_derivative(s[0], speed, opening),), 0.0, [self.flow], dt,
-            substep)
+            lambda _t, s: (self.flow_derivative(s[0], speed, opening),),
+            0.0,
+            [self.flow],
+            dt,
+            substep,
+        )
 
 
 class GovernorServoModel:
@@ -94,9 +98,16 @@ class GovernorServoModel:
 
     MODES = ("pid", "law")
 
-    def __init__(self, k_p: float, k_i: float, k_d: float, T_y: float,
-                 formulation: Formulation = DEVIATION, mode: str = "pid",
-                 closure_law: gov.ClosureLaw | None = None):
+    def __init__(
+        self,
+        k_p: float,
+        k_i: float,
+        k_d: float,
+        T_y: float,
+        formulation: Formulation = DEVIATION,
+        mode: str = "pid",
+        closure_law: gov.ClosureLaw | None = None,
+    ):
         if mode not in self.MODES:
             raise ValueError(f"unknown governor mode {mode!r}; expected 'pid' or 'law'")
         if not T_y > 0.0:
@@ -110,12 +121,20 @@ class GovernorServoModel:
         self.state = [0.0, 0.0]  # z, y (deviation)
         self.time = 0.0
 
-    def derivatives(self, state: Sequence[float], speed: float,
-                    acceleration: float) -> tuple[float, float]:
+    def derivatives(
+        self, state: Sequence[float], speed: float, acceleration: float
+    ) -> tuple[float, float]:
         """(dz/dt, dy/dt) of the PID integral and the servo (Eq. 6-7)."""
-        return gov.governor_derivatives(state[0], state[1],
-                                        speed_deviation(speed, self.formulation), acceleration,
-                                        self.k_p, self.k_i, self.k_d, self.T_y)
+        return gov.governor_derivatives(
+            state[0],
+            state[1],
+            speed_deviation(speed, self.formulation),
+            acceleration,
+            self.k_p,
+            self.k_i,
+            self.k_d,
+            self.T_y,
+        )
 
     def opening_at(self, t: float, y_deviation: float) -> float:
         """Opening output at time t for the servo state y."""
@@ -137,18 +156,31 @@ class GovernorServoModel:
             return self.law.slope(self.time)
         return self.derivatives(self.state, speed, acceleration)[1]
 
-    def step(self, speed: float, acceleration: float, dt: float, substep: float,
-             t_end: float | None = None) -> None:
+    def step(
+        self,
+        speed: float,
+        acceleration: float,
+        dt: float,
+        substep: float,
+        t_end: float | None = None,
+    ) -> None:
         """Advance over ``dt`` with inputs held; ``t_end`` sets the time exactly (grid).
 
         The governor and servo are linear under held inputs, so the step is the exact solution
         (:func:`~fmus.physics.governor.governor_exact_step`); ``substep`` is not needed.
         """
         if self.mode == "pid":
-            z, y = gov.governor_exact_step(self.state[0], self.state[1],
-                                           speed_deviation(speed, self.formulation),
-                                           acceleration, self.k_p, self.k_i, self.k_d,
-                                           self.T_y, dt)
+            z, y = gov.governor_exact_step(
+                self.state[0],
+                self.state[1],
+                speed_deviation(speed, self.formulation),
+                acceleration,
+                self.k_p,
+                self.k_i,
+                self.k_d,
+                self.T_y,
+                dt,
+            )
             self.state = [z, y]
         self.time = self.time + dt if t_end is None else t_end
 
@@ -166,18 +198,20 @@ class ShaftingBlock:
     and runner displacements, reaction torque.
     """
 
-    def __init__(self, values: Mapping[str, float], formulation: Formulation = DEVIATION,
-                 start_on_rated_orbit: bool = True):
+    def __init__(
+        self,
+        values: Mapping[str, float],
+        formulation: Formulation = DEVIATION,
+        start_on_rated_orbit: bool = True,
+    ):
         self.model = ShaftingModel(ShaftingParameters.from_mapping(values), formulation)
         if start_on_rated_orbit:
-            self.state = rated_shaft_state(self.model.params, self.model.formulation,
-                                           ORBIT_SUBSTEP)
+            self.state = rated_shaft_state(self.model.params, self.model.formulation, ORBIT_SUBSTEP)
         else:
             self.state = [rated_value(self.model.formulation), 0.0, 0.0, 0.0, 0.0, 0.0]
 
     @staticmethod
-    def start_failure(values: Mapping[str, float], formulation: Formulation,
-                      exc: Exception) -> str:
+    def start_failure(values: Mapping[str, float], formulation: Formulation, exc: Exception) -> str:
         """Why the rated orbit to start on could not be found, naming the parameter."""
         c_s = float(values["c_s"])
         try:  # the same orbit with the seal clearance out of the way
@@ -186,25 +220,32 @@ class ShaftingBlock:
         except ArithmeticError:
             radius = None
         if radius is not None and radius >= 0.5 * c_s:
-            return (f"cannot start on the rated orbit: the seal clearance parameter c_s = "
-                    f"{c_s:g} m is too small for the rated orbit of radius r1 = {radius:.4g} m; "
-                    f"raise c_s or set start_on_rated_orbit = false ({exc})")
-        return (f"cannot start on the rated orbit: {exc}; check the parameters delta0 (air "
-                f"gap), c_s (seal clearance) and the forcing, or set start_on_rated_orbit = "
-                f"false")
+            return (
+                f"cannot start on the rated orbit: the seal clearance parameter c_s = "
+                f"{c_s:g} m is too small for the rated orbit of radius r1 = {radius:.4g} m; "
+                f"raise c_s or set start_on_rated_orbit = false ({exc})"
+            )
+        return (
+            f"cannot start on the rated orbit: {exc}; check the parameters delta0 (air "
+            f"gap), c_s (seal clearance) and the forcing, or set start_on_rated_orbit = "
+            f"false"
+        )
 
     def per_unit(self, value: float) -> float:
         """Flow or head input as per-unit of rated (1 + deviation in ``deviation``)."""
         return value + self.model.speed_offset
 
-    def accelerations(self, torque: float, load_torque: float, flow: float,
-                      head: float) -> tuple[float, float, float]:
+    def accelerations(
+        self, torque: float, load_torque: float, flow: float, head: float
+    ) -> tuple[float, float, float]:
         """(theta'', x1'', y1'') at the current state."""
-        return self.model.accelerations(self.state, torque, load_torque, self.per_unit(flow),
-                                        self.per_unit(head))
+        return self.model.accelerations(
+            self.state, torque, load_torque, self.per_unit(flow), self.per_unit(head)
+        )
 
-    def step(self, torque: float, load_torque: float, flow: float, head: float, dt: float,
-             substep: float) -> None:
+    def step(
+        self, torque: float, load_torque: float, flow: float, head: float, dt: float, substep: float
+    ) -> None:
         """Advance over ``dt`` with inputs held; wraps theta into [0, 2 pi) at the end."""
         qpu, hpu = self.per_unit(flow), self.per_unit(head)
         model = self.model
@@ -214,7 +255,11 @@ class ShaftingBlock:
         if state is None:
             state = rk4_integrate(
                 lambda _t, s: model.derivatives(s, torque, load_torque, qpu, hpu),
-                0.0, self.state, dt, substep)
+                0.0,
+                self.state,
+                dt,
+                substep,
+            )
         # keep theta small so that cos/sin stay exact over long runs
         state[1] = math.fmod(state[1], 2.0 * math.pi)
         self.state = state

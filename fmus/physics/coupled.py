@@ -22,10 +22,20 @@ from .governor import ClosureLaw
 
 #: Output names of the coupled model, as ``Block.variable`` (the co-simulation's result columns).
 OUTPUTS = (
-    "PenstockTurbine.torque", "PenstockTurbine.flow", "PenstockTurbine.head",
+    "PenstockTurbine.torque",
+    "PenstockTurbine.flow",
+    "PenstockTurbine.head",
     "GovernorServo.opening",
-    "Shafting.speed", "Shafting.angular_acceleration", "Shafting.omega", "Shafting.theta",
-    "Shafting.x1", "Shafting.y1", "Shafting.x2", "Shafting.y2", "Shafting.r1", "Shafting.r2",
+    "Shafting.speed",
+    "Shafting.angular_acceleration",
+    "Shafting.omega",
+    "Shafting.theta",
+    "Shafting.x1",
+    "Shafting.y1",
+    "Shafting.x2",
+    "Shafting.y2",
+    "Shafting.r1",
+    "Shafting.r2",
     "Shafting.reaction_torque",
 )
 
@@ -33,17 +43,29 @@ OUTPUTS = (
 class CoupledSystem:
     """Right-hand side of the whole unit, built from the same block models as the FMUs."""
 
-    def __init__(self, values: Mapping[str, float], formulation: Formulation,
-                 governor_mode: str, closure_law: ClosureLaw | None,
-                 load: Callable[[float], float], load_breakpoints: Sequence[float] = (),
-                 start_on_rated_orbit: bool = True):
+    def __init__(
+        self,
+        values: Mapping[str, float],
+        formulation: Formulation,
+        governor_mode: str,
+        closure_law: ClosureLaw | None,
+        load: Callable[[float], float],
+        load_breakpoints: Sequence[float] = (),
+        start_on_rated_orbit: bool = True,
+    ):
         """``load`` gives the load torque m_g(t) (M_g) [pu]; ``load_breakpoints`` are the times
         where it is not smooth (steps, ends of ramps), where the integration restarts."""
         self.formulation = formulation
         self.turbine = PenstockTurbineModel(values["T_w"], formulation)
-        self.governor = GovernorServoModel(values["k_p"], values["k_i"], values["k_d"],
-                                           values["T_y"], formulation, governor_mode,
-                                           closure_law)
+        self.governor = GovernorServoModel(
+            values["k_p"],
+            values["k_i"],
+            values["k_d"],
+            values["T_y"],
+            formulation,
+            governor_mode,
+            closure_law,
+        )
         self.shafting = ShaftingBlock(values, formulation, start_on_rated_orbit)
         self.load = load
         self.load_breakpoints = tuple(load_breakpoints)
@@ -65,8 +87,9 @@ class CoupledSystem:
         speed = shaft[0]
         opening = self.governor.opening_at(t, y)
         head = self.turbine.head(q, speed, opening)
-        torque = turbine.turbine_torque(speed, opening, head, self.offset, self.formulation,
-                                        self.region)
+        torque = turbine.turbine_torque(
+            speed, opening, head, self.offset, self.formulation, self.region
+        )
         dq = self.turbine.flow_derivative(q, speed, opening)
         sm = self.shafting.model
         qpu, hpu = self.shafting.per_unit(q), self.shafting.per_unit(head)
@@ -80,12 +103,19 @@ class CoupledSystem:
         deriv = [dq, dz, dy, accel, sm.omega(speed), shaft[4], shaft[5], xdd, ydd]
         x2, y2 = sm.runner_position(shaft[1], shaft[2], shaft[3])
         out = {
-            "PenstockTurbine.torque": torque, "PenstockTurbine.flow": q,
-            "PenstockTurbine.head": head, "GovernorServo.opening": opening,
-            "Shafting.speed": speed, "Shafting.angular_acceleration": accel,
-            "Shafting.omega": sm.omega(speed), "Shafting.theta": math.fmod(shaft[1], 2 * math.pi),
-            "Shafting.x1": shaft[2], "Shafting.y1": shaft[3], "Shafting.x2": x2,
-            "Shafting.y2": y2, "Shafting.r1": math.hypot(shaft[2], shaft[3]),
+            "PenstockTurbine.torque": torque,
+            "PenstockTurbine.flow": q,
+            "PenstockTurbine.head": head,
+            "GovernorServo.opening": opening,
+            "Shafting.speed": speed,
+            "Shafting.angular_acceleration": accel,
+            "Shafting.omega": sm.omega(speed),
+            "Shafting.theta": math.fmod(shaft[1], 2 * math.pi),
+            "Shafting.x1": shaft[2],
+            "Shafting.y1": shaft[3],
+            "Shafting.x2": x2,
+            "Shafting.y2": y2,
+            "Shafting.r1": math.hypot(shaft[2], shaft[3]),
             "Shafting.r2": math.hypot(x2, y2),
             "Shafting.reaction_torque": sm.reaction_torque(shaft, xdd, ydd) / sm.params.M_gB,
         }
@@ -115,16 +145,18 @@ class CoupledSystem:
         ahead = self.opening(t + dt, [si + dt * di for si, di in zip(s, ds, strict=True)])
         new_region = turbine.opening_region(ahead)
         if new_region != self.region:
-            self.offset = turbine.region_change_offset(self.offset, s[3], self.region,
-                                                       new_region, self.formulation)
+            self.offset = turbine.region_change_offset(
+                self.offset, s[3], self.region, new_region, self.formulation
+            )
             self.region = new_region
 
 
 class MonolithicSolution:
     """Dense solution of the coupled system: :meth:`outputs` at any times in [0, t_end]."""
 
-    def __init__(self, system: CoupledSystem,
-                 segments: list[tuple[float, float, Callable, float, int]]):
+    def __init__(
+        self, system: CoupledSystem, segments: list[tuple[float, float, Callable, float, int]]
+    ):
         self.system = system
         self.segments = segments
         """(t_start, t_end, dense interpolant, offset D, region) per integration segment."""
@@ -150,10 +182,15 @@ class MonolithicSolution:
         return out
 
 
-def integrate_monolithic(system: CoupledSystem, t_end: float, rtol: float = 1e-10,
-                         atol: float = 1e-13, max_step: float = 0.01,
-                         method: str = "DOP853",
-                         stop_at_standstill: bool = False) -> MonolithicSolution:
+def integrate_monolithic(
+    system: CoupledSystem,
+    t_end: float,
+    rtol: float = 1e-10,
+    atol: float = 1e-13,
+    max_step: float = 0.01,
+    method: str = "DOP853",
+    stop_at_standstill: bool = False,
+) -> MonolithicSolution:
     """Integrate the coupled system with scipy ``solve_ivp`` and dense output.
 
     The integration restarts at every load and closure-law breakpoint (discontinuities of the
@@ -179,11 +216,21 @@ def integrate_monolithic(system: CoupledSystem, t_end: float, rtol: float = 1e-1
     while t0 < t_end - 1e-12:
         t1 = next(b for b in edges if b > t0 + 1e-12)
         system.switch_region(t0, s0)
-        sol = solve_ivp(system.rhs, (t0, t1), s0, method=method, rtol=rtol, atol=atol,
-                        max_step=max_step, dense_output=True, events=events)
+        sol = solve_ivp(
+            system.rhs,
+            (t0, t1),
+            s0,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            max_step=max_step,
+            dense_output=True,
+            events=events,
+        )
         if sol.status == -1:
-            raise ArithmeticError(f"monolithic solver failed at t = {sol.t[-1]:.6g} s: "
-                                  f"{sol.message}")
+            raise ArithmeticError(
+                f"monolithic solver failed at t = {sol.t[-1]:.6g} s: {sol.message}"
+            )
         segments.append((t0, float(sol.t[-1]), sol.sol, system.offset, system.region))
         t_stop = float(sol.t[-1])
         s0 = list(sol.y[:, -1])
@@ -193,8 +240,15 @@ def integrate_monolithic(system: CoupledSystem, t_end: float, rtol: float = 1e-1
             system.switch_region(t_stop, s0)
             t_nudge = min(t_stop + 1e-9, t1)
             if t_nudge > t_stop:
-                nudge = solve_ivp(system.rhs, (t_stop, t_nudge), s0, method=method, rtol=rtol,
-                                  atol=atol, dense_output=True)
+                nudge = solve_ivp(
+                    system.rhs,
+                    (t_stop, t_nudge),
+                    s0,
+                    method=method,
+                    rtol=rtol,
+                    atol=atol,
+                    dense_output=True,
+                )
                 segments.append((t_stop, t_nudge, nudge.sol, system.offset, system.region))
                 s0 = list(nudge.y[:, -1])
                 t_stop = t_nudge
@@ -202,7 +256,8 @@ def integrate_monolithic(system: CoupledSystem, t_end: float, rtol: float = 1e-1
     return MonolithicSolution(system, segments)
 
 
-def solve_monolithic(system: CoupledSystem, t_end: float, output_times: np.ndarray,
-                     **options: float | str) -> dict[str, np.ndarray]:
+def solve_monolithic(
+    system: CoupledSystem, t_end: float, output_times: np.ndarray, **options: float | str
+) -> dict[str, np.ndarray]:
     """:func:`integrate_monolithic`, then the outputs on ``output_times``."""
     return integrate_monolithic(system, t_end, **options).outputs(output_times)  # type: ignore[arg-type]

@@ -10,8 +10,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 
-def pid_output(speed_deviation: float, speed_integral: float, acceleration: float,
-               k_p: float, k_i: float, k_d: float) -> float:
+def pid_output(
+    speed_deviation: float,
+    speed_integral: float,
+    acceleration: float,
+    k_p: float,
+    k_i: float,
+    k_d: float,
+) -> float:
     """Regulator output u = -k_p x - k_i z - k_d dx/dt (Eq. 7 integrated once, MODEL.md G7) [pu].
 
     Parameters
@@ -28,16 +34,32 @@ def servo_rate(regulator_output: float, opening_deviation: float, T_y: float) ->
     return (regulator_output - opening_deviation) / T_y
 
 
-def governor_derivatives(z: float, y: float, speed_deviation: float, acceleration: float,
-                         k_p: float, k_i: float, k_d: float, T_y: float) -> tuple[float, float]:
+def governor_derivatives(
+    z: float,
+    y: float,
+    speed_deviation: float,
+    acceleration: float,
+    k_p: float,
+    k_i: float,
+    k_d: float,
+    T_y: float,
+) -> tuple[float, float]:
     """Time derivatives (dz/dt, dy/dt) of the PID integral and the servo opening deviation."""
     u = pid_output(speed_deviation, z, acceleration, k_p, k_i, k_d)
     return speed_deviation, servo_rate(u, y, T_y)
 
 
-def governor_exact_step(z: float, y: float, speed_deviation: float, acceleration: float,
-                        k_p: float, k_i: float, k_d: float, T_y: float,
-                        dt: float) -> tuple[float, float]:
+def governor_exact_step(
+    z: float,
+    y: float,
+    speed_deviation: float,
+    acceleration: float,
+    k_p: float,
+    k_i: float,
+    k_d: float,
+    T_y: float,
+    dt: float,
+) -> tuple[float, float]:
     """(z, y) after ``dt`` with speed and acceleration held: the exact solution of Eq. 6-7.
 
     With x and dx/dt constant, z grows linearly, u(s) = u0 + u1 s with u0 = u(0) and
@@ -93,8 +115,9 @@ class ClosureLaw:
 
     def to_text(self) -> str:
         """The FMU string form ``"t0 y0; t1 y1; ..."`` (round-trips with :meth:`parse`)."""
-        return "; ".join(f"{t:.17g} {y:.17g}" for t, y in zip(self.times, self.openings,
-                                                                  strict=True))
+        return "; ".join(
+            f"{t:.17g} {y:.17g}" for t, y in zip(self.times, self.openings, strict=True)
+        )
 
     def opening(self, t: float) -> float:
         """Opening Y(t) [pu]."""
@@ -123,9 +146,11 @@ class ClosureLaw:
     def crossing_times(self, level: float) -> list[float]:
         """Times at which the opening passes ``level`` (for the turbine region switches)."""
         out = []
-        for (t0, y0), (t1, y1) in zip(zip(self.times, self.openings, strict=True),
-                                      zip(self.times[1:], self.openings[1:], strict=True),
-                                      strict=False):
+        for (t0, y0), (t1, y1) in zip(
+            zip(self.times, self.openings, strict=True),
+            zip(self.times[1:], self.openings[1:], strict=True),
+            strict=False,
+        ):
             if (y0 - level) * (y1 - level) < 0.0:
                 out.append(t0 + (level - y0) * (t1 - t0) / (y1 - y0))
         return out

@@ -74,16 +74,16 @@ def linear_synchronous_estimate(model: ShaftingModel) -> LateralState:
     p = model.params
     w = p.omega_r
     force = model.Ue * w * w - model.k2r - p.K_h
-    stiffness = (model.k12 - sf.ump_stiffness(0.0, p.R, p.L, p.k_j, p.I_j, p.mu0, p.delta0)
-                 + p.K0)
+    stiffness = model.k12 - sf.ump_stiffness(0.0, p.R, p.L, p.k_j, p.I_j, p.mu0, p.delta0) + p.K0
     damping = p.c + p.D0 + 2.0 * math.pi * model.sigma_per_omega * w
     z = force / complex(stiffness - model.Ms * w * w, damping * w)
     v = 1j * w * z
     return z.real, z.imag, v.real, v.imag
 
 
-def periodic_orbit(model: ShaftingModel, max_substep: float = 5e-3, tol: float = 1e-13,
-                   max_iterations: int = 12) -> LateralState:
+def periodic_orbit(
+    model: ShaftingModel, max_substep: float = 5e-3, tol: float = 1e-13, max_iterations: int = 12
+) -> LateralState:
     """Lateral state (x1, y1, dx1/dt, dy1/dt) at theta = 0 on the rated periodic orbit.
 
     Shooting with a finite-difference Jacobian of the one-revolution map; converges in a few
@@ -107,13 +107,15 @@ def periodic_orbit(model: ShaftingModel, max_substep: float = 5e-3, tol: float =
 
 
 @lru_cache(maxsize=32)
-def _cached_orbit(params: ShaftingParameters, formulation: Formulation,
-                  max_substep: float) -> LateralState:
+def _cached_orbit(
+    params: ShaftingParameters, formulation: Formulation, max_substep: float
+) -> LateralState:
     return periodic_orbit(ShaftingModel(params, formulation), max_substep)
 
 
-def rated_shaft_state(params: ShaftingParameters, formulation: Formulation,
-                      max_substep: float = 5e-3) -> list[float]:
+def rated_shaft_state(
+    params: ShaftingParameters, formulation: Formulation, max_substep: float = 5e-3
+) -> list[float]:
     """Full Shafting state (speed, theta, x1, y1, dx1/dt, dy1/dt) on the rated orbit at theta=0."""
     speed = 0.0 if formulation == "deviation" else 1.0
     return [speed, 0.0, *_cached_orbit(params, formulation, max_substep)]

@@ -30,8 +30,9 @@ def substeps(step: float, max_substep: float) -> tuple[int, float]:
     return n, step / n
 
 
-def rk4_integrate(f: Derivative, t: float, y: Sequence[float], step: float,
-                  max_substep: float) -> list[float]:
+def rk4_integrate(
+    f: Derivative, t: float, y: Sequence[float], step: float, max_substep: float
+) -> list[float]:
     """Integrate y' = f(t, y) over ``step`` with equal RK4 substeps of at most ``max_substep``."""
     n, h = substeps(step, max_substep)
     out = list(y)

@@ -47,8 +47,10 @@ class LoadTable:
             if not (math.isfinite(c.time) and math.isfinite(c.value) and c.ramp >= 0.0):
                 raise ValueError(f"load change {c} needs a finite time and value and ramp >= 0")
             if c.time < end:
-                raise ValueError(f"load change at t = {c.time} s starts before the previous one "
-                                 f"has ended (t = {end} s)")
+                raise ValueError(
+                    f"load change at t = {c.time} s starts before the previous one "
+                    f"has ended (t = {end} s)"
+                )
             end = c.time + c.ramp
 
     @classmethod

@@ -51,9 +51,14 @@ def catalogue() -> dict[str, Parameter]:
     """All parameters by name, in file order."""
     out: dict[str, Parameter] = {}
     for name, entry in _catalogue_data()["parameters"].items():
-        out[name] = Parameter(name=name, value=float(entry["value"]), unit=entry["unit"],
-                              block=entry["block"], source=entry["source"],
-                              description=entry["description"])
+        out[name] = Parameter(
+            name=name,
+            value=float(entry["value"]),
+            unit=entry["unit"],
+            block=entry["block"],
+            source=entry["source"],
+            description=entry["description"],
+        )
     return out
 
 
@@ -66,14 +71,13 @@ def parameter_set_description(name: str) -> str:
     """One-line description of a named parameter set."""
     sets = _catalogue_data()["sets"]
     if name not in sets:
-        raise ParameterError(
-            f"unknown parameter set {name!r}; expected one of {', '.join(sets)}")
+        raise ParameterError(f"unknown parameter set {name!r}; expected one of {', '.join(sets)}")
     return str(sets[name].get("description", ""))
 
 
-def parameter_values(set_name: str = "table1",
-                     overrides: Mapping[str, float] | None = None,
-                     block: str | None = None) -> dict[str, float]:
+def parameter_values(
+    set_name: str = "table1", overrides: Mapping[str, float] | None = None, block: str | None = None
+) -> dict[str, float]:
     """Values of a named set with single-parameter overrides, optionally for one block only.
 
     Raises :class:`ParameterError` for an unknown set or parameter name.
@@ -82,15 +86,15 @@ def parameter_values(set_name: str = "table1",
     sets = _catalogue_data()["sets"]
     if set_name not in sets:
         raise ParameterError(
-            f"unknown parameter set {set_name!r}; expected one of {', '.join(sets)}")
+            f"unknown parameter set {set_name!r}; expected one of {', '.join(sets)}"
+        )
     values = {name: p.value for name, p in cat.items()}
     for name, value in sets[set_name].items():
         if name != "description":
             values[name] = float(value)
     for name, value in (overrides or {}).items():
         if name not in cat:
-            raise ParameterError(f"unknown parameter {name!r}; expected one of "
-                                 f"{', '.join(cat)}")
+            raise ParameterError(f"unknown parameter {name!r}; expected one of {', '.join(cat)}")
         values[name] = float(value)
     if block is not None:
         if block not in BLOCKS:

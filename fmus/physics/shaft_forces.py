@@ -34,8 +34,9 @@ def rub_force(x: float, y: float, k_r: float, f: float, delta: float) -> tuple[f
     return -s * (x - f * y), -s * (y + f * x)
 
 
-def ump_stiffness(r1: float, R: float, L: float, k_j: float, I_j: float, mu0: float,
-                  delta0: float) -> float:
+def ump_stiffness(
+    r1: float, R: float, L: float, k_j: float, I_j: float, mu0: float, delta0: float
+) -> float:
     """Unbalanced-magnetic-pull stiffness kappa(r1) [N/m] of F_ump = kappa (x1, y1) (Eq. 12-13).
 
     Summing the air-gap permeance terms of Eq. 13 in closed form, with eps = r1/delta0,
@@ -49,17 +50,29 @@ def ump_stiffness(r1: float, R: float, L: float, k_j: float, I_j: float, mu0: fl
     eps = r1 / delta0
     if eps >= 1.0:
         raise ShaftModelRangeError(
-            f"rotor eccentricity r1 = {r1:.6g} m reaches the air gap delta0 = {delta0:.6g} m")
+            f"rotor eccentricity r1 = {r1:.6g} m reaches the air gap delta0 = {delta0:.6g} m"
+        )
     s2 = 1.0 - eps * eps
     s = math.sqrt(s2)
     p = eps / (1.0 + s)
     p2 = p * p
-    return (R * L * math.pi * k_j * k_j * I_j * I_j * mu0 * (1.0 + p2 + p2 * p2)
-            / (delta0 ** 3 * s2 * (1.0 + s)))
+    return (
+        R
+        * L
+        * math.pi
+        * k_j
+        * k_j
+        * I_j
+        * I_j
+        * mu0
+        * (1.0 + p2 + p2 * p2)
+        / (delta0**3 * s2 * (1.0 + s))
+    )
 
 
-def ump_force(x: float, y: float, R: float, L: float, k_j: float, I_j: float, mu0: float,
-              delta0: float) -> tuple[float, float]:
+def ump_force(
+    x: float, y: float, R: float, L: float, k_j: float, I_j: float, mu0: float, delta0: float
+) -> tuple[float, float]:
     """Unbalanced magnetic pull F = kappa(r1) (x1, y1) (Eq. 12-13), see :func:`ump_stiffness`."""
     kappa = ump_stiffness(math.hypot(x, y), R, L, k_j, I_j, mu0, delta0)
     return kappa * x, kappa * y
@@ -83,7 +96,8 @@ def oil_film_force(x: float, y: float, vx: float, vy: float, sigma: float) -> tu
     delta = 1.0 - x * x - y * y
     if delta <= 0.0:
         raise ShaftModelRangeError(
-            f"oil film singular: x1^2 + y1^2 = {1.0 - delta:.6g} reaches 1 (Eq. 14-15)")
+            f"oil film singular: x1^2 + y1^2 = {1.0 - delta:.6g} reaches 1 (Eq. 14-15)"
+        )
     rho = math.hypot(a, b)
     if rho == 0.0:
         return 0.0, 0.0
@@ -96,8 +110,10 @@ def oil_film_force(x: float, y: float, vx: float, vy: float, sigma: float) -> tu
     e = x * ca + y * sa
     s = e / (1.0 - e * e)
     scale = -sigma * rho / delta
-    return (scale * (3.0 * x * v - g * sa - 2.0 * s * ca),
-            scale * (3.0 * y * v + g * ca - 2.0 * s * sa))
+    return (
+        scale * (3.0 * x * v - g * sa - 2.0 * s * ca),
+        scale * (3.0 * y * v + g * ca - 2.0 * s * sa),
+    )
 
 
 def hydraulic_imbalance_force(theta: float, flow_pu: float, K_h: float) -> tuple[float, float]:
@@ -110,8 +126,9 @@ def hydraulic_imbalance_force(theta: float, flow_pu: float, K_h: float) -> tuple
     return s * math.cos(theta), s * math.sin(theta)
 
 
-def blade_force(flow_pu: float, B0: float, C_y: float, C_x: float,
-                alpha_b_deg: float) -> tuple[float, float]:
+def blade_force(
+    flow_pu: float, B0: float, C_y: float, C_x: float, alpha_b_deg: float
+) -> tuple[float, float]:
     """Imbalance from uneven blade outlet edges (Eq. 17-18, geometry lumped into B0) [N].
 
     F = B0 Q^2 (C_y |cos alpha|, C_x |sin alpha|)/cos lambda, lambda = atan(C_x/C_y): static in
@@ -123,8 +140,9 @@ def blade_force(flow_pu: float, B0: float, C_y: float, C_x: float,
     return s * C_y * abs(math.cos(alpha)), s * C_x * abs(math.sin(alpha))
 
 
-def pressure_pulsation_force(x: float, y: float, theta: float, head_pu: float, k_w: float,
-                             xi_deg: float) -> tuple[float, float]:
+def pressure_pulsation_force(
+    x: float, y: float, theta: float, head_pu: float, k_w: float, xi_deg: float
+) -> tuple[float, float]:
     """Pressure pulsation from the seal-gap variation F = k_w H cos(theta + xi) (x1, y1) (Eq. 19).
 
     The coefficient scales with the head (assumed, MODEL.md §3.6); xi = 180 deg in the paper.
@@ -133,8 +151,16 @@ def pressure_pulsation_force(x: float, y: float, theta: float, head_pu: float, k
     return s * x, s * y
 
 
-def seal_coefficients(r1: float, head_pu: float, K0: float, D0: float, tau0: float,
-                      n_seal: float, b_seal: float, c_s: float) -> tuple[float, float, float]:
+def seal_coefficients(
+    r1: float,
+    head_pu: float,
+    K0: float,
+    D0: float,
+    tau0: float,
+    n_seal: float,
+    b_seal: float,
+    c_s: float,
+) -> tuple[float, float, float]:
     """Muszynska seal coefficients (K, D_s, tau_f) at eccentricity e = r1/c_s (Eq. 20).
 
     K = K0 H (1 - e^2)^-n, D_s = D0 sqrt(H) (1 - e^2)^-n, tau_f = tau0 (1 - e)^b; the head
@@ -143,15 +169,28 @@ def seal_coefficients(r1: float, head_pu: float, K0: float, D0: float, tau0: flo
     e = r1 / c_s
     if e >= 1.0:
         raise ShaftModelRangeError(
-            f"seal eccentricity e = r1/c_s = {e:.6g} reaches 1 (r1 = {r1:.6g} m, c_s = {c_s} m)")
+            f"seal eccentricity e = r1/c_s = {e:.6g} reaches 1 (r1 = {r1:.6g} m, c_s = {c_s} m)"
+        )
     w = (1.0 - e * e) ** (-n_seal)
     hp = max(head_pu, 0.0)
     return K0 * hp * w, D0 * math.sqrt(hp) * w, tau0 * (1.0 - e) ** b_seal
 
 
-def seal_force(x: float, y: float, vx: float, vy: float, omega: float, head_pu: float,
-               K0: float, D0: float, m_f: float, tau0: float, n_seal: float, b_seal: float,
-               c_s: float) -> tuple[float, float]:
+def seal_force(
+    x: float,
+    y: float,
+    vx: float,
+    vy: float,
+    omega: float,
+    head_pu: float,
+    K0: float,
+    D0: float,
+    m_f: float,
+    tau0: float,
+    n_seal: float,
+    b_seal: float,
+    c_s: float,
+) -> tuple[float, float]:
     """Muszynska annular-seal force without its inertia term (Eq. 20).
 
     F_x = -(K - m_f tau_f^2 w^2) x1 - tau_f w D_s y1 - D_s vx - 2 tau_f m_f w vy
@@ -161,5 +200,7 @@ def seal_force(x: float, y: float, vx: float, vy: float, omega: float, head_pu: 
     K, Ds, tau = seal_coefficients(math.hypot(x, y), head_pu, K0, D0, tau0, n_seal, b_seal, c_s)
     tw = tau * omega
     k_eff = K - m_f * tw * tw
-    return (-k_eff * x - tw * Ds * y - Ds * vx - 2.0 * tw * m_f * vy,
-            -k_eff * y + tw * Ds * x - Ds * vy + 2.0 * tw * m_f * vx)
+    return (
+        -k_eff * x - tw * Ds * y - Ds * vx - 2.0 * tw * m_f * vy,
+        -k_eff * y + tw * Ds * x - Ds * vy + 2.0 * tw * m_f * vx,
+    )

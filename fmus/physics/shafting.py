@@ -144,8 +144,17 @@ class ShaftingModel:
         return x1 + self.r * math.cos(theta), y1 + self.r * math.sin(theta)
 
     # -- forces -----------------------------------------------------------------------------
-    def external_force(self, theta: float, omega: float, x: float, y: float, vx: float,
-                       vy: float, flow_pu: float, head_pu: float) -> tuple[float, float]:
+    def external_force(
+        self,
+        theta: float,
+        omega: float,
+        x: float,
+        y: float,
+        vx: float,
+        vy: float,
+        flow_pu: float,
+        head_pu: float,
+    ) -> tuple[float, float]:
         """Sum of the external forces of Eq. 22 on the rotor node [N] (MODEL.md §3.6)."""
         p = self.params
         fx, fy = sf.damping_force(vx, vy, p.c)
@@ -167,8 +176,9 @@ class ShaftingModel:
         gx, gy = sf.pressure_pulsation_force(x, y, theta, head_pu, p.k_w, p.xi)
         fx += gx
         fy += gy
-        gx, gy = sf.seal_force(x, y, vx, vy, omega, head_pu, p.K0, p.D0, p.m_f, p.tau0,
-                               p.n_seal, p.b_seal, p.c_s)
+        gx, gy = sf.seal_force(
+            x, y, vx, vy, omega, head_pu, p.K0, p.D0, p.m_f, p.tau0, p.n_seal, p.b_seal, p.c_s
+        )
         return fx + gx, fy + gy
 
     def driving_torque(self, speed: float, torque: float, load_torque: float) -> float:
@@ -177,8 +187,14 @@ class ShaftingModel:
         return p.M_gB * (torque - load_torque - p.e_n * self.speed_deviation(speed))
 
     # -- equations of motion ----------------------------------------------------------------
-    def accelerations(self, state: Sequence[float], torque: float, load_torque: float,
-                      flow_pu: float, head_pu: float) -> tuple[float, float, float]:
+    def accelerations(
+        self,
+        state: Sequence[float],
+        torque: float,
+        load_torque: float,
+        flow_pu: float,
+        head_pu: float,
+    ) -> tuple[float, float, float]:
         """(theta'', x1'', y1'') from the 3x3 Lagrange system in closed form (MODEL.md §3.8).
 
         Evaluated by the kernel; out of range or non-finite, by
@@ -186,17 +202,27 @@ class ShaftingModel:
         """
         try:
             thdd, xdd, ydd, status = self.kernels["accelerations"](
-                self.constants, *map(float, state), float(torque), float(load_torque),
-                float(flow_pu), float(head_pu))
+                self.constants,
+                *map(float, state),
+                float(torque),
+                float(load_torque),
+                float(flow_pu),
+                float(head_pu),
+            )
         except (ArithmeticError, ValueError):  # pure-Python kernel: let the reference raise
             status = kernel.STATUS_OUT_OF_RANGE
         if status == kernel.STATUS_OK and kernel.finite((thdd, xdd, ydd)):
             return thdd, xdd, ydd
         return self.reference_accelerations(state, torque, load_torque, flow_pu, head_pu)
 
-    def reference_accelerations(self, state: Sequence[float], torque: float,
-                                load_torque: float, flow_pu: float,
-                                head_pu: float) -> tuple[float, float, float]:
+    def reference_accelerations(
+        self,
+        state: Sequence[float],
+        torque: float,
+        load_torque: float,
+        flow_pu: float,
+        head_pu: float,
+    ) -> tuple[float, float, float]:
         """:meth:`accelerations` from :meth:`external_force`: the readable reference."""
         speed, theta, x, y, vx, vy = state
         w = self.omega(speed)
@@ -212,22 +238,43 @@ class ShaftingModel:
         ydd = (ry - self.Ue * thdd * ct) / self.Ms
         return thdd, xdd, ydd
 
-    def derivatives(self, state: Sequence[float], torque: float, load_torque: float,
-                    flow_pu: float, head_pu: float) -> list[float]:
+    def derivatives(
+        self,
+        state: Sequence[float],
+        torque: float,
+        load_torque: float,
+        flow_pu: float,
+        head_pu: float,
+    ) -> list[float]:
         """d/dt of (speed, theta, x1, y1, dx1/dt, dy1/dt)."""
         thdd, xdd, ydd = self.accelerations(state, torque, load_torque, flow_pu, head_pu)
         return [thdd / self.params.omega_r, self.omega(state[0]), state[4], state[5], xdd, ydd]
 
-    def integrate(self, state: Sequence[float], torque: float, load_torque: float,
-                  flow_pu: float, head_pu: float, h: float, n: int) -> list[float] | None:
+    def integrate(
+        self,
+        state: Sequence[float],
+        torque: float,
+        load_torque: float,
+        flow_pu: float,
+        head_pu: float,
+        h: float,
+        n: int,
+    ) -> list[float] | None:
         """The state after ``n`` RK4 substeps of size ``h`` [s] with the inputs held, by the
         kernel (the same result as :func:`~fmus.physics.integrators.rk4_integrate` over
         :meth:`derivatives`), or ``None`` where the kernel cannot tell (out of range,
         non-finite): the caller then integrates on the reference path."""
         try:
             *out, status = self.kernels["integrate"](
-                self.constants, *map(float, state), float(torque), float(load_torque),
-                float(flow_pu), float(head_pu), float(h), int(n))
+                self.constants,
+                *map(float, state),
+                float(torque),
+                float(load_torque),
+                float(flow_pu),
+                float(head_pu),
+                float(h),
+                int(n),
+            )
         except (ArithmeticError, ValueError):
             return None
         if status != kernel.STATUS_OK or not kernel.finite(out):
@@ -265,9 +312,11 @@ class ShaftingModel:
         speed, theta, x, y, vx, vy = state
         w = self.omega(speed)
         x2, y2 = self.runner_position(theta, x, y)
-        kinetic = (0.5 * self.Ms * (vx * vx + vy * vy)
-                   + self.Ue * w * (-vx * math.sin(theta) + vy * math.cos(theta))
-                   + 0.5 * self.J * w * w)
+        kinetic = (
+            0.5 * self.Ms * (vx * vx + vy * vy)
+            + self.Ue * w * (-vx * math.sin(theta) + vy * math.cos(theta))
+            + 0.5 * self.J * w * w
+        )
         p = self.params
         potential = 0.5 * p.k1 * (x * x + y * y) + 0.5 * p.k2 * (x2 * x2 + y2 * y2)
         return kinetic + potential

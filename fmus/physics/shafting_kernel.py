@@ -35,14 +35,35 @@ Constants = tuple[float, ...]
 order of :data:`CONSTANT_NAMES`."""
 
 CONSTANT_NAMES: tuple[str, ...] = (
-    "c", "k_r", "f", "delta",                         # damping, rub
-    "ump_factor", "delta0_cubed", "delta0",           # R L pi k_j^2 I_j^2 mu0, delta0^3, delta0
-    "sigma_per_omega",                                # oil film
-    "K_h", "blade_x", "blade_y",                      # hydraulic imbalance, blade force
-    "k_w", "xi_rad",                                  # pressure pulsation
-    "K0", "D0", "m_f", "tau0", "n_seal", "b_seal", "c_s",  # seal
-    "Ue", "Ms", "J_reduced", "k12", "k2r",            # Lagrange equations
-    "M_gB", "e_n", "omega_r", "speed_offset",         # driving torque, speed
+    "c",
+    "k_r",
+    "f",
+    "delta",  # damping, rub
+    "ump_factor",
+    "delta0_cubed",
+    "delta0",  # R L pi k_j^2 I_j^2 mu0, delta0^3, delta0
+    "sigma_per_omega",  # oil film
+    "K_h",
+    "blade_x",
+    "blade_y",  # hydraulic imbalance, blade force
+    "k_w",
+    "xi_rad",  # pressure pulsation
+    "K0",
+    "D0",
+    "m_f",
+    "tau0",
+    "n_seal",
+    "b_seal",
+    "c_s",  # seal
+    "Ue",
+    "Ms",
+    "J_reduced",
+    "k12",
+    "k2r",  # Lagrange equations
+    "M_gB",
+    "e_n",
+    "omega_r",
+    "speed_offset",  # driving torque, speed
 )
 
 STATUS_OK = 0
@@ -57,22 +78,73 @@ def constants(model: Any) -> Constants:
     """
     p = model.params
     ump_factor = p.R * p.L * math.pi * p.k_j * p.k_j * p.I_j * p.I_j * p.mu0
-    values = (p.c, p.k_r, p.f, p.delta,
-              ump_factor, p.delta0 ** 3, p.delta0,
-              model.sigma_per_omega,
-              p.K_h, model.blade_unit[0], model.blade_unit[1],
-              p.k_w, math.radians(p.xi),
-              p.K0, p.D0, p.m_f, p.tau0, p.n_seal, p.b_seal, p.c_s,
-              model.Ue, model.Ms, model.J_reduced, model.k12, model.k2r,
-              p.M_gB, p.e_n, p.omega_r, model.speed_offset)
+    values = (
+        p.c,
+        p.k_r,
+        p.f,
+        p.delta,
+        ump_factor,
+        p.delta0**3,
+        p.delta0,
+        model.sigma_per_omega,
+        p.K_h,
+        model.blade_unit[0],
+        model.blade_unit[1],
+        p.k_w,
+        math.radians(p.xi),
+        p.K0,
+        p.D0,
+        p.m_f,
+        p.tau0,
+        p.n_seal,
+        p.b_seal,
+        p.c_s,
+        model.Ue,
+        model.Ms,
+        model.J_reduced,
+        model.k12,
+        model.k2r,
+        p.M_gB,
+        p.e_n,
+        p.omega_r,
+        model.speed_offset,
+    )
     return tuple(float(v) for v in values)
 
 
 def external_force(c, theta, omega, x, y, vx, vy, flow_pu, head_pu):
     """(F_x, F_y, status) of ShaftingModel.external_force, forces inlined."""
-    (c_damp, k_r, f, delta, ump_factor, delta0_cubed, delta0, sigma_per_omega, K_h,
-     blade_x, blade_y, k_w, xi_rad, K0, D0, m_f, tau0, n_seal, b_seal, c_s,
-     _ue, _ms, _jr, _k12, _k2r, _mgb, _en, _wr, _off) = c
+    (
+        c_damp,
+        k_r,
+        f,
+        delta,
+        ump_factor,
+        delta0_cubed,
+        delta0,
+        sigma_per_omega,
+        K_h,
+        blade_x,
+        blade_y,
+        k_w,
+        xi_rad,
+        K0,
+        D0,
+        m_f,
+        tau0,
+        n_seal,
+        b_seal,
+        c_s,
+        _ue,
+        _ms,
+        _jr,
+        _k12,
+        _k2r,
+        _mgb,
+        _en,
+        _wr,
+        _off,
+    ) = c
     # damping (Eq. 9)
     fx = -c_damp * vx
     fy = -c_damp * vy
@@ -151,6 +223,7 @@ def external_force(c, theta, omega, x, y, vx, vy, flow_pu, head_pu):
     gy = -k_eff * y + tw * Ds * x - Ds * vy + 2.0 * tw * m_f * vx
     return fx + gx, fy + gy, STATUS_OK
 
+
 def accelerations(c, speed, theta, x, y, vx, vy, torque, load_torque, flow_pu, head_pu):
     """(theta'', x1'', y1'', status) of ShaftingModel.accelerations."""
     Ue, Ms, J_reduced, k12, k2r = c[20], c[21], c[22], c[23], c[24]
@@ -171,6 +244,7 @@ def accelerations(c, speed, theta, x, y, vx, vy, torque, load_torque, flow_pu, h
     ydd = (ry - Ue * thdd * ct) / Ms
     return thdd, xdd, ydd, STATUS_OK
 
+
 def integrate(c, s0, s1, s2, s3, s4, s5, torque, load_torque, flow_pu, head_pu, h, n):
     """n RK4 substeps of size h of ShaftingModel.derivatives with the inputs held:
     (speed, theta, x1, y1, dx1/dt, dy1/dt, status), as rk4_integrate."""
@@ -179,8 +253,9 @@ def integrate(c, s0, s1, s2, s3, s4, s5, torque, load_torque, flow_pu, head_pu, 
     h6 = h / 6.0
     for _ in range(n):
         # k1 at y
-        a1, b1, c1, st = accelerations(c, s0, s1, s2, s3, s4, s5, torque, load_torque,
-                                       flow_pu, head_pu)
+        a1, b1, c1, st = accelerations(
+            c, s0, s1, s2, s3, s4, s5, torque, load_torque, flow_pu, head_pu
+        )
         if st != STATUS_OK:
             return s0, s1, s2, s3, s4, s5, st
         k10 = a1 / omega_r
@@ -193,8 +268,9 @@ def integrate(c, s0, s1, s2, s3, s4, s5, torque, load_torque, flow_pu, head_pu, 
         y3 = s3 + half * k13
         y4 = s4 + half * k14
         y5 = s5 + half * k15
-        a2, b2, c2, st = accelerations(c, y0, y1, y2, y3, y4, y5, torque, load_torque,
-                                       flow_pu, head_pu)
+        a2, b2, c2, st = accelerations(
+            c, y0, y1, y2, y3, y4, y5, torque, load_torque, flow_pu, head_pu
+        )
         if st != STATUS_OK:
             return s0, s1, s2, s3, s4, s5, st
         k20 = a2 / omega_r
@@ -207,8 +283,9 @@ def integrate(c, s0, s1, s2, s3, s4, s5, torque, load_torque, flow_pu, head_pu, 
         y3 = s3 + half * k23
         y4 = s4 + half * k24
         y5 = s5 + half * k25
-        a3, b3, c3, st = accelerations(c, y0, y1, y2, y3, y4, y5, torque, load_torque,
-                                       flow_pu, head_pu)
+        a3, b3, c3, st = accelerations(
+            c, y0, y1, y2, y3, y4, y5, torque, load_torque, flow_pu, head_pu
+        )
         if st != STATUS_OK:
             return s0, s1, s2, s3, s4, s5, st
         k30 = a3 / omega_r
@@ -221,8 +298,9 @@ def integrate(c, s0, s1, s2, s3, s4, s5, torque, load_torque, flow_pu, head_pu, 
         y3 = s3 + h * k33
         y4 = s4 + h * k34
         y5 = s5 + h * k35
-        a4, b4, c4, st = accelerations(c, y0, y1, y2, y3, y4, y5, torque, load_torque,
-                                       flow_pu, head_pu)
+        a4, b4, c4, st = accelerations(
+            c, y0, y1, y2, y3, y4, y5, torque, load_torque, flow_pu, head_pu
+        )
         if st != STATUS_OK:
             return s0, s1, s2, s3, s4, s5, st
         k40 = a4 / omega_r
@@ -236,6 +314,7 @@ def integrate(c, s0, s1, s2, s3, s4, s5, torque, load_torque, flow_pu, head_pu, 
         s5 = s5 + h6 * (k15 + 2.0 * k25 + 2.0 * k35 + k45)
     return s0, s1, s2, s3, s4, s5, STATUS_OK
 
+
 def _lateral(c, t, w, x, y, vx, vy):
     """Lateral derivatives of the rated-orbit map at time t (initial_state._one_revolution)."""
     Ue, Ms, k12, k2r = c[20], c[21], c[23], c[24]
@@ -248,6 +327,7 @@ def _lateral(c, t, w, x, y, vx, vy):
     ry = fy + ue_w2 * st - k12 * y - k2r * st
     return vx, vy, rx / Ms, ry / Ms, status
 
+
 def revolution(c, x, y, vx, vy, h, n):
     """Lateral state after n RK4 steps of size h at rated speed from theta = 0:
     (x1, y1, dx1/dt, dy1/dt, status), as initial_state._one_revolution."""
@@ -259,18 +339,19 @@ def revolution(c, x, y, vx, vy, h, n):
         k10, k11, k12_, k13, st = _lateral(c, t, w, x, y, vx, vy)
         if st != STATUS_OK:
             return x, y, vx, vy, st
-        k20, k21, k22, k23, st = _lateral(c, t + 0.5 * h, w, x + half * k10,
-                                          y + half * k11, vx + half * k12_,
-                                          vy + half * k13)
+        k20, k21, k22, k23, st = _lateral(
+            c, t + 0.5 * h, w, x + half * k10, y + half * k11, vx + half * k12_, vy + half * k13
+        )
         if st != STATUS_OK:
             return x, y, vx, vy, st
-        k30, k31, k32, k33, st = _lateral(c, t + 0.5 * h, w, x + half * k20,
-                                          y + half * k21, vx + half * k22,
-                                          vy + half * k23)
+        k30, k31, k32, k33, st = _lateral(
+            c, t + 0.5 * h, w, x + half * k20, y + half * k21, vx + half * k22, vy + half * k23
+        )
         if st != STATUS_OK:
             return x, y, vx, vy, st
-        k40, k41, k42, k43, st = _lateral(c, t + h, w, x + h * k30, y + h * k31,
-                                          vx + h * k32, vy + h * k33)
+        k40, k41, k42, k43, st = _lateral(
+            c, t + h, w, x + h * k30, y + h * k31, vx + h * k32, vy + h * k33
+        )
         if st != STATUS_OK:
             return x, y, vx, vy, st
         x = x + h6 * (k10 + 2.0 * k20 + 2.0 * k30 + k40)
@@ -293,8 +374,12 @@ _resolved = False
 
 def numba_wanted() -> bool:
     """False if ``HYDROCOSIM_NUMBA`` is set to 0/false/no/off."""
-    return os.environ.get("HYDROCOSIM_NUMBA", "1").strip().lower() not in ("0", "false", "no",
-                                                                            "off")
+    return os.environ.get("HYDROCOSIM_NUMBA", "1").strip().lower() not in (
+        "0",
+        "false",
+        "no",
+        "off",
+    )
 
 
 def compiled() -> dict[str, Callable] | None:

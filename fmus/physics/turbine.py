@@ -69,7 +69,8 @@ def turbine_head(flow: float, speed: float, opening: float, formulation: Formula
     if a <= 0.0:
         raise ModelRangeError(
             f"flow-head coefficient e_qh = 0.17 + 0.4 y = {a:.4g} <= 0 at opening y = "
-            f"{opening:.6g}: the head equation (Eq. 3) is singular")
+            f"{opening:.6g}: the head equation (Eq. 3) is singular"
+        )
     h = (flow - flow_at_rated_head(speed, opening)) / a
     return h if formulation == DEVIATION else 1.0 + h
 
@@ -84,8 +85,14 @@ def opening_term_factor(speed: float, opening: float, formulation: Formulation) 
     return (1.0 - 0.6 * speed) * (opening - 1.0)
 
 
-def turbine_torque(speed: float, opening: float, head: float, offset: float,
-                   formulation: Formulation, region: int | None = None) -> float:
+def turbine_torque(
+    speed: float,
+    opening: float,
+    head: float,
+    offset: float,
+    formulation: Formulation,
+    region: int | None = None,
+) -> float:
     """Turbine torque m_t (deviation) or M (per-unit) from the surface cluster (Eq. 3, 28) [pu].
 
     ``deviation``: m_t = -0.08x^2 - 0.3x + 1.67 y h + c(y)(1 - 0.6x) y + D.
@@ -98,22 +105,31 @@ def turbine_torque(speed: float, opening: float, head: float, offset: float,
     g = opening_term_factor(speed, opening, formulation)
     if formulation == DEVIATION:
         return -0.08 * speed * speed - 0.3 * speed + 1.67 * opening * head + c * g + offset
-    return (1.0 - 0.08 * (speed * speed - 1.0) - 0.3 * (speed - 1.0)
-            + 1.67 * (opening * head - 1.0) + c * g + offset)
+    return (
+        1.0
+        - 0.08 * (speed * speed - 1.0)
+        - 0.3 * (speed - 1.0)
+        + 1.67 * (opening * head - 1.0)
+        + c * g
+        + offset
+    )
 
 
-def region_switch_offset(offset: float, speed: float, old_opening: float, new_opening: float,
-                         formulation: Formulation) -> float:
+def region_switch_offset(
+    offset: float, speed: float, old_opening: float, new_opening: float, formulation: Formulation
+) -> float:
     """New torque offset D after the opening moves from ``old_opening`` to ``new_opening``.
 
     See :func:`region_change_offset`; the regions are those of the two openings.
     """
-    return region_change_offset(offset, speed, opening_region(old_opening),
-                                opening_region(new_opening), formulation)
+    return region_change_offset(
+        offset, speed, opening_region(old_opening), opening_region(new_opening), formulation
+    )
 
 
-def region_change_offset(offset: float, speed: float, old_region: int, new_region: int,
-                         formulation: Formulation) -> float:
+def region_change_offset(
+    offset: float, speed: float, old_region: int, new_region: int, formulation: Formulation
+) -> float:
     """New torque offset D after the opening passes from ``old_region`` into ``new_region``.
 
     For every region limit y_b crossed, D+ = D- + (c- - c+) g(x, y_b) (MODEL.md §3.4), with g

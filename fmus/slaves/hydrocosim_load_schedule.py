@@ -14,8 +14,10 @@ from fmus.slave_support import register_outputs
 class LoadSchedule(Fmi2SlaveWithUnits):
     """Load (generator) torque schedule: initial value, then steps or linear ramps."""
 
-    description = ("Load torque schedule for Shafting.load_torque: 'initial' until the first "
-                   "change, then steps or linear ramps ('changes')")
+    description = (
+        "Load torque schedule for Shafting.load_torque: 'initial' until the first "
+        "change, then steps or linear ramps ('changes')"
+    )
     author = "hydrocosim"
     version = "0.1.0"
 
@@ -23,18 +25,34 @@ class LoadSchedule(Fmi2SlaveWithUnits):
         super().__init__(**kwargs)
         self.initial = 0.0
         self.changes = ""
-        self.register_variable(RealWithUnit(
-            "initial", "pu", causality=Fmi2Causality.parameter,
-            variability=Fmi2Variability.fixed,
-            description="Load torque until the first change [pu]"))
-        self.register_variable(String(
-            "changes", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-            description="Changes as 'time value ramp' separated by ';' (time in s, in order; "
-                        "value in pu after the change; ramp in s, 0 = step at time)"))
-        register_outputs(self, [
-            ("load_torque", "pu", "Load torque m_g (deviation) or M_g (per-unit) at the "
-                                  "current time"),
-        ])
+        self.register_variable(
+            RealWithUnit(
+                "initial",
+                "pu",
+                causality=Fmi2Causality.parameter,
+                variability=Fmi2Variability.fixed,
+                description="Load torque until the first change [pu]",
+            )
+        )
+        self.register_variable(
+            String(
+                "changes",
+                causality=Fmi2Causality.parameter,
+                variability=Fmi2Variability.fixed,
+                description="Changes as 'time value ramp' separated by ';' (time in s, in order; "
+                "value in pu after the change; ramp in s, 0 = step at time)",
+            )
+        )
+        register_outputs(
+            self,
+            [
+                (
+                    "load_torque",
+                    "pu",
+                    "Load torque m_g (deviation) or M_g (per-unit) at the current time",
+                ),
+            ],
+        )
         self._time = 0.0
         self._key: tuple[float, str] | None = None
         self._table = LoadTable()

@@ -31,10 +31,15 @@ class GovernorServo(GovernorServoCore, Fmi3Logging, Fmi3Slave):
         register_common_parameters(self)
         self.mode = "pid"
         self.closure_law = self.DEFAULT_LAW
-        for name, text in (("mode", self.MODE_DESCRIPTION),
-                           ("closure_law", self.LAW_DESCRIPTION)):
-            self.register_variable(String(name, causality=Fmi3Causality.parameter,
-                                          variability=Fmi3Variability.fixed, description=text))
+        for name, text in (("mode", self.MODE_DESCRIPTION), ("closure_law", self.LAW_DESCRIPTION)):
+            self.register_variable(
+                String(
+                    name,
+                    causality=Fmi3Causality.parameter,
+                    variability=Fmi3Variability.fixed,
+                    description=text,
+                )
+            )
         register_inputs(self, self.INPUTS)
         register_outputs(self, self.OUTPUTS)
         register_units(self)

@@ -28,9 +28,14 @@ class Shafting(ShaftingCore, Fmi3Logging, Fmi3Slave):
         self._parameter_names = tuple(register_catalogue_parameters(self, "Shafting"))
         register_common_parameters(self)
         self.start_on_rated_orbit = True
-        self.register_variable(Boolean(
-            "start_on_rated_orbit", causality=Fmi3Causality.parameter,
-            variability=Fmi3Variability.fixed, description=self.ORBIT_DESCRIPTION))
+        self.register_variable(
+            Boolean(
+                "start_on_rated_orbit",
+                causality=Fmi3Causality.parameter,
+                variability=Fmi3Variability.fixed,
+                description=self.ORBIT_DESCRIPTION,
+            )
+        )
         register_inputs(self, self.INPUTS)
         register_outputs(self, self.OUTPUTS)
         register_units(self)
