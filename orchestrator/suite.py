@@ -161,6 +161,7 @@ def load_table(summaries: Sequence[dict[str, Any]]) -> pd.DataFrame:
         rows.append(
             {
                 "case": s["case"],
+                "file": Path(s["scenario"]).stem if s.get("scenario") else None,
                 "set": s["parameter_set"],
                 "x1_max_mm": s.get("rotor_x_max_mm"),
                 "x1_paper": p.get("rotor_x_max_mm"),
