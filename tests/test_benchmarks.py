@@ -5,6 +5,7 @@ they are the benchmark's output, benchmarks/README.md)."""
 from __future__ import annotations
 
 import json
+import math
 import stat
 import sys
 from pathlib import Path
@@ -45,6 +46,8 @@ def test_quick_benchmark_writes_every_key(tmp_path, capsys):
     assert all(k in data for k in KEYS)
     assert data["libcosim_ratio"] is None and data["libcosim_available"] is False
     assert data["libcosim_reason"] == "not measured (--no-libcosim)"
-    assert data["overhead_us_per_fmu_step"] is None or data["overhead_us_per_fmu_step"] > 0
+    # a difference of two timings: its sign in a --quick run on a noisy machine is not a result
+    overhead = data["overhead_us_per_fmu_step"]
+    assert overhead is None or (isinstance(overhead, float) and math.isfinite(overhead))
     assert data["machine"]["cores"] >= 1 and "fmpy" in data["machine"]["packages"]
     assert "our master overhead" in capsys.readouterr().out
