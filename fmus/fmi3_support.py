@@ -22,8 +22,13 @@ from pythonfmu3 import (
     Unit,
 )
 
-from .interface import DEFAULT_SUBSTEP, UNITS
-from .physics.parameters import catalogue
+from .interface import (
+    DEFAULT_SUBSTEP,
+    FORMULATION_DESCRIPTION,
+    SUBSTEP_DESCRIPTION,
+    UNITS,
+    parameter_specs,
+)
 
 __all__ = [
     "DEFAULT_SUBSTEP",
@@ -68,20 +73,18 @@ class Fmi3Logging:
 def register_catalogue_parameters(slave: Fmi3Slave, block: str) -> list[str]:
     """Give ``slave`` an attribute and an FMU parameter for every catalogue entry of ``block``."""
     names = []
-    for p in catalogue().values():
-        if p.block != block:
-            continue
-        setattr(slave, p.name, p.value)
+    for name, unit, value, description in parameter_specs(block):
+        setattr(slave, name, value)
         slave.register_variable(
             Float64WithUnit(
-                p.name,
-                p.unit,
+                name,
+                unit,
                 causality=Fmi3Causality.parameter,
                 variability=Fmi3Variability.fixed,
-                description=f"{p.description} [{p.unit}; {p.source}]",
+                description=description,
             )
         )
-        names.append(p.name)
+        names.append(name)
     return names
 
 
@@ -94,8 +97,7 @@ def register_common_parameters(slave: Fmi3Slave) -> None:
             "formulation",
             causality=Fmi3Causality.parameter,
             variability=Fmi3Variability.fixed,
-            description="'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
-            "'per-unit' (large-signal per-unit values, section 5, Eq. 28)",
+            description=FORMULATION_DESCRIPTION,
         )
     )
     slave.register_variable(
@@ -104,8 +106,7 @@ def register_common_parameters(slave: Fmi3Slave) -> None:
             "s",
             causality=Fmi3Causality.parameter,
             variability=Fmi3Variability.fixed,
-            description="Maximum internal RK4 substep; each communication step is split into "
-            "equal substeps no larger than this",
+            description=SUBSTEP_DESCRIPTION,
         )
     )
 

@@ -30,3 +30,24 @@ UNITS: dict[str, dict[str, Any]] = {
     "H/m": {"kg": 1, "m": 1, "s": -2, "A": -2},
     "J": {"kg": 1, "m": 2, "s": -2},
 }
+
+FORMULATION_DESCRIPTION = (
+    "'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
+    "'per-unit' (large-signal per-unit values, section 5, Eq. 28)"
+)
+SUBSTEP_DESCRIPTION = (
+    "Maximum internal RK4 substep; each communication step is split into "
+    "equal substeps no larger than this"
+)
+
+
+def parameter_specs(block: str) -> list[tuple[str, str, float, str]]:
+    """(name, unit, default, description) of the catalogue parameters of ``block``, as both the
+    FMI 2.0 and the FMI 3.0 shells declare them."""
+    from .physics.parameters import catalogue
+
+    return [
+        (p.name, p.unit, p.value, f"{p.description} [{p.unit}; {p.source}]")
+        for p in catalogue().values()
+        if p.block == block
+    ]

@@ -9,8 +9,12 @@ from pythonfmu import Fmi2Causality, Fmi2Variability, String
 from pythonfmu.enums import Fmi2Initial
 
 from .fmi2_units import Fmi2SlaveWithUnits, RealWithUnit
-from .interface import DEFAULT_SUBSTEP
-from .physics.parameters import catalogue
+from .interface import (
+    DEFAULT_SUBSTEP,
+    FORMULATION_DESCRIPTION,
+    SUBSTEP_DESCRIPTION,
+    parameter_specs,
+)
 
 __all__ = [
     "DEFAULT_SUBSTEP",
@@ -25,20 +29,18 @@ __all__ = [
 def register_catalogue_parameters(slave: Fmi2SlaveWithUnits, block: str) -> list[str]:
     """Give ``slave`` an attribute and an FMU parameter for every catalogue entry of ``block``."""
     names = []
-    for p in catalogue().values():
-        if p.block != block:
-            continue
-        setattr(slave, p.name, p.value)
+    for name, unit, value, description in parameter_specs(block):
+        setattr(slave, name, value)
         slave.register_variable(
             RealWithUnit(
-                p.name,
-                p.unit,
+                name,
+                unit,
                 causality=Fmi2Causality.parameter,
                 variability=Fmi2Variability.fixed,
-                description=f"{p.description} [{p.unit}; {p.source}]",
+                description=description,
             )
         )
-        names.append(p.name)
+        names.append(name)
     return names
 
 
@@ -51,8 +53,7 @@ def register_common_parameters(slave: Fmi2SlaveWithUnits) -> None:
             "formulation",
             causality=Fmi2Causality.parameter,
             variability=Fmi2Variability.fixed,
-            description="'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
-            "'per-unit' (large-signal per-unit values, section 5, Eq. 28)",
+            description=FORMULATION_DESCRIPTION,
         )
     )
     slave.register_variable(
@@ -61,8 +62,7 @@ def register_common_parameters(slave: Fmi2SlaveWithUnits) -> None:
             "s",
             causality=Fmi2Causality.parameter,
             variability=Fmi2Variability.fixed,
-            description="Maximum internal RK4 substep; each communication step is split into "
-            "equal substeps no larger than this",
+            description=SUBSTEP_DESCRIPTION,
         )
     )
 

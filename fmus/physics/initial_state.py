@@ -42,18 +42,11 @@ def _one_revolution(model: ShaftingModel, s0: LateralState, n: int) -> list[floa
 def _one_revolution_reference(model: ShaftingModel, s0: LateralState, n: int) -> list[float]:
     """:func:`_one_revolution` from :meth:`ShaftingModel.external_force`: the reference."""
     w = model.params.omega_r
-    rated = 0.0 if model.formulation == "deviation" else 1.0
     h = 2.0 * math.pi / w / n
 
     def f(t: float, s: list[float]) -> list[float]:
-        theta = w * t
-        full = (rated, theta, s[0], s[1], s[2], s[3])
-        fx, fy = model.external_force(theta, w, s[0], s[1], s[2], s[3], 1.0, 1.0)
-        ct, st = math.cos(theta), math.sin(theta)
-        ue_w2 = model.Ue * w * w
-        rx = fx + ue_w2 * ct - model.k12 * full[2] - model.k2r * ct
-        ry = fy + ue_w2 * st - model.k12 * full[3] - model.k2r * st
-        # rotation held at rated speed: theta'' = 0
+        # rotation held at rated speed: theta'' = 0, so x1'' = R_x/M_s and y1'' = R_y/M_s
+        rx, ry = model.lateral_forces(w * t, w, s[0], s[1], s[2], s[3], 1.0, 1.0)
         return [s[2], s[3], rx / model.Ms, ry / model.Ms]
 
     s = list(s0)

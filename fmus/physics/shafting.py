@@ -215,6 +215,27 @@ class ShaftingModel:
             return thdd, xdd, ydd
         return self.reference_accelerations(state, torque, load_torque, flow_pu, head_pu)
 
+    def lateral_forces(
+        self,
+        theta: float,
+        omega: float,
+        x: float,
+        y: float,
+        vx: float,
+        vy: float,
+        flow_pu: float,
+        head_pu: float,
+    ) -> tuple[float, float]:
+        """(R_x, R_y) of the lateral Lagrange equations (MODEL.md §3.8) [N]: external forces,
+        the unbalance U_e w^2 and the bearing and misalignment stiffness forces."""
+        fx, fy = self.external_force(theta, omega, x, y, vx, vy, flow_pu, head_pu)
+        ct, st = math.cos(theta), math.sin(theta)
+        ue_w2 = self.Ue * omega * omega
+        return (
+            fx + ue_w2 * ct - self.k12 * x - self.k2r * ct,
+            fy + ue_w2 * st - self.k12 * y - self.k2r * st,
+        )
+
     def reference_accelerations(
         self,
         state: Sequence[float],
@@ -226,11 +247,8 @@ class ShaftingModel:
         """:meth:`accelerations` from :meth:`external_force`: the readable reference."""
         speed, theta, x, y, vx, vy = state
         w = self.omega(speed)
-        fx, fy = self.external_force(theta, w, x, y, vx, vy, flow_pu, head_pu)
+        rx, ry = self.lateral_forces(theta, w, x, y, vx, vy, flow_pu, head_pu)
         ct, st = math.cos(theta), math.sin(theta)
-        ue_w2 = self.Ue * w * w
-        rx = fx + ue_w2 * ct - self.k12 * x - self.k2r * ct
-        ry = fy + ue_w2 * st - self.k12 * y - self.k2r * st
         cc = self.k2r * (-x * st + y * ct)
         tau = self.driving_torque(speed, torque, load_torque)
         thdd = (tau - cc + self.Ue * (rx * st - ry * ct) / self.Ms) / self.J_reduced
