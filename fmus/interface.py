@@ -83,9 +83,14 @@ DESCRIPTIONS: dict[str, str] = {
         "surface-cluster turbine of Sun et al.; inputs speed and guide-vane opening, outputs "
         "torque, flow and head (the PenstockTurbine interface)"
     ),
+    "LoadSchedule": (
+        "Load torque schedule for Shafting.load_torque: 'initial' until the first "
+        "change, then steps or linear ramps ('changes')"
+    ),
 }
-"""The model description's ``description`` of each model: the three blocks, and
-``ElasticPenstockTurbine``, the PenstockTurbine block with an elastic waterway."""
+"""The model description's ``description`` of each model: the three blocks,
+``ElasticPenstockTurbine``, the PenstockTurbine block with an elastic waterway, and
+``LoadSchedule``, the load torque source of SSP packages (docs/interop.md)."""
 
 DEFAULT_LAW = "0 1; 4 0.7; 20 0"
 """GovernorServo's default closure law: the paper's case 1.1 (fast-slow two-stage closure in
@@ -102,6 +107,11 @@ ORBIT_DESCRIPTION = "Start on the rated periodic orbit (true) or centred at rest
 SURGE_TANK_DESCRIPTION = (
     "Upstream of the penstock: a headrace tunnel and surge tank (true; L_t, D_t, f_t, A_s, "
     "k_s, z_min, z_max) or a reservoir of constant level (false)"
+)
+LOAD_INITIAL_DESCRIPTION = "Load torque until the first change [pu]"
+LOAD_CHANGES_DESCRIPTION = (
+    "Changes as 'time value ramp' separated by ';' (time in s, in order; "
+    "value in pu after the change; ramp in s, 0 = step at time)"
 )
 MOC_STEP_DESCRIPTION = (
     "MOC time step; 0 derives it as L_p/(N_p*a_p); a step given must make the Courant "
@@ -130,6 +140,7 @@ INPUTS: dict[str, tuple[InputSpec, ...]] = {
     ),
 }
 INPUTS["ElasticPenstockTurbine"] = INPUTS["PenstockTurbine"]
+INPUTS["LoadSchedule"] = ()
 """Inputs of each model, in value-reference order."""
 
 OUTPUTS: dict[str, tuple[OutputSpec, ...]] = {
@@ -169,6 +180,9 @@ OUTPUTS["ElasticPenstockTurbine"] = (
         "Surge tank level above the tailwater (the reservoir level without a surge tank)",
     ),
 )
+OUTPUTS["LoadSchedule"] = (
+    ("load_torque", "pu", "Load torque m_g (deviation) or M_g (per-unit) at the current time"),
+)
 """Outputs of each model, in value-reference order."""
 
 CATALOGUE_BLOCKS: dict[str, tuple[str, ...]] = {
@@ -185,6 +199,15 @@ FEEDTHROUGH: dict[str, dict[str, tuple[str, ...]]] = {
         "angular_acceleration": ("torque", "load_torque", "flow", "head"),
         "reaction_torque": ("torque", "load_torque", "flow", "head"),
     },
+    # the turbine node's flow answers an opening change at once (a wave), unlike the rigid
+    # column's; the tank level is a state
+    "ElasticPenstockTurbine": {
+        "torque": ("speed", "opening"),
+        "flow": ("speed", "opening"),
+        "head": ("speed", "opening"),
+        "tank_level": (),
+    },
+    "LoadSchedule": {"load_torque": ()},
 }
 """The inputs each output depends on directly (docs/model.md, Causality): an empty tuple is an
 output of the states alone. The native FMUs declare it in their ModelStructure; the pythonfmu
@@ -249,7 +272,14 @@ def catalogue_variables(block: str) -> list[Variable]:
 
 def block_parameters(block: str) -> list[Variable]:
     """The parameters of ``block`` beyond the catalogue: ``formulation``, ``substep`` and the
-    block's own (GovernorServo: ``mode``, ``closure_law``; Shafting: ``start_on_rated_orbit``)."""
+    block's own (GovernorServo: ``mode``, ``closure_law``; Shafting: ``start_on_rated_orbit``;
+    ElasticPenstockTurbine: ``surge_tank``, ``moc_step``); LoadSchedule has only its own,
+    ``initial`` and ``changes``."""
+    if block == "LoadSchedule":
+        return [
+            Variable("initial", "Real", "parameter", LOAD_INITIAL_DESCRIPTION, "pu", 0.0),
+            Variable("changes", "String", "parameter", LOAD_CHANGES_DESCRIPTION, start=""),
+        ]
     out = [
         Variable("formulation", "String", "parameter", FORMULATION_DESCRIPTION, start="deviation"),
         Variable("substep", "Real", "parameter", SUBSTEP_DESCRIPTION, "s", DEFAULT_SUBSTEP),

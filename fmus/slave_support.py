@@ -9,7 +9,7 @@ from pythonfmu.enums import Fmi2Initial
 from .fmi2_units import Fmi2SlaveWithUnits, RealWithUnit
 from .interface import DEFAULT_SUBSTEP, Variable, block_variables
 
-__all__ = ["DEFAULT_SUBSTEP", "register_interface", "register_outputs"]
+__all__ = ["DEFAULT_SUBSTEP", "register_interface"]
 
 
 def _register(slave: Fmi2SlaveWithUnits, v: Variable) -> None:
@@ -52,8 +52,3 @@ def register_interface(slave: Fmi2SlaveWithUnits, block: str) -> None:
     for v in block_variables(block):
         _register(slave, v)
 
-
-def register_outputs(slave: Fmi2SlaveWithUnits, spec: list[tuple[str, str, str]]) -> None:
-    """Outputs (name, unit, description) of a slave outside the three blocks (LoadSchedule)."""
-    for name, unit, description in spec:
-        _register(slave, Variable(name, "Real", "output", description, unit))

@@ -45,6 +45,8 @@ KERNEL_SOURCES = (
     "hc_governor.c",
     "hc_shaft.c",
     "hc_orbit.c",
+    "hc_elastic.c",
+    "hc_load.c",
     "fmu.h",
     "fmu_instance.c",
 )
@@ -71,8 +73,8 @@ class NativeModel:
     """One native FMU: a block of :mod:`hydrocosim.fmus.interface` and its model C file."""
 
     name: str
-    """Block name = model name = modelIdentifier (its interface, its shell core
-    ``hydrocosim.fmus.shells.<name>Core``, its pythonfmu FMU ``<name>.fmu``)."""
+    """Model name = modelIdentifier (its interface in :mod:`hydrocosim.fmus.interface`, its
+    shell core ``<name>Core``, its pythonfmu FMU ``<name>.fmu``)."""
     source: str
     """Its model file in ``fmus/native/c`` (over :data:`KERNEL_SOURCES`)."""
 
@@ -83,9 +85,13 @@ NATIVE_MODELS: dict[str, NativeModel] = {
         NativeModel("PenstockTurbine", "penstock_turbine.c"),
         NativeModel("GovernorServo", "governor_servo.c"),
         NativeModel("Shafting", "shafting.c"),
+        NativeModel("ElasticPenstockTurbine", "elastic_penstock_turbine.c"),
+        NativeModel("LoadSchedule", "load_schedule.c"),
     )
 }
-"""The native FMUs by name."""
+"""The native FMUs by name: the three blocks, ``ElasticPenstockTurbine`` (the PenstockTurbine
+block with the elastic waterway) and ``LoadSchedule`` (the load torque source of SSP
+packages)."""
 
 
 class NativeBuildError(RuntimeError):

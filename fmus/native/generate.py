@@ -52,13 +52,24 @@ LOG_CATEGORIES = (
 )
 
 
+def shell_core(block: str) -> type:
+    """The shell core class the pythonfmu FMUs of ``block`` run: ``<block>Core`` of
+    :mod:`hydrocosim.fmus.shells`, :mod:`~hydrocosim.fmus.elastic_shell` or
+    :mod:`~hydrocosim.fmus.load_schedule_shell`."""
+    from .. import elastic_shell, load_schedule_shell, shells
+
+    for module in (shells, elastic_shell, load_schedule_shell):
+        core = getattr(module, f"{block}Core", None)
+        if core is not None:
+            return core
+    raise ValueError(f"no shell core {block}Core")
+
+
 def output_start_values(block: str) -> dict[str, float]:
     """The outputs of ``block`` right after instantiation with the default parameters and
     inputs, read in value-reference order through the block's shell core
     (:mod:`hydrocosim.fmus.shells`), as pythonfmu writes them as FMI 2.0 start values."""
-    from .. import shells
-
-    core = getattr(shells, f"{block}Core")
+    core = shell_core(block)
 
     class Probe(core):  # type: ignore[misc, valid-type]  # a class chosen at run time
         def log_error(self, message: str) -> None:

@@ -3,10 +3,10 @@
  *
  * This is the second (and last) implementation of the model equations; the first, readable one
  * is the Python of fmus/physics/ (turbine.py, penstock.py, governor.py, shaft_forces.py,
- * shafting.py, initial_state.py, integrators.py, blocks.py). Each function names its Python
- * counterpart, and every floating-point expression is written in the order Python evaluates it
- * (left to right, the same intermediate products), so that with -ffp-contract=off and without
- * -ffast-math the results agree with Python to the last bit or two (math.hypot is CPython's own
+ * shafting.py, initial_state.py, integrators.py, blocks.py, moc.py, surge_tank.py, elastic.py,
+ * load_schedule.py). Each function names its Python counterpart, and every floating-point
+ * expression is written in the order Python evaluates it (left to right, the same intermediate
+ * products), so that with -ffp-contract=off and without -ffast-math the results agree with Python to the last bit or two (math.hypot is CPython's own
  * and may differ from the C library's in the last bit). tests/test_native_kernel.py holds the
  * two together.
  *
@@ -207,5 +207,90 @@ HC_API void hc_shaft_start_failure(const double values[HC_SHAFT_N_PARAMETERS], i
    flow and head are the block's inputs (deviation or per-unit) */
 HC_API int hc_shaft_step(const HcShaft *m, double state[6], double torque, double load_torque,
                          double flow, double head, double dt, double substep, HcError *err);
+
+/* ---- moc.py, surge_tank.py: the elastic waterway (SI: heads in m, flows in m^3/s) ---- */
+#define HC_GRAVITY 9.81 /* moc.GRAVITY */
+/* The largest number of MOC reaches N_p of a native FMU (the catalogue's max of N_p): the
+   node arrays have a fixed size, so that an FMU state is a plain copy; more is refused. */
+#define HC_MOC_MAX_REACHES 10000
+
+/* check_grid: the MOC step L/(N a) into *dt after checking the grid (time_step 0: derived) */
+HC_API int hc_moc_check_grid(double length, double wave_speed, double reaches, double time_step,
+                             double *dt, HcError *err);
+/* turbine_boundary: (H, Q) of the turbine node from the C+ value arriving there */
+HC_API int hc_moc_turbine_boundary(double c_plus, double B, double speed, double opening,
+                                   double rated_head, double rated_flow, int per_unit,
+                                   double out[2], HcError *err);
+
+typedef struct { /* surge_tank.SurgeTankParameters */
+    double reservoir_level, tunnel_inertance, tunnel_loss, tank_area, throttle_loss, level_min,
+        level_max;
+} HcTankParameters;
+typedef struct { /* surge_tank.SurgeTankState */
+    double tunnel_flow, level, tank_flow, junction_head;
+} HcTankState;
+HC_API void hc_tank_steady_state(const HcTankParameters *p, double flow, HcTankState *out);
+/* tank_junction_step: the new state into *out, the penstock inflow Q_p returned */
+HC_API double hc_tank_junction_step(const HcTankState *s, double c_minus, double B, double dt,
+                                    const HcTankParameters *p, HcTankState *out);
+/* check_tank_level: HC_RANGE with SurgeTankLevelError's message outside [z_min, z_max] */
+HC_API int hc_tank_check_level(double level, double time, const HcTankParameters *p,
+                               HcError *err);
+
+/* ---- elastic.ElasticPenstockTurbineModel ---------------------------------------------- */
+#define HC_ELASTIC_N_PARAMETERS 14
+/* the catalogue parameters of ElasticPenstockTurbine in order (T_w, then
+   elastic.PARAMETER_NAMES): hc_elastic_init takes the values in this order */
+#define HC_ELASTIC_PARAMETER_NAMES "T_w L_p a_p f_p N_p H_r Q_r L_t D_t f_t A_s k_s z_max z_min"
+typedef struct {
+    /* ElasticPenstockParameters */
+    double T_w, L_p, a_p, f_p;
+    int N_p;
+    double H_r, Q_r;
+    int surge_tank;
+    double L_t, D_t, f_t, A_s, k_s, z_max, z_min, moc_step;
+    int per_unit;
+    /* derived in ElasticPenstockTurbineModel.__init__ */
+    double dt, B, R, reservoir_level;
+    HcTankParameters tank_params;
+    /* state: the region state (offset D; the flow and T_w of HcTurbine are not used), the
+       master's time, the last MOC level k at t_k = start_time + k dt with its nodes, the C+
+       value that reached the turbine there and the tunnel and tank */
+    HcTurbine region;
+    double start_time, time;
+    long long level_index;
+    double c_plus;
+    HcTankState tank;
+    double H[HC_MOC_MAX_REACHES + 1], Q[HC_MOC_MAX_REACHES + 1];
+    double H_next[HC_MOC_MAX_REACHES + 1], Q_next[HC_MOC_MAX_REACHES + 1]; /* scratch */
+} HcElastic;
+HC_API const char *hc_elastic_parameter_names(void);
+HC_API size_t hc_elastic_size(void);
+/* ElasticPenstockParameters.from_mapping + the model: every check of the Python reference in
+   its order (HC_INVALID with its message), the formulation after them; the rated steady state */
+HC_API int hc_elastic_init(HcElastic *m, const double values[HC_ELASTIC_N_PARAMETERS],
+                           int surge_tank, double moc_step, const char *formulation,
+                           double start_time, HcError *err);
+/* outputs(): torque, flow, head at m->time (the region brought up to date first) */
+HC_API int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3],
+                              HcError *err);
+/* tank_level: the tank's level, the reservoir level without a tank [m] */
+HC_API double hc_elastic_tank_level(const HcElastic *m);
+/* one MOC level from t_k to t_k + dt with the inputs held (nothing changes on failure) */
+HC_API int hc_elastic_advance_level(HcElastic *m, double speed, double opening, HcError *err);
+/* step(): every MOC level up to m->time + dt, then m->time = m->time + dt; on failure the
+   levels before the failing one stay done and m->time is unchanged, as in Python */
+HC_API int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, HcError *err);
+
+/* ---- load_schedule.LoadTable ---------------------------------------------------------- */
+#define HC_LOAD_MAX_CHANGES 1024 /* fixed capacity: an FMU state is a plain copy */
+typedef struct {
+    double initial;
+    int n;
+    double times[HC_LOAD_MAX_CHANGES], values[HC_LOAD_MAX_CHANGES], ramps[HC_LOAD_MAX_CHANGES];
+} HcLoadTable;
+/* LoadTable.parse + __post_init__: "time value [ramp]; ..." (',' also separates) */
+HC_API int hc_load_parse(double initial, const char *text, HcLoadTable *table, HcError *err);
+HC_API double hc_load_value(const HcLoadTable *table, double time);
 
 #endif

@@ -1,0 +1,53 @@
+"""Shell core of the LoadSchedule FMU (the load torque source of SSP packages,
+docs/interop.md), a sibling of :mod:`.shells`: the variables of :mod:`.interface` (``initial``,
+``changes``, output ``load_torque``) over
+:class:`~hydrocosim.fmus.physics.load_schedule.LoadTable`.
+
+The table is parsed on first use after a parameter changed (parameters may be set before or
+during initialisation mode): a malformed ``changes`` fails leaving initialisation mode, or
+reading the output while in it. The native LoadSchedule (``fmus/native/c/load_schedule.c``)
+does the same. Light on purpose: it imports neither numpy nor the block models.
+"""
+
+from __future__ import annotations
+
+from .physics.load_schedule import LoadTable
+
+NAME = "LoadSchedule"
+
+
+class LoadScheduleCore:
+    """Load (generator) torque schedule: initial value, then steps or linear ramps."""
+
+    _time = 0.0
+    _key: tuple[float, str] | None = None
+    _table = LoadTable()
+
+    def setup_core(self) -> None:
+        """Nothing to build before the parameters are known (call at the end of
+        ``__init__``, as the other cores)."""
+        self._time = 0.0
+        self._key = None
+
+    def _current_table(self) -> LoadTable:
+        key = (self.initial, self.changes)  # type: ignore[attr-defined]  # the shell's variables
+        if key != self._key:
+            self._table = LoadTable.parse(*key)
+            self._key = key
+        return self._table
+
+    def setup_experiment(
+        self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
+    ) -> None:
+        self._time = float(start_time)
+
+    def exit_initialization_mode(self) -> None:
+        self._current_table()  # a malformed 'changes' fails here (fmi2Error)
+
+    @property
+    def load_torque(self) -> float:
+        return self._current_table().value(self._time)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        self._time = current_time + step_size
+        return True

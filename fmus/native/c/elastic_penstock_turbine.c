@@ -1,0 +1,88 @@
+/*
+ * Native ElasticPenstockTurbine: block A with the elastic waterway (MOC penstock, reservoir or
+ * tunnel and surge tank) over the kernel's HcElastic, with the behaviour of
+ * fmus/elastic_shell.py ElasticPenstockTurbineCore: bad parameters are Error where the shell
+ * raises, a step that leaves the model's range (e_qh <= 0, a non-finite penstock, a tank level
+ * outside [z_min, z_max]) is Discard with the reason logged where the shell returns False.
+ *
+ * The penstock's node arrays have room for HC_MOC_MAX_REACHES reaches (hc_kernel.h), so that
+ * the FMU state stays a plain copy of the model data; more reaches are refused.
+ */
+#include <math.h>
+
+#include "fmu.h"
+#include "hc_kernel.h"
+
+/* the catalogue parameters in the kernel's order (HC_ELASTIC_PARAMETER_NAMES) */
+static const unsigned PARAMETERS[HC_ELASTIC_N_PARAMETERS] = {
+    VR_T_w, VR_L_p, VR_a_p, VR_f_p, VR_N_p, VR_H_r, VR_Q_r,
+    VR_L_t, VR_D_t, VR_f_t, VR_A_s, VR_k_s, VR_z_max, VR_z_min};
+
+typedef struct {
+    HcElastic elastic;
+} Model;
+
+size_t model_data_size(void) { return sizeof(Model); }
+
+Status model_reset(Instance *S)
+{
+    Model *m = (Model *)S->model;
+    double values[HC_ELASTIC_N_PARAMETERS];
+    HcError err;
+    int i;
+    for (i = 0; i < HC_ELASTIC_N_PARAMETERS; ++i) values[i] = S->reals[PARAMETERS[i]];
+    if (hc_elastic_init(&m->elastic, values, S->booleans[VR_surge_tank], S->reals[VR_moc_step],
+                        S->strings[VR_formulation], S->start_time, &err)) {
+        hc_log(S, Error, "ElasticPenstockTurbine: %s", err.message);
+        return Error;
+    }
+    return OK;
+}
+
+Status model_get_output(Instance *S, unsigned vr, double *value)
+{
+    Model *m = (Model *)S->model;
+    double out[3];
+    HcError err;
+    int k;
+    switch (vr) {
+        case VR_torque: k = 0; break;
+        case VR_flow: k = 1; break;
+        case VR_head: k = 2; break;
+        case VR_tank_level:
+            *value = hc_elastic_tank_level(&m->elastic);
+            return OK;
+        default:
+            hc_log(S, Error, "ElasticPenstockTurbine: %u is not an output", vr);
+            return Error;
+    }
+    /* every one of the three brings the region (offset D) up to date, as Python's outputs() */
+    if (hc_elastic_outputs(&m->elastic, S->reals[VR_speed], S->reals[VR_opening], out, &err)) {
+        hc_log(S, Warning,
+               "ElasticPenstockTurbine: output %s is undefined at the current state: %s",
+               VARIABLES[vr].name, err.message);
+        *value = NAN;
+        return Warning;
+    }
+    *value = out[k];
+    return OK;
+}
+
+Status model_do_step(Instance *S, double t, double h)
+{
+    Model *m = (Model *)S->model;
+    HcError err;
+    int code;
+    m->elastic.time = t; /* the model's clock follows the master's */
+    code = hc_elastic_step(&m->elastic, S->reals[VR_speed], S->reals[VR_opening], h, &err);
+    if (code == HC_RANGE) { /* the shell returns False: Discard */
+        hc_log(S, Error, "ElasticPenstockTurbine: %s in the step to t = %.6g s", err.message,
+               t + h);
+        return Discard;
+    }
+    if (code) {
+        hc_log(S, Error, "ElasticPenstockTurbine: %s", err.message);
+        return Error;
+    }
+    return OK;
+}

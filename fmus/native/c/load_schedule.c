@@ -1,0 +1,59 @@
+/*
+ * Native LoadSchedule: the load torque source of SSP packages (docs/interop.md) over the
+ * kernel's HcLoadTable, with the behaviour of fmus/load_schedule_shell.py LoadScheduleCore:
+ * the output is the table's value at the FMU's time (the start time, then the end of the
+ * last step); a malformed 'changes' fails leaving initialisation mode (and reading the output
+ * while in it) with the reason logged, as the Python shell parses it there.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "fmu.h"
+#include "hc_kernel.h"
+
+typedef struct {
+    HcLoadTable table;
+    int invalid;                   /* 'changes' did not parse (reported when it is used) */
+    char message[HC_MESSAGE_SIZE]; /* why */
+} Model;
+
+size_t model_data_size(void) { return sizeof(Model); }
+
+Status model_reset(Instance *S)
+{
+    Model *m = (Model *)S->model;
+    HcError err;
+    m->invalid = 0;
+    if (hc_load_parse(S->reals[VR_initial], S->strings[VR_changes], &m->table, &err) == HC_OK)
+        return OK;
+    m->invalid = 1;
+    strncpy(m->message, err.message, sizeof m->message - 1);
+    m->message[sizeof m->message - 1] = '\0';
+    if (S->phase == INITIALIZATION) return OK; /* the Python shell parses on use, not here */
+    hc_log(S, Error, "LoadSchedule: %s", m->message);
+    return Error;
+}
+
+Status model_get_output(Instance *S, unsigned vr, double *value)
+{
+    Model *m = (Model *)S->model;
+    if (vr != VR_load_torque) {
+        hc_log(S, Error, "LoadSchedule: %u is not an output", vr);
+        return Error;
+    }
+    if (m->invalid) {
+        hc_log(S, Error, "LoadSchedule: %s", m->message);
+        *value = NAN;
+        return Error;
+    }
+    *value = hc_load_value(&m->table, S->time);
+    return OK;
+}
+
+Status model_do_step(Instance *S, double t, double h)
+{
+    (void)S;
+    (void)t;
+    (void)h;
+    return OK;
+}
