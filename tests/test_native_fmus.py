@@ -27,8 +27,16 @@ def fmus(native_fmus, native_fmus3):
 
 
 @pytest.fixture(scope="module")
-def pythonfmu(built_fmus, built_fmus3):
-    return {2: built_fmus, 3: built_fmus3}
+def pythonfmu(built_fmus, built_fmus3, tmp_path_factory):
+    """The pythonfmu FMU of every native model (the LoadSchedule is FMI 2.0 only)."""
+    from hydrocosim.fmus.build import build_load_schedule
+
+    schedule = build_load_schedule(tmp_path_factory.mktemp("load-schedule"))
+    return {2: {**built_fmus, "LoadSchedule": schedule}, 3: built_fmus3}
+
+
+PAIRS = [(fmi, m) for fmi in (2, 3) for m in MODELS if not (fmi == 3 and m == "LoadSchedule")]
+"""(FMI version, model) of every native FMU with a pythonfmu FMU of the same version."""
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
@@ -71,8 +79,7 @@ def _units(path: Path) -> dict:
     }
 
 
-@pytest.mark.parametrize("fmi", [2, 3])
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize(("fmi", "model"), PAIRS)
 def test_native_interface_is_the_pythonfmu_interface(fmus, pythonfmu, fmi, model):
     """Variable by variable: name, value reference, type, causality, variability, initial,
     unit, start value (FMI 2.0 outputs included) and description; units and texts."""
@@ -92,6 +99,21 @@ def test_native_interface_is_the_pythonfmu_interface(fmus, pythonfmu, fmi, model
     # what only the native FMU can do
     assert not md_n.coSimulation.needsExecutionTool and md_p.coSimulation.needsExecutionTool
     assert md_n.coSimulation.canGetAndSetFMUstate and md_n.coSimulation.canSerializeFMUstate
+
+
+def test_native_fmi3_load_schedule_has_the_fmi2_interface(fmus, pythonfmu):
+    """No pythonfmu3 LoadSchedule exists: the FMI 3.0 native one declares the FMI 2.0
+    pythonfmu one's variables (name, value reference, causality, unit, start, description),
+    and the independent ``time`` after them."""
+    three = read_model_description(str(fmus[3]["LoadSchedule"])).modelVariables
+    two = read_model_description(str(pythonfmu[2]["LoadSchedule"])).modelVariables
+    key = [(v.name, v.valueReference, v.causality, v.unit, v.description) for v in two]
+    assert [(v.name, v.valueReference, v.causality, v.unit, v.description) for v in three] == [
+        *key,
+        ("time", 3, "independent", "s", "Simulation time"),
+    ]
+    assert [v.start for v in three[:2]] == ["0.0", ""] == [v.start for v in two[:2]]
+    assert [v.type for v in three] == ["Float64", "String", "Float64", "Float64"]
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -149,15 +171,25 @@ def test_build_description_follows_the_fmi3_schema(fmus):
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_sources_compile_without_warnings_into_a_working_binary(fmus, fmi, tmp_path, native_host):
     """A source FMU: ``sources/`` alone (no define, no other header) compiles with -Wall
-    -Wextra -Werror, for Linux and (with mingw-w64) Windows, and the binary steps."""
+    -Wextra -Werror, for Linux and (with mingw-w64) Windows, and the binary steps; every
+    other model's sources compile so too."""
+    flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off"]
+    cc = native_build.host_compiler()
+    for model in MODELS:
+        other = tmp_path / model
+        with zipfile.ZipFile(fmus[fmi][model]) as zf:
+            zf.extractall(other)
+        names = sorted(p.name for p in (other / "sources").glob("*.c"))
+        done = subprocess.run(
+            [cc, *flags, "-c", *names], cwd=other / "sources", capture_output=True
+        )
+        assert done.returncode == 0 and done.stderr == b"", (model, done.stderr.decode())
     path = fmus[fmi]["GovernorServo"]
     out = tmp_path / "unzipped"
     with zipfile.ZipFile(path) as zf:
         zf.extractall(out)
     src = out / "sources"
     c_files = sorted(p.name for p in src.glob("*.c"))
-    flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off"]
-    cc = native_build.host_compiler()
     platform = "linux64" if fmi == 2 else "x86_64-linux"
     library = out / "binaries" / platform / "GovernorServo.so"
     library.unlink()

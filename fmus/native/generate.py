@@ -110,9 +110,10 @@ def _text(value: Any) -> str:
     return str(value)
 
 
-def _units(variables: list[Variable]) -> ET.Element:
+def _units(variables: list[Variable], extra: tuple[str, ...] = ()) -> ET.Element:
+    """The units of the Real variables and ``extra`` (FMI 3.0: ``s`` of ``time``)."""
     defs = ET.Element("UnitDefinitions")
-    for name in sorted({str(v.unit) for v in variables if v.type == "Real"}):
+    for name in sorted({str(v.unit) for v in variables if v.type == "Real"} | set(extra)):
         unit = ET.SubElement(defs, "Unit", {"name": name})
         spec = UNITS[name]
         attrib = {k: str(e) for k, e in spec.items() if k != "factor"}
@@ -195,7 +196,7 @@ def model_description(
                 "hasEventMode": "false",
             },
         )
-        root.append(_units(variables))
+        root.append(_units(variables, ("s",)))
         root.append(_log_categories(3))
         _fmi3_variables(root, block, variables)
     ET.indent(root, space="\t")

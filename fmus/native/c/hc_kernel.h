@@ -6,9 +6,9 @@
  * shafting.py, initial_state.py, integrators.py, blocks.py, moc.py, surge_tank.py, elastic.py,
  * load_schedule.py). Each function names its Python counterpart, and every floating-point
  * expression is written in the order Python evaluates it (left to right, the same intermediate
- * products), so that with -ffp-contract=off and without -ffast-math the results agree with Python to the last bit or two (math.hypot is CPython's own
- * and may differ from the C library's in the last bit). tests/test_native_kernel.py holds the
- * two together.
+ * products), so that with -ffp-contract=off and without -ffast-math the results agree with
+ * Python to the last bit or two (math.hypot is CPython's own and may differ from the C
+ * library's in the last bit). tests/test_native_kernel.py holds the two together.
  *
  * Nothing here knows FMI. Functions return HC_OK (0), or HC_RANGE / HC_INVALID and fill an
  * HcError with the message the Python function would raise; nothing aborts or exits.

@@ -34,7 +34,7 @@ static const char *change_repr(double t, double v, double r, char *buf, size_t s
 
 int hc_load_parse(double initial, const char *text, HcLoadTable *table, HcError *err)
 {
-    char item[HC_MESSAGE_SIZE / 2], shown[HC_MESSAGE_SIZE / 2];
+    char item[HC_MESSAGE_SIZE / 2], shown[HC_MESSAGE_SIZE / 2 + 8]; /* item and quotes */
     const char *p = text == NULL ? "" : text;
     double end = -HUGE_VAL;
     int i;
