@@ -22,7 +22,7 @@ PROG = "hydrocosim"
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     """Dotted scenario overrides from ``--step``, ``--scheme``, ``--end``, ``--extrapolation``,
-    ``--fmus``, ``--waterway`` and ``--set NAME=VALUE``."""
+    ``--fmus``, ``--fmi``, ``--waterway`` and ``--set NAME=VALUE``."""
     from .unit.scenario import parse_value
 
     out: dict[str, Any] = {}
@@ -36,6 +36,8 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         out["scenario.end_time"] = args.end
     if getattr(args, "fmus", None) is not None:
         out["fmus.kind"] = args.fmus
+    if getattr(args, "fmi", None) is not None:
+        out["fmus.fmi"] = args.fmi
     if getattr(args, "waterway", None) is not None:
         out["fmus.waterway"] = args.waterway
     for item in args.set or []:
@@ -401,6 +403,12 @@ def _add_fmu_options(p: argparse.ArgumentParser) -> None:
         "--fmus",
         choices=["pythonfmu", "native"],
         help="kind of the built FMUs the blocks run (fmus.kind; default pythonfmu)",
+    )
+    p.add_argument(
+        "--fmi",
+        type=int,
+        choices=[2, 3],
+        help="FMI version of the built FMUs the blocks run (fmus.fmi; default 2)",
     )
     p.add_argument(
         "--waterway",

@@ -16,6 +16,92 @@ from fmpy import read_model_description
 HERE = Path(__file__).resolve().parent
 HOST_SOURCE = HERE / "native_host" / "host.c"
 
+D = ctypes.c_double
+MOC_MAX_REACHES = 10000
+"""HC_MOC_MAX_REACHES of fmus/native/c/hc_kernel.h."""
+
+
+class HcError(ctypes.Structure):
+    """The kernel's HcError."""
+
+    _fields_ = (("code", ctypes.c_int), ("message", ctypes.c_char * 512))
+
+
+class HcTurbine(ctypes.Structure):
+    """The kernel's HcTurbine (the rigid block; the elastic one's region state)."""
+
+    _fields_ = (
+        ("T_w", D),
+        ("per_unit", ctypes.c_int),
+        ("flow", D),
+        ("offset", D),
+        ("region_opening", D),
+        ("region_speed", D),
+    )
+
+
+TANK_PARAMETERS = (
+    "reservoir_level",
+    "tunnel_inertance",
+    "tunnel_loss",
+    "tank_area",
+    "throttle_loss",
+    "level_min",
+    "level_max",
+)
+TANK_STATE = ("tunnel_flow", "level", "tank_flow", "junction_head")
+
+
+class HcTankParameters(ctypes.Structure):
+    """The kernel's HcTankParameters (surge_tank.SurgeTankParameters)."""
+
+    _fields_ = tuple((name, D) for name in TANK_PARAMETERS)
+
+
+class HcTankState(ctypes.Structure):
+    """The kernel's HcTankState (surge_tank.SurgeTankState)."""
+
+    _fields_ = tuple((name, D) for name in TANK_STATE)
+
+
+class HcElastic(ctypes.Structure):
+    """The kernel's HcElastic (elastic.ElasticPenstockTurbineModel)."""
+
+    _fields_ = (
+        ("T_w", D),
+        ("L_p", D),
+        ("a_p", D),
+        ("f_p", D),
+        ("N_p", ctypes.c_int),
+        ("H_r", D),
+        ("Q_r", D),
+        ("surge_tank", ctypes.c_int),
+        ("L_t", D),
+        ("D_t", D),
+        ("f_t", D),
+        ("A_s", D),
+        ("k_s", D),
+        ("z_max", D),
+        ("z_min", D),
+        ("moc_step", D),
+        ("per_unit", ctypes.c_int),
+        ("dt", D),
+        ("B", D),
+        ("R", D),
+        ("reservoir_level", D),
+        ("tank_params", HcTankParameters),
+        ("region", HcTurbine),
+        ("start_time", D),
+        ("time", D),
+        ("level_index", ctypes.c_longlong),
+        ("c_plus", D),
+        ("tank", HcTankState),
+        ("H", D * (MOC_MAX_REACHES + 1)),
+        ("Q", D * (MOC_MAX_REACHES + 1)),
+        ("H_next", D * (MOC_MAX_REACHES + 1)),
+        ("Q_next", D * (MOC_MAX_REACHES + 1)),
+    )
+
 
 def fmi_headers() -> Path:
     """fmpy's folder of the FMI 2.0 and 3.0 headers."""

@@ -17,7 +17,7 @@ from dataclasses import fields
 
 import numpy as np
 import pytest
-from native_support import compile_kernel
+from native_support import HcError, HcTurbine, compile_kernel
 
 from hydrocosim.fmus import interface
 from hydrocosim.fmus.physics import governor as gov
@@ -31,21 +31,6 @@ from hydrocosim.fmus.physics.shafting import ShaftingModel, ShaftingParameters
 D = ctypes.c_double
 P = ctypes.POINTER(ctypes.c_double)
 ULPS = 8 * np.finfo(float).eps  # a few ulps: results that go through hypot
-
-
-class HcError(ctypes.Structure):
-    _fields_ = (("code", ctypes.c_int), ("message", ctypes.c_char * 512))
-
-
-class HcTurbine(ctypes.Structure):
-    _fields_ = (
-        ("T_w", D),
-        ("per_unit", ctypes.c_int),
-        ("flow", D),
-        ("offset", D),
-        ("region_opening", D),
-        ("region_speed", D),
-    )
 
 
 class HcLaw(ctypes.Structure):

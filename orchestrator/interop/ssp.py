@@ -13,8 +13,9 @@ written with :func:`write_ssp`, runs through the generic master (:mod:`hydrocosi
 
 The load torque, a master-side manipulator in hydrocosim, becomes part of the package: a constant
 load is the start value of the unconnected input ``Shafting.load_torque`` (set in the
-parameter set); a schedule with changes becomes a ``LoadSchedule`` component
-(``fmus/slaves/hydrocosim_load_schedule.py``) connected to it.
+parameter set); a schedule with changes becomes a ``LoadSchedule`` component connected to it:
+the native LoadSchedule FMU (``fmus/native/c/load_schedule.c``) in a package of native blocks,
+else the pythonfmu one (``fmus/slaves/hydrocosim_load_schedule.py``).
 
 Element prefixes are exactly ``ssd:``, ``ssc:``, ``ssv:`` and ``osp:``: libcosim's parser matches
 the prefixed names literally rather than the namespaces.
@@ -301,19 +302,31 @@ def export_ssp(
     """``hydrocosim export``: the scenario's coupled system as an SSP 1.0 package at ``out``.
 
     The FMUs are those of the scenario's ``[fmus]`` section, else ``fmu_paths``, else the built
-    ones; the LoadSchedule FMU is built on demand. Raises the scenario's bad-input errors.
+    ones; the LoadSchedule FMU (``fmu_paths["LoadSchedule"]``, else :func:`load_schedule_fmu`)
+    is built on demand. Raises the scenario's bad-input errors.
     """
-    from hydrocosim.fmus.build import ensure_load_schedule
-
     from ..unit.fmu_sets import resolve_fmu_paths
 
     scenario, scenario_file = resolve_scenario(scenario, overrides)
     paths: dict[str, Path] = dict(resolve_fmu_paths(scenario, scenario_file, fmu_paths))
     if scenario.load.changes:
         given = (fmu_paths or {}).get(LOAD_SCHEDULE)
-        paths[LOAD_SCHEDULE] = Path(given) if given else ensure_load_schedule()
+        paths[LOAD_SCHEDULE] = Path(given) if given else load_schedule_fmu(scenario)
     system = system_from_scenario(scenario, scenario_file, paths)
     return write_ssp(system, paths, out)
+
+
+def load_schedule_fmu(scenario: Scenario) -> Path:
+    """The LoadSchedule FMU of the scenario's package: the native one (of the scenario's FMI
+    version) when its blocks are native (``[fmus] kind = "native"``), so that a package of
+    native FMUs has no Python FMU at all; the pythonfmu one (FMI 2.0) otherwise."""
+    if scenario.fmus.kind == "native":
+        from ..unit.fmu_sets import built_fmus
+
+        return built_fmus("native", scenario.fmus.fmi)[LOAD_SCHEDULE]
+    from hydrocosim.fmus.build import ensure_load_schedule
+
+    return ensure_load_schedule()
 
 
 # -- reading ---------------------------------------------------------------------------------
