@@ -12,7 +12,11 @@
   package of native FMUs (the load step with a constant load, so that no pythonfmu LoadSchedule
   enters), both with fixed-step Jacobi and the time per step taken between a short and the full
   run (loading and initialisation excluded). libcosim runs in its own process
-  (``benchmarks/native_libcosim.py``).
+  (``benchmarks/native_libcosim.py``);
+* ``native_elastic_closure_s``: the elastic waterway's case 1.1 (scenarios/elastic/closure:
+  the native ElasticPenstockTurbine, N_p = 25, to standstill at 23.2 s) with the native FMUs,
+  beside ``pythonfmu_elastic_closure_s``, the same with the pythonfmu FMUs, both timed as the
+  load step (warm process, best of ``repeat``).
 """
 
 from __future__ import annotations
@@ -165,3 +169,30 @@ def libcosim_figures(scenario_file: Path, repeat: int = 3, short: float = 6.0) -
         "ratio": lib["us_per_step"] / (ours * 1e6),
         "note": None,
     }
+
+
+def elastic_figures(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
+    """The elastic closure case with native and with pythonfmu FMUs (module docstring)."""
+    from hydrocosim.fmus.build import ensure_fmus
+    from hydrocosim.fmus.native import ensure_native_fmus
+    from hydrocosim.unit.runner import run_scenario
+
+    ensure_native_fmus()
+    ensure_fmus()
+    out: dict[str, Any] = {"scenario": str(scenario_file)}
+    for kind in ("native", "pythonfmu"):
+
+        def run(kind: str = kind):
+            done = run_scenario(scenario_file, {"fmus.kind": kind}, write=False, plots=False)
+            if not done.result.complete:
+                raise RuntimeError(f"{kind} elastic run failed: {done.result.message}")
+            return done.result.frame
+
+        run()  # warm-up
+        wall, cpu, frame = _timed(run, repeat)
+        out[f"{kind}_wall_s"], out[f"{kind}_cpu_s"] = wall, cpu
+        out["steps"] = len(frame) - 1
+    out["native_us_per_step"] = out["native_wall_s"] / out["steps"] * 1e6
+    out["pythonfmu_us_per_step"] = out["pythonfmu_wall_s"] / out["steps"] * 1e6
+    out["speedup"] = out["pythonfmu_wall_s"] / out["native_wall_s"]
+    return out

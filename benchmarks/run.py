@@ -65,6 +65,8 @@ REQUIRED_KEYS = (
     "native_vs_monolithic_ratio",
     "native_realtime_factor",
     "native_libcosim_ratio",
+    "native_elastic_closure_s",
+    "pythonfmu_elastic_closure_s",
     "study_runs_per_s_1",
     "study_runs_per_s_2",
     "study_overhead",
@@ -299,6 +301,15 @@ def table(res: dict[str, Any]) -> str:
         )
         if lc.get("note"):
             rows.append(("  libcosim", lc["note"], ""))
+        el = nat.get("elastic")
+        if el:
+            rows.append(
+                (f"elastic {Path(el['scenario']).name}, {el['steps']} steps", "native", "pythonfmu")
+            )
+            rows.append(("  wall time (warm process) [s]", fmt(el["native_wall_s"]),
+                         fmt(el["pythonfmu_wall_s"])))  # fmt: skip
+            rows.append(("  per step [µs]", fmt(el["native_us_per_step"]),
+                         fmt(el["pythonfmu_us_per_step"])))  # fmt: skip
     rows.append(("", "", ""))
     rows.append(("(d) peak memory (max RSS of the process) [MB]", "", ""))
     for label, key in (
@@ -505,6 +516,10 @@ def main(argv: list[str] | None = None) -> int:
             res["native_vs_monolithic_ratio"] = nat["loadstep"]["ratio"]
             res["native_realtime_factor"] = nat["loadstep"]["realtime_factor"]
             res["native_libcosim_ratio"] = nat["libcosim"].get("ratio")
+            elastic = ROOT / "scenarios/elastic/closure/case-1.1.toml"
+            nat["elastic"] = native.elastic_figures(elastic, reps)
+            res["native_elastic_closure_s"] = nat["elastic"]["native_wall_s"]
+            res["pythonfmu_elastic_closure_s"] = nat["elastic"]["pythonfmu_wall_s"]
 
         if not (args.no_suite or args.quick):
             print("(c) suite, serial ...", file=sys.stderr)
