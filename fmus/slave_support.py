@@ -51,4 +51,3 @@ def register_interface(slave: Fmi2SlaveWithUnits, block: str) -> None:
     the start value for each parameter and input, an FMU variable for each."""
     for v in block_variables(block):
         _register(slave, v)
-
