@@ -19,6 +19,10 @@ NAME = "LoadSchedule"
 class LoadScheduleCore:
     """Load (generator) torque schedule: initial value, then steps or linear ramps."""
 
+    # the shell's variables (registered from :mod:`.interface`; annotations for the type
+    # checker only, as in :class:`~hydrocosim.fmus.shells._Core`)
+    initial: float
+    changes: str
     _time = 0.0
     _key: tuple[float, str] | None = None
     _table = LoadTable()
@@ -30,7 +34,7 @@ class LoadScheduleCore:
         self._key = None
 
     def _current_table(self) -> LoadTable:
-        key = (self.initial, self.changes)  # type: ignore[attr-defined]  # the shell's variables
+        key = (self.initial, self.changes)
         if key != self._key:
             self._table = LoadTable.parse(*key)
             self._key = key
