@@ -192,10 +192,18 @@ def test_lagrange_solve_matches_the_reference(k, set_name, formulation):
         state = [rated + rng.normal(0, 0.1), theta, x, y, vx, vy]
         torque, load = rated + rng.normal(0, 0.1), rng.normal(0, 0.1)
         ref = model.accelerations(state, torque, load, q, h)
-        assert call(k.hc_shaft_accelerations, m, arr(*state), torque, load, q, h, acc, err) == 0
+        assert (
+            call(
+                k.hc_shaft_accelerations, m, arr(*state), torque, load, q, h, acc, ctypes.byref(err)
+            )
+            == 0
+        )
         scale = np.array([1.0, 1e-2, 1e-2]) * max(1.0, np.abs(ref).max())
         np.testing.assert_allclose(acc, ref, rtol=1e-13, atol=1e-14 * scale.max())
-        assert call(k.hc_shaft_derivatives, m, arr(*state), torque, load, q, h, der, err) == 0
+        assert (
+            call(k.hc_shaft_derivatives, m, arr(*state), torque, load, q, h, der, ctypes.byref(err))
+            == 0
+        )
         np.testing.assert_allclose(
             der, model.derivatives(state, torque, load, q, h), rtol=1e-13, atol=1e-18
         )
@@ -214,7 +222,7 @@ def test_block_step_matches_shafting_block_step(k, formulation):
     inputs = (rated + 0.02, rated - 0.01, rated + 0.1 - 1.0 * (formulation == "per-unit"), 0.05)
     for _ in range(50):
         block.step(*inputs, 0.01, 0.005)
-        assert call(k.hc_shaft_step, m, state, *inputs, 0.01, 0.005, err) == 0
+        assert call(k.hc_shaft_step, m, state, *inputs, 0.01, 0.005, ctypes.byref(err)) == 0
     scale = np.array([1.0, 1.0, 1e-4, 1e-4, 1e-3, 1e-3])
     diff = np.abs(np.array(list(state)) - np.array(block.state))
     assert np.all(diff <= 1e-14 * scale), diff
@@ -284,11 +292,16 @@ def test_penstock_turbine_block_with_region_switches_is_bit_identical(k, formula
         speed = float(speed + rng.normal(0, 0.01))
         before = ref.offset
         m_ref = ref.outputs(speed, opening)
-        assert call(k.hc_turbine_outputs, ctypes.byref(c), speed, opening, out, err) == 0
+        assert (
+            call(k.hc_turbine_outputs, ctypes.byref(c), speed, opening, out, ctypes.byref(err)) == 0
+        )
         assert tuple(out) == m_ref and c.offset == ref.offset
         switched += ref.offset != before
         ref.step(speed, opening, 0.01, 0.005)
-        assert call(k.hc_turbine_step, ctypes.byref(c), speed, opening, 0.01, 0.005, err) == 0
+        assert (
+            call(k.hc_turbine_step, ctypes.byref(c), speed, opening, 0.01, 0.005, ctypes.byref(err))
+            == 0
+        )
         assert c.flow == ref.flow
     assert switched > 10  # the walk did cross the region limits
 
@@ -354,7 +367,9 @@ def test_orbit_shooting_matches_the_reference(k, set_name):
     ref_rev = initial_state._one_revolution(model, tuple(est), 315)
     np.testing.assert_allclose(list(rev), ref_rev, rtol=1e-13, atol=1e-20)
     orbit = (D * 4)()
-    assert call(k.hc_shaft_periodic_orbit, m, ORBIT_SUBSTEP, 1e-13, 12, orbit, err) == 0
+    assert (
+        call(k.hc_shaft_periodic_orbit, m, ORBIT_SUBSTEP, 1e-13, 12, orbit, ctypes.byref(err)) == 0
+    )
     ref = initial_state.periodic_orbit(model, ORBIT_SUBSTEP)
     w = values["omega_r"]
     np.testing.assert_allclose(list(orbit), ref, rtol=1e-12, atol=1e-18 * w)
