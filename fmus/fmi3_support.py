@@ -23,7 +23,7 @@ from pythonfmu3 import (
     Unit,
 )
 
-from .interface import UNITS, block_variables
+from .interface import UNITS, block_variables, checked_setter
 
 __all__ = ["Float64WithUnit", "Fmi3Logging", "register_interface", "register_units"]
 
@@ -89,6 +89,8 @@ def register_interface(slave: Fmi3Slave, block: str) -> None:
             "causality": Fmi3Causality.parameter,
             "variability": Fmi3Variability.fixed,
             "description": v.description,
+            # a value outside its range is refused (interface.checked_setter)
+            "setter": checked_setter(slave, v.name),
         }
         if v.type == "Real":
             slave.register_variable(Float64WithUnit(v.name, str(v.unit), **fixed))

@@ -261,8 +261,9 @@ def test_suite_of_two_folders_prints_the_rigid_against_elastic_table(tmp_path, c
     assert code == 0
     stdout = capsys.readouterr().out
     assert "Rigid against elastic waterway" in stdout
-    assert (out / "fit5" / "case-1.1" / "summary.json").is_file()
-    assert (out / "fit5-elastic" / "case-1.1" / "summary.json").is_file()
+    # the results tree mirrors the scenario folders (issue 16), elastic runs marked -elastic
+    assert (out / "rigid" / "case-1.1" / "summary.json").is_file()
+    assert (out / "elastic" / "case-1.1-elastic" / "summary.json").is_file()
     table = (out / "suite" / "waterways.csv").read_text().splitlines()
     assert table[0].startswith("case,set,speed_rise_rigid_%") and table[1].startswith("1.1,fit5,")
     # the existing tables are unchanged in form

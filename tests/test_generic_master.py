@@ -214,7 +214,8 @@ def test_transfer_order_matters_for_a_direct_feedthrough_output(package):
 def test_run_ssp_of_a_foreign_package_uses_the_generic_master_only(package, tmp_path):
     out = run_ssp(package, tmp_path / "out")
     assert out.complete and out.scenario is None
-    assert out.summary == {"ssp": str(package), "complete": True, "error": None}
+    # the package by its file name, not the path as typed (issue 16: identical files)
+    assert out.summary == {"ssp": package.name, "complete": True, "error": None}
     assert list(out.frame.columns) == [
         "time",
         "CoupledMass.x2",
@@ -223,7 +224,8 @@ def test_run_ssp_of_a_foreign_package_uses_the_generic_master_only(package, tmp_
         "WallMass.x1",
         "WallMass.v1",
     ]
-    assert set(out.files) == {"csv", "parquet", "summary"} and out.out_dir == tmp_path / "out"
+    assert set(out.files) == {"csv", "json", "parquet", "summary"}
+    assert out.out_dir == tmp_path / "out"
     assert max_error(out.frame) < 2e-3  # Jacobi, held inputs, at the package's 10 ms
 
 

@@ -133,10 +133,10 @@ def test_penstock_turbine_with_an_opening_step_matches_pythonfmu(native_host, ki
 
 def test_out_of_range_parameters_are_an_error_with_the_reason(native_host, native_fmus, tmp_path):
     cases = [
-        (
+        (  # refused when set: the catalogue's range (parameters.toml min/max)
             "PenstockTurbine",
             Protocol(0.1, 0.01, reals={"T_w": -1.0}),
-            "T_w must be > 0 s, got -1.0",
+            "T_w = -1.0 is outside its range",
         ),
         (
             "GovernorServo",
@@ -156,7 +156,8 @@ def test_out_of_range_parameters_are_an_error_with_the_reason(native_host, nativ
     ]
     for block, p, message in cases:
         run = run_host(native_host, native_fmus[block], p, tmp_path)
-        assert run.returncode == 3 and run.fails == ["fmi2EnterInitializationMode 3"], block
+        call = "fmi2SetReal" if p.reals else "fmi2EnterInitializationMode"
+        assert run.returncode == 3 and run.fails == [f"{call} 3"], block
         assert any(message in log and log.startswith("3 logStatusError") for log in run.logs), (
             run.logs
         )

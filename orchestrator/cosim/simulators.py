@@ -35,7 +35,7 @@ from fmpy import extract
 from fmpy.fmi1 import FMICallException
 
 from ..errors import FMUError, ModelError
-from .model import ModelInfo, read_model_info
+from .model import ModelInfo, binary_member, check_fmu_archive, read_model_info
 
 ParameterValue = float | int | bool | str
 """Value of an FMU parameter set before initialisation."""
@@ -139,6 +139,12 @@ class FMUSimulator(Simulator):
     ) -> None:
         path = Path(path)
         super().__init__(name, model if model is not None else read_model_info(path))
+        if model is None:  # a model handed over (a cache) was checked when it was read
+            binary = binary_member(self.model)
+            if binary not in check_fmu_archive(path):  # before anything is instantiated
+                raise ModelError(
+                    f"FMU {path} has no binary for this platform ({binary}); it cannot run here"
+                )
         self.path = path
         """The ``.fmu`` file."""
         self.messages: deque[str] = deque(maxlen=log_lines)
