@@ -238,6 +238,10 @@ class Variable:
     """Smallest accepted value of a Real parameter (``parameters.toml`` ``min``)."""
     max: float | None = None
     """Largest accepted value of a Real parameter (``parameters.toml`` ``max``)."""
+    min_exclusive: bool = False
+    """``min`` itself is refused (a mass, a clearance, ``substep``: > 0)."""
+    max_exclusive: bool = False
+    """``max`` itself is refused."""
 
 
 def parameter_names(block: str) -> list[str]:
@@ -247,15 +251,14 @@ def parameter_names(block: str) -> list[str]:
 
 def catalogue_variables(block: str) -> list[Variable]:
     """The catalogue parameters of model ``block`` as variables (those of each of its
-    :data:`CATALOGUE_BLOCKS` in turn), with their ranges if the catalogue gives them (keys
-    ``min``, ``max`` of ``parameters.toml``)."""
-    from .physics.parameters import catalogue, catalogue_entry
+    :data:`CATALOGUE_BLOCKS` in turn), with their ranges (keys ``min``, ``max``,
+    ``min_exclusive``, ``max_exclusive`` of ``parameters.toml``)."""
+    from .physics.parameters import catalogue
 
     out = []
     owners = CATALOGUE_BLOCKS.get(block, (block,))
     ordered = [p for owner in owners for p in catalogue().values() if p.block == owner]
     for p in ordered:
-        entry = catalogue_entry(p.name)
         out.append(
             Variable(
                 p.name,
@@ -264,8 +267,10 @@ def catalogue_variables(block: str) -> list[Variable]:
                 f"{p.description} [{p.unit}; {p.source}]",
                 unit=p.unit,
                 start=p.value,
-                min=None if entry.get("min") is None else float(entry["min"]),
-                max=None if entry.get("max") is None else float(entry["max"]),
+                min=p.min,
+                max=p.max,
+                min_exclusive=p.min_exclusive,
+                max_exclusive=p.max_exclusive,
             )
         )
     return out
@@ -281,9 +286,23 @@ def block_parameters(block: str) -> list[Variable]:
             Variable("initial", "Real", "parameter", LOAD_INITIAL_DESCRIPTION, "pu", 0.0),
             Variable("changes", "String", "parameter", LOAD_CHANGES_DESCRIPTION, start=""),
         ]
+    from .physics.parameters import fmu_parameters
+
+    substep, moc = fmu_parameters()["substep"], fmu_parameters()["moc_step"]
     out = [
         Variable("formulation", "String", "parameter", FORMULATION_DESCRIPTION, start="deviation"),
-        Variable("substep", "Real", "parameter", SUBSTEP_DESCRIPTION, "s", DEFAULT_SUBSTEP),
+        Variable(
+            "substep",
+            "Real",
+            "parameter",
+            SUBSTEP_DESCRIPTION,
+            "s",
+            DEFAULT_SUBSTEP,
+            min=substep.min,
+            max=substep.max,
+            min_exclusive=substep.min_exclusive,
+            max_exclusive=substep.max_exclusive,
+        ),
     ]
     if block == "GovernorServo":
         out += [
@@ -297,7 +316,16 @@ def block_parameters(block: str) -> list[Variable]:
     if block == "ElasticPenstockTurbine":
         out += [
             Variable("surge_tank", "Boolean", "parameter", SURGE_TANK_DESCRIPTION, start=False),
-            Variable("moc_step", "Real", "parameter", MOC_STEP_DESCRIPTION, "s", 0.0),
+            Variable(
+                "moc_step",
+                "Real",
+                "parameter",
+                MOC_STEP_DESCRIPTION,
+                "s",
+                0.0,
+                min=moc.min,
+                max=moc.max,
+            ),
         ]
     return out
 

@@ -120,6 +120,18 @@ def test_master_runs_the_package_exactly_like_the_scenario(packages, references,
     assert out.summary["case"] == {"steady": "steady", "load": "load-5", "closure": "1.1"}[kind]
 
 
+def test_run_of_a_package_writes_the_plots_of_its_scenario(packages, tmp_path):
+    """``hydrocosim run X.ssp`` writes what ``run`` writes for the scenario: the results and,
+    for a closure law, the time series, displacement, orbit and spectrogram plots (PNG)."""
+    out = run_ssp(packages["closure"][1], tmp_path / "out")
+    assert out.result.complete, out.result.message
+    names = {"timeseries.png", "displacements.png", "orbits.png", "spectrogram.png"}
+    for name in names:
+        data = (tmp_path / "out" / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+    assert {p.name for p in out.files.values()} >= names | {"results.csv", "results.json"}
+
+
 @pytest.mark.parametrize("kind", ["steady", "load", "closure"])
 def test_libcosim_runs_the_package(packages, references, kind):
     require_libcosim()

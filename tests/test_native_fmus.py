@@ -259,7 +259,10 @@ def test_catalogue_ranges_are_declared_and_enforced(monkeypatch, tmp_path, nativ
     def with_range(block):
         out = original(block)
         if block == "PenstockTurbine":
-            out = [v.__class__(**{**vars(v), "min": 0.1, "max": 10.0}) for v in out]
+            out = [
+                v.__class__(**{**vars(v), "min": 0.1, "max": 10.0, "min_exclusive": False})
+                for v in out
+            ]
         return out
 
     monkeypatch.setattr(interface, "catalogue_variables", with_range)
@@ -277,3 +280,54 @@ def test_catalogue_ranges_are_declared_and_enforced(monkeypatch, tmp_path, nativ
         "3 logStatusError: PenstockTurbine: T_w = 12.0 is outside its range [0.1, 10.0] "
         "(parameters.toml)"
     ]
+
+
+def _probe_values(v: interface.Variable) -> list[float]:
+    """Each bound of ``v``, the neighbouring doubles on either side, and non-finite values."""
+    import math
+
+    out = [math.nan, math.inf, -math.inf]
+    for bound in (v.min, v.max):
+        if bound is not None:
+            out += [bound, math.nextafter(bound, -math.inf), math.nextafter(bound, math.inf)]
+    return out
+
+
+@pytest.mark.parametrize("model", [m for m in MODELS if m != "LoadSchedule"])
+def test_native_ranges_are_the_python_ranges_at_every_bound(native_fmus, model):
+    """At every bound of every ranged Real parameter (exclusive bounds and ``substep`` too),
+    the native FMU accepts exactly the values the Python shells accept
+    (:func:`~hydrocosim.fmus.interface.parameter_problem`)."""
+    from fmpy import extract
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import FMU2Slave
+
+    path = native_fmus[model]
+    md = read_model_description(str(path))
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = extract(str(path))
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=unzipped,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="ranges",
+    )
+    fmu.instantiate(loggingOn=False)
+    checked = 0
+    try:
+        for v in interface.block_variables(model):
+            if v.type != "Real" or v.causality != "parameter":
+                continue
+            for value in _probe_values(v):
+                python_accepts = interface.parameter_problem(v.name, value) is None
+                try:
+                    fmu.setReal([refs[v.name]], [value])
+                    native_accepts = True
+                except FMICallException:
+                    native_accepts = False
+                assert native_accepts == python_accepts, (v.name, value)
+                checked += 1
+            fmu.setReal([refs[v.name]], [float(v.start)])  # type: ignore[arg-type]
+    finally:
+        fmu.freeInstance()
+    assert checked >= 18  # T_w (or more) and substep, each at both bounds

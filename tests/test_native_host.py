@@ -138,6 +138,21 @@ def test_out_of_range_parameters_are_an_error_with_the_reason(native_host, nativ
             Protocol(0.1, 0.01, reals={"T_w": -1.0}),
             "T_w = -1.0 is outside its range",
         ),
+        (  # an excluded bound (parameters.toml min_exclusive): a mass is > 0
+            "Shafting",
+            Protocol(0.1, 0.01, reals={"m1": 0.0}),
+            "m1 = 0.0 is outside its range (0.0, ",
+        ),
+        (  # substep's range ([fmu_parameters] of parameters.toml): (0, 1] s
+            "GovernorServo",
+            Protocol(0.1, 0.01, reals={"substep": 0.0}),
+            "substep = 0.0 is outside its range (0.0, 1.0]",
+        ),
+        (
+            "PenstockTurbine",
+            Protocol(0.1, 0.01, reals={"substep": 2.0}),
+            "substep = 2.0 is outside its range (0.0, 1.0]",
+        ),
         (
             "GovernorServo",
             Protocol(0.1, 0.01, strings={"mode": "pi"}),

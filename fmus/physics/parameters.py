@@ -4,8 +4,9 @@ Every parameter has a value (set ``table1``), a unit, the block (FMU) that owns 
 range (``min``, ``max``, each bound inclusive unless ``min_exclusive``/``max_exclusive``), a
 source (paper Table 1, assumed, calibrated) and a description. Named sets (``table1``,
 ``fit5``, ``table1-literal-d``) override a few values; a user may override any single
-parameter on top. The FMU parameters that are not model parameters (``substep``) have ranges
-in ``[fmu_parameters]``. :func:`check_value` says whether a value lies in its range.
+parameter on top. The FMU parameters that are not model parameters (``substep``,
+``moc_step``) have ranges in ``[fmu_parameters]``. :func:`check_value` says whether a value
+lies in its range.
 """
 
 from __future__ import annotations

@@ -27,6 +27,7 @@ typedef struct {
     const char *string_start;
     int has_min, has_max;
     double min, max;
+    int min_exclusive, max_exclusive; /* the bound itself refused (a mass: > 0) */
 } VariableInfo;
 
 typedef enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, FAILED } Phase;

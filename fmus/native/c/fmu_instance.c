@@ -221,6 +221,16 @@ Status hc_get_real(Instance *S, unsigned vr, double *value)
     return model_get_output(S, vr, value);
 }
 
+/* OK if a Real may take value: a parameter is finite (as the Python shells require) and
+   within its catalogue range, each bound inclusive unless excluded; NaN fails every test. */
+static Status in_range(const VariableInfo *v, double value)
+{
+    if (v->causality == PARAMETER && !isfinite(value)) return Error;
+    if (v->has_min && !(v->min_exclusive ? value > v->min : value >= v->min)) return Error;
+    if (v->has_max && !(v->max_exclusive ? value < v->max : value <= v->max)) return Error;
+    return OK;
+}
+
 Status hc_set_real(Instance *S, unsigned vr, double value)
 {
     const VariableInfo *v = lookup(S, vr, TYPE_REAL);
@@ -228,11 +238,13 @@ Status hc_set_real(Instance *S, unsigned vr, double value)
     char buf[32], lo[32], hi[32];
     if (v == NULL) return Error;
     if ((status = settable(S, v)) != OK) return status;
-    if ((v->has_min && !(value >= v->min)) || (v->has_max && !(value <= v->max))) {
-        hc_log(S, Error, "%s: %s = %s is outside its range [%s, %s] (parameters.toml)",
+    if (in_range(v, value) != OK) {
+        hc_log(S, Error, "%s: %s = %s is outside its range %c%s, %s%c (parameters.toml)",
                MODEL_NAME, v->name, hc_repr(value, buf, 32),
+               v->has_min && !v->min_exclusive ? '[' : '(',
                v->has_min ? hc_repr(v->min, lo, 32) : "-inf",
-               v->has_max ? hc_repr(v->max, hi, 32) : "inf");
+               v->has_max ? hc_repr(v->max, hi, 32) : "inf",
+               v->has_max && !v->max_exclusive ? ']' : ')');
         return Error;
     }
     S->reals[vr] = value;
