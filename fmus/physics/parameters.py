@@ -135,15 +135,6 @@ def check_value(name: str, value: float) -> str | None:
     return None if p is None else p.check(value)
 
 
-def catalogue_entry(name: str) -> dict:
-    """The raw ``parameters.toml`` table of one parameter (keys beyond :class:`Parameter`'s,
-    such as ``min`` and ``max``, included)."""
-    entries = _catalogue_data()["parameters"]
-    if name not in entries:
-        raise ParameterError(f"unknown parameter {name!r}; expected one of {', '.join(entries)}")
-    return dict(entries[name])
-
-
 def parameter_set_names() -> list[str]:
     """Names of the bundled parameter sets."""
     return list(_catalogue_data()["sets"])
