@@ -93,6 +93,34 @@ int hc_parse_double(const char *text, double *value)
     return stop == copy || *stop != '\0';
 }
 
+int hc_is_space(char c)
+{
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+}
+
+void hc_strip(const char **a, const char **b)
+{
+    while (*a < *b && hc_is_space(**a)) ++*a;
+    while (*b > *a && hc_is_space((*b)[-1])) --*b;
+}
+
+int hc_split_fields(const char *a, const char *b, char tokens[][HC_TOKEN_SIZE], int max)
+{
+    int count = 0;
+    while (a < b) {
+        size_t n = 0;
+        while (a < b && (hc_is_space(*a) || *a == ',')) ++a;
+        if (a >= b) break;
+        while (a < b && !hc_is_space(*a) && *a != ',') {
+            if (count < max && n + 1 < HC_TOKEN_SIZE) tokens[count][n++] = *a;
+            ++a;
+        }
+        if (count < max) tokens[count][n] = '\0';
+        ++count;
+    }
+    return count;
+}
+
 /* formulation.check_formulation */
 int hc_formulation(const char *name, int *per_unit, HcError *err)
 {

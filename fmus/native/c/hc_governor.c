@@ -33,11 +33,6 @@ void hc_governor_exact_step(double z, double y, double x, double acceleration, d
 
 /* ---- ClosureLaw ----------------------------------------------------------------------- */
 
-static int is_space(char c)
-{
-    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
-}
-
 /* "[a, b, ...]" of a list of floats, as Python prints it (truncated to fit) */
 static void list_repr(const double *v, int n, char *buf, size_t size)
 {
@@ -64,27 +59,15 @@ int hc_law_parse(const char *text, HcLaw *law, HcError *err)
         const char *end = strchr(p, ';');
         size_t len = end == NULL ? strlen(p) : (size_t)(end - p);
         const char *a = p, *b = p + len;
-        while (a < b && is_space(*a)) ++a; /* item.strip() */
-        while (b > a && is_space(b[-1])) --b;
+        hc_strip(&a, &b); /* item.strip() */
         if (b > a) {
-            char tokens[2][64];
+            char tokens[2][HC_TOKEN_SIZE];
             double values[2];
-            int count = 0, k;
-            const char *q = a;
+            int count, k;
             len = (size_t)(b - a) < sizeof item ? (size_t)(b - a) : sizeof item - 1;
             memcpy(item, a, len);
             item[len] = '\0';
-            while (q < b) { /* item.replace(",", " ").split() */
-                size_t n = 0;
-                while (q < b && (is_space(*q) || *q == ',')) ++q;
-                if (q >= b) break;
-                while (q < b && !is_space(*q) && *q != ',') {
-                    if (count < 2 && n + 1 < sizeof tokens[0]) tokens[count][n++] = *q;
-                    ++q;
-                }
-                if (count < 2) tokens[count][n] = '\0';
-                ++count;
-            }
+            count = hc_split_fields(a, b, tokens, 2); /* item.replace(",", " ").split() */
             if (count != 2)
                 return hc_invalid(err, "closure law point '%s' is not 'time opening'", item);
             for (k = 0; k < 2; ++k) /* float(part) */

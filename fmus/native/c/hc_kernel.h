@@ -47,6 +47,14 @@ HC_API double hc_pow(double x, double y);
 HC_API int hc_parse_double(const char *text, double *value);
 /* Shortest round-tripping decimal form of v, as Python's repr(float) [buf >= 32 chars]. */
 HC_API const char *hc_repr(double v, char *buf, size_t size);
+/* The text fields of the closure-law and load-schedule strings, as Python reads them: a
+   white-space test of str.split(), item.strip() of [*a, *b) (moves a and b inwards), and
+   item.replace(",", " ").split() of [a, b): the first max fields copied into tokens (each cut
+   to HC_TOKEN_SIZE - 1 characters), the number of fields returned (it may exceed max). */
+#define HC_TOKEN_SIZE 64
+HC_API int hc_is_space(char c);
+HC_API void hc_strip(const char **a, const char **b);
+HC_API int hc_split_fields(const char *a, const char *b, char tokens[][HC_TOKEN_SIZE], int max);
 
 /* ---- formulation.py ------------------------------------------------------------------- */
 #define HC_DEVIATION 0

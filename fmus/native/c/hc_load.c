@@ -10,11 +10,6 @@
 
 #define TIME_TOLERANCE 1e-9 /* load_schedule.TIME_TOLERANCE */
 
-static int is_space(char c)
-{
-    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
-}
-
 /* repr(text) of a Python str without escapes to make: '...', or "..." if it holds a ' */
 static const char *quoted(const char *text, char *buf, size_t size)
 {
@@ -43,26 +38,15 @@ int hc_load_parse(double initial, const char *text, HcLoadTable *table, HcError 
     for (;;) { /* for item in text.split(";") */
         const char *stop = strchr(p, ';');
         size_t len = stop == NULL ? strlen(p) : (size_t)(stop - p);
-        const char *a = p, *b = p + len, *q;
-        char tokens[3][64];
+        const char *a = p, *b = p + len;
+        char tokens[3][HC_TOKEN_SIZE];
         double values[3] = {0.0, 0.0, 0.0};
-        int count = 0, k;
-        while (a < b && is_space(*a)) ++a; /* item.strip(), for the message */
-        while (b > a && is_space(b[-1])) --b;
+        int count, k;
+        hc_strip(&a, &b); /* item.strip(), for the message */
         len = (size_t)(b - a) < sizeof item ? (size_t)(b - a) : sizeof item - 1;
         memcpy(item, a, len);
         item[len] = '\0';
-        for (q = a; q < b;) { /* item.replace(",", " ").split() */
-            size_t n = 0;
-            while (q < b && (is_space(*q) || *q == ',')) ++q;
-            if (q >= b) break;
-            while (q < b && !is_space(*q) && *q != ',') {
-                if (count < 3 && n + 1 < sizeof tokens[0]) tokens[count][n++] = *q;
-                ++q;
-            }
-            if (count < 3) tokens[count][n] = '\0';
-            ++count;
-        }
+        count = hc_split_fields(a, b, tokens, 3); /* item.replace(",", " ").split() */
         if (count != 0) {
             if (count != 2 && count != 3)
                 return hc_invalid(err, "load change %s is not 'time value [ramp]'",
