@@ -421,6 +421,25 @@ class FMUSimulator(Simulator):
             )
         self._time = time + step  # a failing getReal/setReal is at the new point
 
+    def _end_instance(self, fmu: Any, *, unload: bool) -> None:
+        """End the instantiated ``fmu`` as the FMI state machine allows after the worst
+        status it returned: after OK, Warning or Discard terminate and free it (and, with
+        ``unload``, unload its library: fmpy's ``freeInstance``); after Error only free it;
+        after Fatal no call at all. After Error or Fatal the library stays loaded for good
+        (:data:`_KEPT_LOADED`)."""
+        if self._worst < 3:
+            with contextlib.suppress(Exception):
+                fmu.terminate()
+        if self._worst < 3 and unload:
+            with contextlib.suppress(Exception):
+                fmu.freeInstance()  # also unloads the library
+        elif self._worst <= 3:
+            free = fmu.fmi3FreeInstance if self._fmi3 else fmu.fmi2FreeInstance
+            with contextlib.suppress(Exception):
+                free(fmu.component)
+        if self._worst >= 3:
+            _KEPT_LOADED.append((fmu, self._callbacks))
+
     def close(self) -> None:
         """Terminate and free the instance as the FMI state machine allows.
 
@@ -434,17 +453,8 @@ class FMUSimulator(Simulator):
             if not self._instantiated:
                 with contextlib.suppress(Exception):
                     fmu.freeLibrary()
-            elif self._worst < 3:
-                with contextlib.suppress(Exception):
-                    fmu.terminate()
-                with contextlib.suppress(Exception):
-                    fmu.freeInstance()  # also unloads the library
-            elif self._worst == 3:
-                free = fmu.fmi3FreeInstance if self._fmi3 else fmu.fmi2FreeInstance
-                with contextlib.suppress(Exception):
-                    free(fmu.component)
-            if self._instantiated and self._worst >= 3:
-                _KEPT_LOADED.append((fmu, self._callbacks))
+            else:
+                self._end_instance(fmu, unload=True)
         if self._unzipdir:
             # a pythonfmu FMU put its resources folder on the host's sys.path: take it off
             _take_off_sys_path(str(self._unzipdir))
@@ -644,19 +654,9 @@ class CachedFMUSimulator(FMUSimulator):
         fmu, self._fmu = self._fmu, None
         if entry is None or fmu is None:
             return
-        if self._instantiated and self._worst < 3:
-            with contextlib.suppress(Exception):
-                fmu.terminate()
-            free = fmu.fmi3FreeInstance if self._fmi3 else fmu.fmi2FreeInstance
-            with contextlib.suppress(Exception):
-                free(fmu.component)
-        elif self._instantiated and self._worst == 3:
-            free = fmu.fmi3FreeInstance if self._fmi3 else fmu.fmi2FreeInstance
-            with contextlib.suppress(Exception):
-                free(fmu.component)
         healthy = self._worst < 3
-        if self._instantiated and not healthy:
-            _KEPT_LOADED.append((fmu, self._callbacks))
+        if self._instantiated:
+            self._end_instance(fmu, unload=False)
         self._instantiated = False
         self._worst = 0
         # the next instance puts the resources folder on sys.path again

@@ -33,9 +33,9 @@ from ..cosim.observers import TimeSeriesObserver
 from ..cosim.simulators import FMUSimulator, Simulator
 from ..cosim.stopping import StopCondition
 from ..errors import HydrocosimError, ScenarioError
-from ..signals import Pending, deferred_interrupts
+from ..signals import Pending
 from ..unit.interface import DERIVATIVE_OUTPUTS, standstill_stop
-from ..unit.runner import RunOutput, write_run_files
+from ..unit.runner import RunOutput, commit_run_files
 from ..unit.scenario import Scenario, validate_scenario
 from ..unit.summary import summarize
 from .ssp import (
@@ -343,14 +343,7 @@ def run_ssp(
                 "steps_done": result.steps_done,
                 "n_steps": result.n_steps,
             }
-            with deferred_interrupts() as pending:
-                staged = write_run_files(
-                    writer.staging, result.frame, meta, summary, scenario, plots
-                )
-                writer.commit(result.complete)
-            out.files.update({k: writer.final(p) for k, p in staged.items()})
-            out.out_dir = writer.folder
-            out.previous = writer.previous
+            pending = commit_run_files(writer, out, meta, plots)
     finally:
         if writer is not None:
             writer.close()

@@ -63,16 +63,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         + (f" (Latin hypercube, seed {args.seed})" if sample else " (grid)")
         + f"; results in {out}"
     )
-    frame = study.run(
-        _client(args),
-        out=out,
-        resume=args.resume,
-        jobs=args.jobs,
-        progress=not args.no_progress,
-        plots=not args.no_plots,
-        timeout=args.timeout,
-        echo=_echo,
-    )
+    frame = study.run(_client(args), out=out, **_run_options(args))
     print(_summary_line(frame))
     shown = [*study.input_names, "speed_max", "head_max", "rotor_amplitude_max", "status"]
     print(frame[[c for c in shown if c in frame]].to_string(index=False, max_rows=40))
@@ -82,6 +73,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"JSON records written to {args.json}")
     failed = (frame["status"] != "complete").any()
     return EXIT_RUN_FAILURE if failed else EXIT_OK
+
+
+def _run_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The keywords of a study's ``run`` that every study command takes the same way."""
+    return {
+        "resume": args.resume,
+        "jobs": args.jobs,
+        "progress": not args.no_progress,
+        "plots": not args.no_plots,
+        "timeout": args.timeout,
+        "echo": _echo,
+    }
 
 
 def _bounds(items: list[str] | None) -> dict[str, tuple[float, float]]:
@@ -124,16 +127,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         paper=args.paper,
     )
     out = Path(args.out) if args.out else _default_out(f"optimize-{args.law}", args.scenario)
-    pareto = study.run(
-        _client(args),
-        out=out,
-        resume=args.resume,
-        jobs=args.jobs,
-        progress=not args.no_progress,
-        plots=not args.no_plots,
-        timeout=args.timeout,
-        echo=_echo,
-    )
+    pareto = study.run(_client(args), out=out, **_run_options(args))
     keys = [k for k, _ in study.objectives]
     law_cols = [c for c in pareto.columns if c.startswith("law.")]
     if pareto.empty:
@@ -195,16 +189,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             for n, (lo, hi), src in zip(study.names, study.bounds, study.bound_source, strict=True)
         )
     )
-    table = study.run(
-        _client(args),
-        out=out,
-        resume=args.resume,
-        jobs=args.jobs,
-        progress=not args.no_progress,
-        plots=not args.no_plots,
-        timeout=args.timeout,
-        echo=_echo,
-    )
+    table = study.run(_client(args), out=out, **_run_options(args))
     print(
         "best fit: "
         + ", ".join(f"{n} = {v:.6g} (start {p0:.6g})" for (n, v), p0 in zip(

@@ -449,20 +449,31 @@ def run_scenario(
         if writer is not None:
             if not monolithic:
                 meta = result_metadata(scenario, name, execution, result)
-            # a signal now waits until the set is in place: nothing computed is lost
-            with deferred_interrupts() as pending:
-                staged = write_run_files(
-                    writer.staging, result.frame, meta, summary, scenario, plots
-                )
-                writer.commit(result.complete)
-            out.files.update({k: writer.final(p) for k, p in staged.items()})
-            out.out_dir = writer.folder
-            out.previous = writer.previous
+            pending = commit_run_files(writer, out, meta, plots)
     finally:
         if writer is not None:
             writer.close()
     pending.reraise()
     return out
+
+
+def commit_run_files(
+    writer: results_io.ResultFolder, out: RunOutput, meta: dict[str, Any], plots: bool
+) -> Pending:
+    """Write the files of the run ``out`` into ``writer``'s staging folder and swap them in as
+    a whole (:func:`write_run_files`, :meth:`~hydrocosim.results.ResultFolder.commit`); record
+    their final paths, the folder and any ``.previous`` on ``out``. A signal that arrives
+    meanwhile waits until the set is in place (nothing computed is lost): the returned
+    :class:`~hydrocosim.signals.Pending` re-raises it."""
+    with deferred_interrupts() as pending:
+        staged = write_run_files(
+            writer.staging, out.result.frame, meta, out.summary, out.scenario, plots
+        )
+        writer.commit(out.result.complete)
+    out.files.update({k: writer.final(p) for k, p in staged.items()})
+    out.out_dir = writer.folder
+    out.previous = writer.previous
+    return pending
 
 
 def write_run_files(
