@@ -1,8 +1,9 @@
 """Shared fixtures: the FMUs built once per test session into a temporary folder.
 
-The tests write only under temporary folders: the FMU cache (``HYDROCOSIM_FMU_DIR``) is a
-folder of this session unless the caller set one, so that nothing lands in the source tree or
-the user's cache.
+The tests write only under temporary folders: the FMU cache (``HYDROCOSIM_FMU_DIR``) and
+hypothesis's example database (``HYPOTHESIS_STORAGE_DIRECTORY``) are folders of this session
+unless the caller set them, and pytest's cache is off (``pyproject.toml``), so that nothing
+lands in the source tree or the user's cache.
 """
 
 from __future__ import annotations
@@ -20,6 +21,12 @@ if not os.environ.get("HYDROCOSIM_FMU_DIR"):
     _CACHE = tempfile.mkdtemp(prefix="hydrocosim-test-fmus-")
     os.environ["HYDROCOSIM_FMU_DIR"] = _CACHE
     atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
+
+if not os.environ.get("HYPOTHESIS_STORAGE_DIRECTORY"):
+    # hypothesis keeps its example database in ./.hypothesis unless told otherwise
+    _HYPOTHESIS = tempfile.mkdtemp(prefix="hydrocosim-test-hypothesis-")
+    os.environ["HYPOTHESIS_STORAGE_DIRECTORY"] = _HYPOTHESIS
+    atexit.register(shutil.rmtree, _HYPOTHESIS, ignore_errors=True)
 
 
 @pytest.fixture(scope="session", autouse=True)
