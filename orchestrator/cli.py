@@ -404,7 +404,19 @@ def cmd_rotor(args: argparse.Namespace) -> int:
         field = "--parameter-set" if "parameter set" in str(exc) else "--set"
         raise ScenarioError("command line", field, str(exc)) from None
     except (ValueError, ArithmeticError) as exc:  # e.g. an overdamped or singular shaft
-        raise ScenarioError("command line", "--set", f"shaft not analysable: {exc}") from None
+        # the parameters are to blame only if the shaft cannot be analysed up to rated speed
+        field = "--set"
+        try:
+            rotor_analysis(args.parameter_set, overrides, [0.0, 1.0], args.hydraulics, 1.0)
+            field = "--speeds"
+        except (ValueError, ArithmeticError, ParameterError):
+            pass
+        hint = (
+            "; expected speeds at which it is underdamped (it is from standstill to rated)"
+            if field == "--speeds"
+            else ""
+        )
+        raise ScenarioError("command line", field, f"shaft not analysable: {exc}{hint}") from None
     out = Path(args.out) if args.out else Path("results") / "rotor" / args.parameter_set
     files = analysis.save(out, plots=not args.no_plots)
     print(format_rotor_summary(analysis))

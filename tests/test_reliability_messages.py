@@ -12,6 +12,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 from orchestrator_mocks import real_fmus
 from reliability_support import CLOSURE, write
@@ -94,3 +95,66 @@ def test_control_characters_of_a_case_never_reach_the_terminal(tmp_path, fmus, c
     from hydrocosim.errors import printable
 
     assert printable("a\x1b]0;title\x07b\nc\td") == "a\\x1b]0;title\\x07b\nc\td"
+
+
+# -- the third round: blame the right option, print enough digits, keep the end point ---------
+
+
+def test_absurd_rotor_speeds_blame_speeds_not_set(tmp_path, capsys):
+    """``--speeds 0:1e9:10``: the shaft is not underdamped at 1e8 times rated speed; without any
+    ``--set`` the speeds are to blame, and the message says up to where the shaft is
+    analysable."""
+    out = tmp_path / "r"
+    code = cli.main(["rotor", "--speeds", "0:1e9:10", "--out", str(out), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith("hydrocosim: error: command line: --speeds: "), err
+    assert "--set" not in err and not out.exists()
+
+
+def test_a_bad_set_on_the_rotor_is_still_blamed_on_set(tmp_path, capsys):
+    code = cli.main(["rotor", "--set", "c=1e9", "--out", str(tmp_path / "r"), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("hydrocosim: error: command line: --set: "), err
+
+
+def test_a_substep_just_over_the_step_prints_enough_digits(tmp_path, fmus, capsys):
+    path = write(tmp_path, CLOSURE)
+    args = ["run", str(path), "--set", "substep=0.0100000001", "--out", str(tmp_path / "o")]
+    assert cli.main([*args, "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "no longer than coupling.step = 0.01 s, got 0.0100000001 s" in err, err
+    # a range bound: the value is shown to the digits that tell it from the bound
+    args[3] = "m1=100000000.5"
+    assert cli.main([*args, "--no-progress"]) == 2
+    assert "got 100000000.5" in capsys.readouterr().err
+
+
+def test_a_window_keeps_its_end_point_off_the_binary_grid():
+    """t_k = k * 0.01: t_1495 = 14.950000000000001 > 14.95, the law's closing time; the window
+    [0, 14.95] keeps it (a tolerance of a fraction of the sample spacing), and no neighbour."""
+    from hydrocosim.unit import metrics
+
+    t = np.arange(1601) * 0.01
+    assert t[1495] > 14.95
+    mask = metrics.window(t, 0.0, 14.95)
+    assert mask[1495] and not mask[1496] and mask.sum() == 1496
+    x = np.zeros_like(t)
+    x[1495] = 1.0
+    assert metrics.peak(t, x, 0.0, 14.95) == (1.0, t[1495])
+    assert metrics.window(t, t[1495], None)[1494] is np.False_
+    start = metrics.window(t, 0.07, None)  # 7 * 0.01 = 0.07 exactly, 0.07 is kept
+    assert start[7] and not start[6]
+
+
+def test_the_closing_time_sample_counts_in_the_law_window(native_fmus):
+    """A (2.00 s, 0.731) -> 14.95 s law: the rotor's y amplitude peaks at T_close; the [0, T_close]
+    maxima include that sample (0.5735 mm; without it 0.5629 mm)."""
+    from hydrocosim.unit.scenario import Scenario
+
+    scenario = Scenario.closure_law(
+        [(0.0, 1.0), (2.0, 0.731), (14.95, 0.0)], end_time=15.5, fmus={"kind": "native"}
+    )
+    out = run_scenario(scenario, write=False)
+    assert out.complete
+    assert out.summary["rotor_y_max_mm"] == pytest.approx(0.5735, abs=1e-4)

@@ -73,6 +73,16 @@ class Parameter:
         return _check_range(self, value)
 
 
+def number_text(x: float) -> str:
+    """``x`` as ``{:g}`` prints it where that reads back as ``x``, else with the digits that
+    tell it from its neighbours (``0.0100000001``, not ``0.01``)."""
+    short = f"{x:g}"
+    try:
+        return short if float(short) == x else repr(float(x))
+    except (TypeError, ValueError):
+        return str(x)
+
+
 def _check_range(p: Parameter, value: float) -> str | None:
     try:
         x = float(value)
@@ -85,7 +95,7 @@ def _check_range(p: Parameter, value: float) -> str | None:
     low = p.min is not None and (x <= p.min if p.min_exclusive else x < p.min)
     high = p.max is not None and (x >= p.max if p.max_exclusive else x > p.max)
     if low or high:
-        return f"expected a number in {p.range_text()}, got {x:g}"
+        return f"expected a number in {p.range_text()}, got {number_text(x)}"
     return None
 
 

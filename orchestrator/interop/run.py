@@ -212,6 +212,7 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
     longer than the step); :class:`ScenarioError` naming the package, the ``.ssv`` and the
     parameter otherwise (before anything is instantiated)."""
     from hydrocosim.fmus.interface import parameter_problem
+    from hydrocosim.fmus.physics.parameters import number_text
 
     for name, comp in system.components.items():
         model = sims[name].model
@@ -240,7 +241,10 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
                     and value > step * (1 + 1e-12)
                 )
                 if problem is None and too_long:
-                    problem = f"expected a substep no longer than the step {step:g} s, got {value}"
+                    problem = (
+                        f"expected a substep no longer than the step {number_text(step)} s, "
+                        f"got {number_text(value)} s"
+                    )
                 if problem is not None:
                     raise ScenarioError(str(path), field, problem)
 

@@ -21,13 +21,20 @@ as 1.305 - 1.0 = 0.30499999999999994 is the tie 30.5 %, not 30.49999... % (far b
 physical resolution)."""
 
 
+WINDOW_TOLERANCE = 1e-6
+"""A sample this fraction of the sample spacing outside a window's end still belongs to it:
+the grid t_k = k·Δt is not exact in binary (1495 × 0.01 = 14.950000000000001 > 14.95)."""
+
+
 def window(t: np.ndarray, start: float | None = None, stop: float | None = None) -> np.ndarray:
-    """Boolean mask of samples with start ≤ t ≤ stop (open ends if ``None``)."""
+    """Boolean mask of samples with start ≤ t ≤ stop (open ends if ``None``), each end taken
+    with a tolerance of :data:`WINDOW_TOLERANCE` of the mean sample spacing."""
     mask = np.ones(t.shape, dtype=bool)
+    tol = WINDOW_TOLERANCE * float(t[-1] - t[0]) / (t.size - 1) if t.size > 1 else 0.0
     if start is not None:
-        mask &= t >= start
+        mask &= t >= start - tol
     if stop is not None:
-        mask &= t <= stop
+        mask &= t <= stop + tol
     return mask
 
 

@@ -26,7 +26,12 @@ from pydantic import (
 )
 
 from hydrocosim.fmus.physics.governor import ClosureLaw
-from hydrocosim.fmus.physics.parameters import catalogue, fmu_parameters, parameter_set_names
+from hydrocosim.fmus.physics.parameters import (
+    catalogue,
+    fmu_parameters,
+    number_text,
+    parameter_set_names,
+)
 
 from ..cosim.connections import VariableRef
 from ..errors import ScenarioError
@@ -362,7 +367,7 @@ class Scenario(_Section):
         if isinstance(substep, float) and substep > self.coupling.step * (1.0 + 1e-12):
             raise ValueError(
                 f"parameters.substep::expected a substep no longer than coupling.step = "
-                f"{self.coupling.step:g} s, got {substep:g} s"
+                f"{number_text(self.coupling.step)} s, got {number_text(substep)} s"
             )
         return self
 
