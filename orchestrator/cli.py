@@ -499,13 +499,25 @@ def _add_fmu_options(p: argparse.ArgumentParser) -> None:
 def _add_study_options(p: argparse.ArgumentParser) -> None:
     """Options every study verb shares: where the runs go, where the results go."""
     p.add_argument(
-        "--jobs", type=int, metavar="N", help="worker processes of the local cluster (default CPUs)"
+        "--jobs",
+        type=int,
+        metavar="N",
+        help="worker processes of the local cluster, N >= 1 (default and most: one per CPU, "
+        "per run and per 256 MiB of available memory)",
     )
     p.add_argument(
         "--scheduler", metavar="ADDR", help="run on an existing Dask cluster (tcp://HOST:PORT)"
     )
     p.add_argument(
         "--timeout", type=float, default=10.0, metavar="S", help="seconds to reach --scheduler"
+    )
+    p.add_argument(
+        "--worker-timeout",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="seconds with no worker (or the scheduler unreachable) before the study stops "
+        "(default 60)",
     )
     p.add_argument("--out", metavar="DIR", help="study folder (default results/studies/...)")
     p.add_argument(

@@ -386,6 +386,27 @@ class _Lock:
             self._fd = None
 
 
+def lock_folder(folder: Path | str, option: str = "--out") -> _Lock:
+    """Take the writer's lock of ``folder`` (``.<name>.lock`` beside it, in an existing
+    parent); release it with ``.release()``. :class:`OutputError` (exit 2) naming the holder's
+    process if another writer holds it."""
+    folder = Path(folder)
+    real = Path(os.path.realpath(folder))
+    lock = _Lock(real.parent / f".{real.name}.lock")
+    try:
+        holder = lock.acquire()
+    except OSError as exc:
+        raise OutputError(str(folder), option, f"cannot lock it: {exc}") from None
+    if holder is not None:
+        raise OutputError(
+            str(folder),
+            option,
+            f"is being written by another hydrocosim run (process {holder}); wait for it "
+            "to finish or choose another folder",
+        )
+    return lock
+
+
 # -- swapping a folder in --------------------------------------------------------------------
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
@@ -537,21 +558,11 @@ class ResultFolder:
                 str(self.folder), self.option, f"cannot create {parent}: {exc}"
             ) from None
         self._created = missing
-        lock = _Lock(parent / f".{self._real.name}.lock")
         try:
-            holder = lock.acquire()
-        except OSError as exc:
+            self._lock = lock_folder(self.folder, self.option)
+        except OutputError:
             self._remove_created()
-            raise OutputError(str(self.folder), self.option, f"cannot lock it: {exc}") from None
-        if holder is not None:
-            self._remove_created()
-            raise OutputError(
-                str(self.folder),
-                self.option,
-                f"is being written by another hydrocosim run (process {holder}); wait for it "
-                "to finish or choose another folder",
-            )
-        self._lock = lock
+            raise
         try:
             self._recover()
             self._check_contents()

@@ -1,7 +1,7 @@
 """A real ``dask.distributed`` cluster for the study tests: a ``dask scheduler`` and ``dask
-worker`` processes started on 127.0.0.1 as subprocesses (one thread each, no dashboard, a
-bounded lifetime), each in a process group of its own so that it can be killed whole; and the
-study CLI run as a subprocess."""
+worker`` processes started on 127.0.0.1 as subprocesses (one thread each unless asked, no
+dashboard, a bounded lifetime), each in a process group of its own so that it can be killed
+whole; and the study CLI run as a subprocess."""
 
 from __future__ import annotations
 
@@ -43,12 +43,13 @@ def _stop(proc: subprocess.Popen) -> None:
 class SubprocessCluster:
     """A scheduler and workers on 127.0.0.1 (see the module docstring)."""
 
-    def __init__(self, folder: Path, n_workers: int = 2) -> None:
+    def __init__(self, folder: Path, n_workers: int = 2, nthreads: int = 1) -> None:
         self.folder = folder
         self.scheduler_file = folder / "scheduler.json"
         self.procs: list[subprocess.Popen] = []
         self.workers: list[subprocess.Popen] = []
         self.n_workers = n_workers
+        self.nthreads = nthreads
         self.address = ""
 
     def _popen(self, args: list[str], log: str) -> subprocess.Popen:
@@ -88,7 +89,7 @@ class SubprocessCluster:
         proc = self._popen(
             _dask(
                 "worker", self.address,
-                "--nthreads", "1",
+                "--nthreads", str(self.nthreads),
                 "--no-nanny",
                 "--no-dashboard",
                 "--host", "127.0.0.1",
@@ -113,6 +114,12 @@ class SubprocessCluster:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
 
+    def kill_scheduler(self) -> None:
+        """Kill the scheduler at once (SIGKILL to its process group)."""
+        proc = self.procs[0]
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+
     def log(self, name: str) -> str:
         path = self.folder / f"{name}.log"
         return path.read_text(errors="replace")[-2000:] if path.exists() else ""
@@ -123,11 +130,13 @@ class SubprocessCluster:
 
 
 @contextlib.contextmanager
-def running_cluster(folder: Path, n_workers: int = 2) -> Iterator[SubprocessCluster]:
-    """A started :class:`SubprocessCluster`, stopped (every process group) on exit, also on
-    failure."""
+def running_cluster(
+    folder: Path, n_workers: int = 2, nthreads: int = 1
+) -> Iterator[SubprocessCluster]:
+    """A started :class:`SubprocessCluster` (``nthreads`` threads per worker), stopped (every
+    process group) on exit, also on failure."""
     folder.mkdir(parents=True, exist_ok=True)
-    cluster = SubprocessCluster(folder, n_workers)
+    cluster = SubprocessCluster(folder, n_workers, nthreads)
     try:
         yield cluster.start()
     finally:

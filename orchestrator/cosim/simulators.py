@@ -664,19 +664,25 @@ class CachedFMUSimulator(FMUSimulator):
         self.cache.release(entry, healthy)
 
 
-_PROCESS_CACHE: list[tuple[int, FMUCache]] = []
+_PROCESS_CACHE: dict[tuple[int, int], FMUCache] = {}
+_PROCESS_CACHE_LOCK = threading.Lock()
 
 
 def process_fmu_cache() -> FMUCache:
-    """The :class:`FMUCache` of the current process (a new one in a forked child)."""
-    pid = os.getpid()
-    if not _PROCESS_CACHE or _PROCESS_CACHE[0][0] != pid:
-        cache = FMUCache()
-        _PROCESS_CACHE[:] = [(pid, cache)]
-        # unload the libraries before the interpreter finalises: a pythonfmu library still
-        # loaded then tears down its Python objects after Python (heap corruption at exit)
-        atexit.register(cache.clear)
-    return _PROCESS_CACHE[0][1]
+    """The :class:`FMUCache` of the current process and thread (a new one in a forked child):
+    each thread of a multi-threaded worker has FMU copies of its own, extracted and loaded
+    apart, so that runs in two threads never share an instance."""
+    key = (os.getpid(), threading.get_ident())
+    with _PROCESS_CACHE_LOCK:
+        cache = _PROCESS_CACHE.get(key)
+        if cache is None:
+            if any(pid != key[0] for pid, _ in _PROCESS_CACHE):  # forked: the parent's
+                _PROCESS_CACHE.clear()
+            cache = _PROCESS_CACHE[key] = FMUCache()
+            # unload the libraries before the interpreter finalises: a pythonfmu library
+            # still loaded then tears down its Python objects after Python (heap corruption)
+            atexit.register(cache.clear)
+    return cache
 
 
 def _import_host_pythonfmu(generation_tool: str | None) -> None:

@@ -241,6 +241,7 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
                     and value > step * (1 + 1e-12)
                 )
                 if problem is None and too_long:
+                    assert step is not None and isinstance(value, float)
                     problem = (
                         f"expected a substep no longer than the step {number_text(step)} s, "
                         f"got {number_text(value)} s"

@@ -22,8 +22,9 @@ import pandas as pd
 from ..errors import ScenarioError
 from ..unit.scenario import ScenarioLike
 from .dataset import RunStore
-from .engine import Engine, RunTask
+from .engine import DEFAULT_WORKER_TIMEOUT, Engine, RunTask
 from .inputs import canonical_name, run_id, scenario_digest
+from .metrics import check_metrics
 from .study import columns_of, load_base, make_tasks, metric_list, prepare_fmus, run_missing
 
 FD_STEP = 0.01
@@ -180,6 +181,9 @@ class Calibrate:
         if not targets:
             raise ScenarioError("command line", "--target", "expected at least one KEY=VALUE")
         self.targets = dict(targets)
+        base = self.bases[0][0]
+        check_metrics(list(self.targets), base, "--target", numeric=True)
+        check_metrics(list(metrics or ()), base)
         self.table = self._target_table()
         self.max_evaluations = max_evaluations
         self.sample, self.seed = int(sample), seed
@@ -306,21 +310,34 @@ class Calibrate:
         timeout: float = 10.0,
         echo: Callable[[str], None] | None = None,
         plots: bool = True,
+        worker_timeout: float = DEFAULT_WORKER_TIMEOUT,
+        debug: bool = False,
     ) -> pd.DataFrame:
         """Fit and return the residuals case by case at the start and at the best fit
         (columns ``scenario``, ``key``, ``target``, ``start``, ``fitted``, ``residual_start``,
         ``residual_fitted``). :attr:`result`, :attr:`best` and :attr:`history` hold the rest;
         ``out`` also gets ``calibration.json``, ``residuals.csv`` and ``residuals.png``."""
+        m = self.manifest()
+        store = RunStore(Path(out) if out is not None else None, m, m["columns"], echo)
+        engine = Engine(
+            client, jobs=jobs, progress=progress, timeout=timeout, echo=echo,
+            runs=len(self.bases) * (1 + max(len(self.names), self.sample)),
+            worker_timeout=worker_timeout, debug=debug,
+        )  # fmt: skip
+        with store.locked(resume):
+            return self._fit(engine, store, out, resume, plots)
+
+    def _fit(
+        self, engine: Engine, store: RunStore, out: Path | str | None, resume: bool, plots: bool
+    ) -> pd.DataFrame:
+        """:meth:`run` with the study folder locked."""
         from scipy.optimize import least_squares
 
-        m = self.manifest()
-        store = RunStore(Path(out) if out is not None else None, m, m["columns"])
-        store.check(resume)
         prepare_fmus([s for s, _ in self.bases])
         lo = np.array([math.log(b[0] / p) for b, p in zip(self.bounds, self.start, strict=True)])
         hi = np.array([math.log(b[1] / p) for b, p in zip(self.bounds, self.start, strict=True)])
         cache: dict[tuple[float, ...], tuple[np.ndarray, pd.DataFrame]] = {}
-        with Engine(client, jobs=jobs, progress=progress, timeout=timeout, echo=echo) as eng:
+        with engine as eng:
             store.open(resume)
 
             def record(z: np.ndarray, rows: pd.DataFrame) -> np.ndarray:

@@ -83,6 +83,8 @@ def _run_options(args: argparse.Namespace) -> dict[str, Any]:
         "progress": not args.no_progress,
         "plots": not args.no_plots,
         "timeout": args.timeout,
+        "worker_timeout": args.worker_timeout,
+        "debug": getattr(args, "debug", False),
         "echo": _echo,
     }
 

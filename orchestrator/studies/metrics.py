@@ -28,6 +28,56 @@ def default_metrics() -> tuple[str, ...]:
     return (*RECORD_KEYS, *MARGIN_KEYS)
 
 
+def known_metrics(scenario: Any) -> list[str]:
+    """Every metric a run of ``scenario`` gives: the keys of its summary (found by summarising
+    a run that stays at its start, so nothing is run) and the guarantee margins."""
+    import warnings
+
+    import numpy as np
+    import pandas as pd
+
+    from ..unit.interface import UNIT_INTERFACE
+    from ..unit.summary import summarize
+
+    t = np.linspace(0.0, scenario.scenario.end_time, 5)
+    start = 1.0 if scenario.scenario.formulation == "per-unit" else 0.0
+    data: dict[str, Any] = {"time": t}
+    for block, variables in UNIT_INTERFACE.items():
+        for name, (causality, _unit) in variables.items():
+            if causality == "output":
+                data[f"{block}.{name}"] = np.full(t.size, start)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        keys = list(summarize(pd.DataFrame(data), scenario, True, None, None, None))
+    return [*keys, *(k for k in MARGIN_KEYS if k not in keys)]
+
+
+def check_metrics(
+    keys: Sequence[str], scenario: Any, option: str = "--metric", numeric: bool = False
+) -> None:
+    """Refuse (:class:`ScenarioError`, exit 2, before anything runs) a key no run of
+    ``scenario`` gives, naming the closest known one; with ``numeric``, a key whose values are
+    not numbers (an objective or a constraint)."""
+    import difflib
+
+    from ..errors import ScenarioError
+
+    known = known_metrics(scenario)
+    for key in keys:
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise ScenarioError(
+                "command line",
+                option,
+                f"expected a key of a run's summary (summary.json){hint}, got {key!r}",
+            )
+        if numeric and metric_type(key) != "float64":
+            raise ScenarioError(
+                "command line", option, f"expected a numeric summary key, got {key!r} (text)"
+            )
+
+
 def metric_type(key: str) -> str:
     """Column type of a metric: ``string``, ``bool`` or ``float64``."""
     if key in STRING_KEYS or key.endswith(TEXT_SUFFIXES):

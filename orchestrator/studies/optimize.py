@@ -25,9 +25,10 @@ import pandas as pd
 from ..errors import ScenarioError
 from ..unit.scenario import Scenario, ScenarioLike, load_scenario, validate_scenario
 from .dataset import RunStore
-from .engine import Engine
+from .engine import DEFAULT_WORKER_TIMEOUT, Engine
 from .inputs import run_id as make_id
 from .inputs import scenario_digest
+from .metrics import check_metrics
 from .study import columns_of, load_base, make_tasks, metric_list, prepare_fmus, run_missing
 
 DEFAULT_OBJECTIVES = ("speed_rise", "head_rise", "rotor_amplitude_max")
@@ -250,6 +251,10 @@ class Optimize:
                 raise ScenarioError("command line", f"--bounds {name}", "expected LO < HI")
             self.bounds[name] = (float(lo), float(hi))
         keys = [k for k, _ in self.objectives] + [c.key for c in self.constraints]
+        # every key is one that a run gives, before anything runs
+        check_metrics([k for k, _ in self.objectives], self.base, "--objectives", numeric=True)
+        check_metrics([c.key for c in self.constraints], self.base, "--constraint", numeric=True)
+        check_metrics(list(metrics or ()), self.base)
         self.metrics = metric_list([*(metrics or ()), *keys])
         self.extend_end = extend_end
         # the base with a law of the searched shape, so that law.K.* inputs apply to it
@@ -344,6 +349,8 @@ class Optimize:
         plots: bool = True,
         timeout: float = 10.0,
         echo: Callable[[str], None] | None = None,
+        worker_timeout: float = DEFAULT_WORKER_TIMEOUT,
+        debug: bool = False,
     ) -> pd.DataFrame:
         """Run the search and return the Pareto set: the non-dominated feasible laws among
         every evaluation, with the law (``law.K.*``), the objectives, the metrics and the
@@ -354,15 +361,25 @@ class Optimize:
         the plot ``pareto.png`` and the best law per objective as a ready scenario
         (``best-<objective>.toml``). Arguments as for :meth:`hydrocosim.studies.Sweep.run`.
         """
+        m = self.manifest()
+        store = RunStore(Path(out) if out is not None else None, m, m["columns"], echo)
+        engine = Engine(
+            client, jobs=jobs, progress=progress, timeout=timeout, echo=echo, runs=self.pop,
+            worker_timeout=worker_timeout, debug=debug,
+        )  # fmt: skip
+        with store.locked(resume):
+            return self._search(engine, store, out, resume, plots)
+
+    def _search(
+        self, engine: Engine, store: RunStore, out: Path | str | None, resume: bool, plots: bool
+    ) -> pd.DataFrame:
+        """:meth:`run` with the study folder locked."""
         from pymoo.algorithms.moo.nsga2 import NSGA2
         from pymoo.core.evaluator import Evaluator
         from pymoo.core.problem import Problem
         from pymoo.operators.sampling.lhs import LHS
         from pymoo.problems.static import StaticProblem
 
-        m = self.manifest()
-        store = RunStore(Path(out) if out is not None else None, m, m["columns"])
-        store.check(resume)
         prepare_fmus([self.template])
         variables = self.shape.variables
         problem = Problem(
@@ -376,7 +393,7 @@ class Optimize:
         algorithm.setup(problem, termination=("n_gen", self.gen), seed=self.seed, verbose=False)
         name = self.scenario_file or "<scenario>"
         all_ids: list[str] = []
-        with Engine(client, jobs=jobs, progress=progress, timeout=timeout, echo=echo) as eng:
+        with engine as eng:
             store.open(resume)
             eng.echo(
                 f"NSGA-II over the {self.shape.name} law ({', '.join(variables)}): population "

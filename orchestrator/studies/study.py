@@ -17,7 +17,8 @@ from .inputs import apply_inputs, canonical_name, run_id, scenario_digest
 from .metrics import default_metrics, metric_type
 
 RERUN_STATUSES = frozenset({"lost"})
-"""Stored rows whose run is done again on resume (the run never finished)."""
+"""Stored rows whose run is done again on resume (the run never finished); so are rows marked
+``retry`` (a failure whose cause lay in the run's environment)."""
 
 
 def load_base(
@@ -143,20 +144,28 @@ def run_missing(
     from .engine import lost_row
 
     done = store.done_ids()
+    stored_ids = set(done)
     if done:
         stored = store.rows([t.run_id for t in tasks])
-        rerun = set(stored.loc[stored["status"].isin(RERUN_STATUSES), "run_id"])
+        again = stored["status"].isin(RERUN_STATUSES)
+        if "retry" in stored:
+            again |= stored["retry"].fillna(False).astype(bool)
+        rerun = set(stored.loc[again, "run_id"])
         done -= rerun
     todo = [t for t in tasks if t.run_id not in done]
     if echo is not None and len(todo) < len(tasks):
-        echo(f"{len(tasks) - len(todo)} of {len(tasks)} {label} already stored, {len(todo)} to run")
+        again = sum(1 for t in todo if t.run_id in stored_ids)
+        echo(
+            f"{len(tasks) - len(todo)} of {len(tasks)} {label} already stored, {len(todo)} to run"
+            + (f" ({again} stored as lost or failed by their environment)" if again else "")
+        )
     runnable = []
     for t in todo:
         invalid = t.extra.get("_invalid")
         if invalid:
             row = lost_row(t, ValueError(invalid))
             row.pop("_invalid", None)
-            row["status"], row["error"] = "failed", invalid
+            row["status"], row["error"], row["retry"] = "failed", invalid, False
             store.write(row)
         else:
             runnable.append(t)

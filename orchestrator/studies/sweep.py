@@ -11,8 +11,9 @@ import pandas as pd
 from ..errors import ScenarioError
 from ..unit.scenario import ScenarioLike
 from .dataset import RunStore
-from .engine import Engine
+from .engine import DEFAULT_WORKER_TIMEOUT, Engine
 from .inputs import Range, grid_design, lhs_design, parse_vary, scenario_digest
+from .metrics import check_metrics
 from .study import columns_of, load_base, make_tasks, metric_list, prepare_fmus, run_missing
 
 VarySpec = str | Sequence[float] | tuple[float, float, int] | tuple[float, float] | Range
@@ -89,6 +90,7 @@ class Sweep:
             raise ScenarioError("command line", "--vary", "expected at least one NAME=...")
         self.sample = sample
         self.seed = seed
+        check_metrics(list(metrics or ()), self.base)
         self.metrics = metric_list(metrics)
         self.points = (
             lhs_design(self.ranges, sample, seed)
@@ -128,10 +130,10 @@ class Sweep:
             "versions": package_versions(),
         }
 
-    def store(self, out: Path | str | None) -> RunStore:
+    def store(self, out: Path | str | None, echo: Any = None) -> RunStore:
         """The store of this study's rows (in ``out``, or in memory)."""
         m = self.manifest()
-        return RunStore(Path(out) if out is not None else None, m, m["columns"])
+        return RunStore(Path(out) if out is not None else None, m, m["columns"], echo)
 
     def run(
         self,
@@ -144,6 +146,8 @@ class Sweep:
         plots: bool = True,
         timeout: float = 10.0,
         echo: Any = None,
+        worker_timeout: float = DEFAULT_WORKER_TIMEOUT,
+        debug: bool = False,
     ) -> pd.DataFrame:
         """Run the sweep and return one row per run (design order).
 
@@ -158,7 +162,7 @@ class Sweep:
         resume : bool
             Continue the study stored in ``out``: run only the rows that are missing.
         jobs : int, optional
-            Worker processes of the local cluster.
+            Worker processes of the local cluster (at most one per CPU and per run).
         progress : bool
             Show a progress bar.
         plots : bool
@@ -167,6 +171,11 @@ class Sweep:
             Seconds to wait for a scheduler given by address.
         echo : callable, optional
             Where progress lines go (default stderr).
+        worker_timeout : float
+            Seconds without a worker (or the scheduler) before the study stops
+            (:class:`~hydrocosim.studies.engine.StudyStopped`).
+        debug : bool
+            Show Dask's log messages and tracebacks.
 
         Returns
         -------
@@ -174,16 +183,20 @@ class Sweep:
             ``run_id``, ``index``, the inputs, the metrics, ``status``, ``error``,
             ``wall_s``, ``worker``, ``session``, ``finished``.
         """
-        store = self.store(out)
-        store.check(resume)
-        prepare_fmus([t.scenario for t in self.tasks])
-        with Engine(client, jobs=jobs, progress=progress, timeout=timeout, echo=echo) as eng:
-            store.open(resume)
-            frame = run_missing(eng, store, self.tasks, echo=eng.echo)
-        if out is not None:
-            self.files = store.consolidate()
-            if plots:
-                from .plots import sweep_plots
+        store = self.store(out, echo)
+        engine = Engine(
+            client, jobs=jobs, progress=progress, timeout=timeout, echo=echo,
+            runs=len(self.tasks), worker_timeout=worker_timeout, debug=debug,
+        )  # fmt: skip
+        with store.locked(resume):
+            prepare_fmus([t.scenario for t in self.tasks])
+            with engine as eng:
+                store.open(resume)
+                frame = run_missing(eng, store, self.tasks, echo=eng.echo)
+            if out is not None:
+                self.files = store.consolidate()
+                if plots:
+                    from .plots import sweep_plots
 
-                self.files.update(sweep_plots(frame, self.input_names, Path(out) / "plots"))
+                    self.files.update(sweep_plots(frame, self.input_names, Path(out) / "plots"))
         return frame
