@@ -15,7 +15,7 @@ import math
 from . import interface
 from .physics.elastic import ElasticPenstockParameters, ElasticPenstockTurbineModel
 from .physics.errors import ModelRangeError
-from .shells import _Core
+from .shells import _Core, check_step, finite_start
 
 NAME = "ElasticPenstockTurbine"
 
@@ -48,7 +48,7 @@ class ElasticPenstockTurbineCore(_Core):
     def setup_experiment(
         self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
     ) -> None:
-        self._start_time = float(start_time)
+        self._start_time = finite_start(start_time)
 
     def _outputs(self) -> tuple[float, float, float]:
         self._fresh()
@@ -80,6 +80,7 @@ class ElasticPenstockTurbineCore(_Core):
         return self._model.tank_level
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        check_step(NAME, current_time, step_size)
         t_end = current_time + step_size
         model = self._model
         model.time = current_time  # the model's clock follows the master's

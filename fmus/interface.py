@@ -242,6 +242,8 @@ class Variable:
     """``min`` itself is refused (a mass, a clearance, ``substep``: > 0)."""
     max_exclusive: bool = False
     """``max`` itself is refused."""
+    integer: bool = False
+    """A count: only whole numbers are accepted (``parameters.toml`` ``integer``)."""
 
 
 def parameter_names(block: str) -> list[str]:
@@ -271,6 +273,7 @@ def catalogue_variables(block: str) -> list[Variable]:
                 max=p.max,
                 min_exclusive=p.min_exclusive,
                 max_exclusive=p.max_exclusive,
+                integer=p.integer,
             )
         )
     return out

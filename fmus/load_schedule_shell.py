@@ -12,6 +12,7 @@ does the same. Light on purpose: it imports neither numpy nor the block models.
 from __future__ import annotations
 
 from .physics.load_schedule import LoadTable
+from .shells import check_step, finite_start
 
 NAME = "LoadSchedule"
 
@@ -43,7 +44,7 @@ class LoadScheduleCore:
     def setup_experiment(
         self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
     ) -> None:
-        self._time = float(start_time)
+        self._time = finite_start(start_time)
 
     def exit_initialization_mode(self) -> None:
         self._current_table()  # a malformed 'changes' fails here (fmi2Error)
@@ -53,5 +54,6 @@ class LoadScheduleCore:
         return self._current_table().value(self._time)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        check_step("LoadSchedule", current_time, step_size)
         self._time = current_time + step_size
         return True

@@ -35,6 +35,25 @@ gap, the seal clearance, the oil-film limit or e_qh = 0, ZeroDivisionError, Over
 ValueError (math domain errors)."""
 
 
+def finite_start(start_time: float) -> float:
+    """The experiment's start time, refused (``ValueError``: the set-up call fails) unless
+    finite: the clocks of a closure law and of the MOC start there."""
+    x = float(start_time)
+    if not math.isfinite(x):
+        raise ValueError(f"the start time must be a finite number of seconds, got {x}")
+    return x
+
+
+def check_step(block: str, current_time: float, step_size: float) -> None:
+    """Refuse (``ValueError``: ``doStep`` fails) a communication step that is not a finite
+    number >= 0 or a time that is not finite, as the native FMUs do."""
+    if not (step_size >= 0.0 and math.isfinite(step_size) and math.isfinite(current_time)):
+        raise ValueError(
+            f"{block}: doStep needs a finite time and a finite step >= 0, got "
+            f"t = {current_time:g} s, step {step_size:g} s"
+        )
+
+
 class FmiShellLogging(Protocol):
     """What a core needs of its shell's FMI base: logging with a status (pythonfmu's and
     pythonfmu3's ``log`` with Error or Warning; :mod:`.fmi2_units`, :mod:`.fmi3_support`)."""
@@ -89,6 +108,11 @@ class _Core:
         if self._in_init:
             self._reset()
 
+    def setup_experiment(
+        self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
+    ) -> None:
+        finite_start(start_time)
+
 
 class PenstockTurbineCore(_Core):
     """Block A: rigid-water-column penstock and surface-cluster turbine (Eq. 2-4, 8, 28)."""
@@ -128,6 +152,7 @@ class PenstockTurbineCore(_Core):
             return self._undefined("head", exc)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        check_step("PenstockTurbine", current_time, step_size)
         t_end = current_time + step_size
         try:
             self._model.step(self.speed, self.opening, step_size, self.substep)
@@ -163,7 +188,7 @@ class GovernorServoCore(_Core):
     def setup_experiment(
         self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
     ) -> None:
-        self._start_time = float(start_time)
+        self._start_time = finite_start(start_time)
 
     @property
     def opening(self) -> float:
@@ -176,6 +201,7 @@ class GovernorServoCore(_Core):
         return self._model.opening_rate(self.speed, self.angular_acceleration)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        check_step("GovernorServo", current_time, step_size)
         t_end = current_time + step_size
         self._model.time = current_time  # the law's clock follows the master's
         self._model.step(
@@ -293,6 +319,7 @@ class ShaftingCore(_Core):
             return self._undefined("reaction_torque", exc)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        check_step("Shafting", current_time, step_size)
         t_end = current_time + step_size
         block = self._block
         before = block.state

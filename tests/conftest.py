@@ -85,3 +85,17 @@ def native_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from native_support import compile_host
 
     return compile_host(tmp_path_factory.mktemp("host"))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """With ``HYDROCOSIM_TEST_SANITIZE=1`` (``.ci/run``'s sanitizer pass) only the tests that
+    run FMUs in the C host (fixture ``native_host``) are run: the host and the FMU binaries it
+    loads are then compiled with ASan and UBSan (tests/native_support.py); an FMU loaded
+    into Python cannot be."""
+    if os.environ.get("HYDROCOSIM_TEST_SANITIZE") != "1":
+        return
+    keep = [i for i in items if "native_host" in getattr(i, "fixturenames", ())]
+    dropped = [i for i in items if i not in keep]
+    if dropped:
+        config.hook.pytest_deselected(items=dropped)
+        items[:] = keep

@@ -3,7 +3,9 @@ program (tests/native_host/host.c) and a run protocol that the host and fmpy car
 
 from __future__ import annotations
 
+import atexit
 import ctypes
+import os
 import shutil
 import subprocess
 import zipfile
@@ -16,9 +18,25 @@ from fmpy import read_model_description
 HERE = Path(__file__).resolve().parent
 HOST_SOURCE = HERE / "native_host" / "host.c"
 
+SANITIZE = os.environ.get("HYDROCOSIM_TEST_SANITIZE") == "1"
+"""``HYDROCOSIM_TEST_SANITIZE=1`` (``.ci/run``): the C host and every FMU binary it runs are
+compiled with AddressSanitizer and UndefinedBehaviorSanitizer (the FMU's binary rebuilt from
+its own ``sources/``), and any report of theirs fails the test."""
+SANITIZE_FLAGS = (
+    "-fsanitize=address,undefined",
+    "-fno-sanitize-recover=all",
+    "-fno-omit-frame-pointer",
+    "-g",
+)
+SANITIZER_ENV = {
+    "ASAN_OPTIONS": "detect_leaks=1:exitcode=99",
+    "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1:exitcode=98",
+}
+SANITIZER_REPORTS = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:")
+
 D = ctypes.c_double
 MOC_MAX_REACHES = 10000
-"""HC_MOC_MAX_REACHES of fmus/native/c/hc_kernel.h."""
+"""HC_MOC_MAX_REACHES of the kernel (limits.moc_reaches; a test holds them equal)."""
 
 
 class HcError(ctypes.Structure):
@@ -113,11 +131,13 @@ def fmi_headers() -> Path:
 def compile_kernel(folder: Path) -> ctypes.CDLL:
     """The physics kernel alone (fmus/native/c/hc_*.c) as a shared library, built with the
     FMUs' floating-point flags and its functions exported."""
+    from hydrocosim.fmus.native import generate
     from hydrocosim.fmus.native.build import CFLAGS, SOURCE_DIR, host_compiler
 
     sources = sorted(str(p) for p in SOURCE_DIR.glob("hc_*.c"))
     library = folder / "libhc_kernel.so"
-    command = [host_compiler(), "-shared", "-fPIC", "-DHC_KERNEL_EXPORT", *CFLAGS]
+    (folder / generate.LIMITS_HEADER).write_text(generate.limits_header())
+    command = [host_compiler(), "-shared", "-fPIC", "-DHC_KERNEL_EXPORT", *CFLAGS, f"-I{folder}"]
     subprocess.run([*command, "-o", str(library), *sources, "-lm"], check=True)
     return ctypes.CDLL(str(library))
 
@@ -130,6 +150,8 @@ def compile_host(folder: Path, compiler: str | None = None, exe: str = "host") -
     out = folder / exe
     libs = [] if exe.endswith(".exe") else ["-ldl"]
     command = [cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}"]
+    if SANITIZE and compiler is None:
+        command += SANITIZE_FLAGS
     subprocess.run([*command, "-o", str(out), str(HOST_SOURCE), *libs], check=True)
     return out
 
@@ -151,6 +173,16 @@ class Protocol:
     """Save the FMU state at this time ..."""
     restore: float | None = None
     """... and restore it once at this one."""
+    reload: float | None = None
+    """Serialise the state at this time, apply ``patches``, deserialise and set it."""
+    patches: list[tuple[int, bytes]] = field(default_factory=list)
+    """(offset, bytes) written into the serialised state before it is read back."""
+    foreign: float | None = None
+    """Get the FMU state at this time into a buffer that is not one of the FMU's states."""
+    start: float = 0.0
+    """The experiment's start time (the grid starts there)."""
+    odd_step: tuple[float, float] | None = None
+    """(time, step): at that time one doStep of this size instead of ``step``."""
 
 
 @dataclass
@@ -164,15 +196,54 @@ class HostRun:
     fails: list[str]
     restored: int
     """Row index at which the state was restored (-1: never)."""
+    state_size: int = -1
+    """Size of the serialised state of a ``reload`` (-1: none)."""
+    reloaded: bool = False
+    """The patched state was read back and set."""
 
 
 def extract(fmu: Path, folder: Path) -> Path:
-    """Unzip ``fmu`` into ``folder/<stem>`` (once)."""
+    """Unzip ``fmu`` into ``folder/<stem>`` (once); with :data:`SANITIZE`, its Linux binary
+    rebuilt from its ``sources/`` with the sanitizers."""
     out = folder / f"{fmu.stem}-{fmu.parent.name}"
     if not out.exists():
         with zipfile.ZipFile(fmu) as zf:
             zf.extractall(out)
+        if SANITIZE:
+            sanitized_binary(out)
     return out
+
+
+_SANITIZED: dict[str, Path] = {}
+"""Sanitized binaries by the digest of the sources they were compiled from (once a session)."""
+
+
+def sanitized_binary(unzipped: Path) -> Path:
+    """Compile an extracted native FMU's ``sources/`` with :data:`SANITIZE_FLAGS` in place of
+    its Linux binary (compiled once per session for the same sources)."""
+    import hashlib
+    import tempfile
+
+    from hydrocosim.fmus.native.build import CFLAGS, host_compiler
+
+    md = read_model_description(str(unzipped / "modelDescription.xml"))
+    fmi3 = md.fmiVersion.startswith("3")
+    name = md.coSimulation.modelIdentifier
+    library = unzipped / "binaries" / ("x86_64-linux" if fmi3 else "linux64") / f"{name}.so"
+    sources = sorted((unzipped / "sources").iterdir())
+    digest = hashlib.sha256(b"".join(p.name.encode() + p.read_bytes() for p in sources))
+    key = digest.hexdigest()
+    if key not in _SANITIZED:
+        out = Path(tempfile.mkdtemp(prefix="hydrocosim-sanitized-")) / library.name
+        c_files = [str(p) for p in sources if p.suffix == ".c"]
+        command = [host_compiler(), "-shared", "-fPIC", "-fvisibility=hidden", *CFLAGS]
+        command += [*SANITIZE_FLAGS, f"-DFMI_VERSION={3 if fmi3 else 2}"]
+        command += [f"-I{unzipped / 'sources'}", "-o", str(out), *c_files, "-lm"]
+        subprocess.run(command, check=True, capture_output=True)
+        _SANITIZED[key] = out
+        atexit.register(shutil.rmtree, out.parent, ignore_errors=True)
+    shutil.copyfile(_SANITIZED[key], library)
+    return library
 
 
 def host_arguments(fmu: Path, unzipped: Path, p: Protocol, platform: str) -> list[str]:
@@ -193,11 +264,21 @@ def host_arguments(fmu: Path, unzipped: Path, p: Protocol, platform: str) -> lis
         args.append(f"save@{p.save!r}")
     if p.restore is not None:
         args.append(f"restore@{p.restore!r}")
+    if p.reload is not None:
+        args.append(f"reload@{p.reload!r}")
+    args += [f"patch:{offset}={data.hex()}" for offset, data in p.patches]
+    if p.foreign is not None:
+        args.append(f"foreign@{p.foreign!r}")
+    if p.start != 0.0:
+        args.append(f"start={p.start!r}")
+    if p.odd_step is not None:
+        args.append(f"stepsize@{p.odd_step[0]!r}={p.odd_step[1]!r}")
     return args
 
 
 def parse_host_output(returncode: int, text: str) -> HostRun:
     rows, logs, fails, restored = [], [], [], -1
+    state_size, reloaded = -1, False
     for line in text.splitlines():
         if line.startswith("ROW "):
             rows.append([float(x) for x in line.split()[1:]])
@@ -207,7 +288,11 @@ def parse_host_output(returncode: int, text: str) -> HostRun:
             fails.append(line[5:])
         elif line == "RESTORED":
             restored = len(rows)
-    return HostRun(returncode, np.array(rows), logs, fails, restored)
+        elif line.startswith("STATE "):
+            state_size = int(line.split()[1])
+        elif line == "RELOADED":
+            reloaded = True
+    return HostRun(returncode, np.array(rows), logs, fails, restored, state_size, reloaded)
 
 
 def run_host(host: Path, fmu: Path, p: Protocol, folder: Path) -> HostRun:
@@ -216,9 +301,16 @@ def run_host(host: Path, fmu: Path, p: Protocol, folder: Path) -> HostRun:
     platform = "linux64" if md.fmiVersion.startswith("2") else "x86_64-linux"
     args = host_arguments(fmu, extract(fmu, folder), p, platform)
     done = subprocess.run(
-        [str(host), *args], env={}, capture_output=True, text=True, timeout=120, check=False
+        [str(host), *args],
+        env=SANITIZER_ENV if SANITIZE else {},
+        capture_output=True,
+        text=True,
+        timeout=600 if SANITIZE else 120,
+        check=False,
     )
     assert done.returncode >= 0, f"host crashed (signal {-done.returncode}): {done.stderr}"
+    reports = [r for r in SANITIZER_REPORTS if r in done.stderr]
+    assert not reports, f"sanitizer report: {done.stderr[-3000:]}"
     return parse_host_output(done.returncode, done.stdout)
 
 

@@ -379,14 +379,15 @@ def test_courant_check_and_bad_parameters_are_errors_with_the_reason(
     path = native_fmus["ElasticPenstockTurbine"]
     cases = [
         ({"moc_step": 0.011}, "Courant number a_p*moc_step*N_p/L_p = 1.1 must be 1"),
-        ({"N_p": 2.5}, "number of reaches N_p must be a whole number >= 1, got 2.5"),
+        ({"N_p": 2.5}, None),  # a count: refused when set, as a whole number of its range
         ({"f_p": -0.5}, None),  # refused by its catalogue range when set
     ]
     for reals, message in cases:
         run = run_host(native_host, path, Protocol(0.1, 0.01, reals=reals), tmp_path)
         assert run.returncode == 3
         if message is None:
-            assert run.fails == ["fmi2SetReal 3"] and "outside its range" in run.logs[0]
+            expected = "not a whole number in its range" if "N_p" in reals else "outside its range"
+            assert run.fails == ["fmi2SetReal 3"] and expected in run.logs[0], run.logs
             continue
         assert run.fails == ["fmi2EnterInitializationMode 3"]
         assert any(

@@ -88,7 +88,8 @@ def test_refused_schedules_have_the_python_messages(k, initial, text):
 
 def test_more_changes_than_the_table_holds_are_refused(k):
     text = "; ".join(f"{i} {i * 1e-3}" for i in range(1025))
-    assert len(LoadTable.parse(0.0, text).changes) == 1025  # Python has no limit
+    with pytest.raises(ValueError, match="more than 1024 changes"):  # the same limit in Python
+        LoadTable.parse(0.0, text)
     code, message, _ = c_table(k, 0.0, text)
     assert (code, message) == (2, "the load schedule has more than 1024 changes")
     code, _, _ = c_table(k, 0.0, "; ".join(f"{i} {i * 1e-3}" for i in range(1024)))

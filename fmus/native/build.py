@@ -196,10 +196,14 @@ def targets(windows: bool | None = None) -> list[Target]:
     return out
 
 
+GENERATED = ("config.h", generate.LIMITS_HEADER)
+"""The generated headers of ``sources/``: the model's ``config.h`` and the kernel's limits."""
+
+
 def source_files(model: NativeModel, fmi_version: int) -> list[str]:
-    """The files of ``sources/`` (C files and headers; ``config.h`` is generated)."""
+    """The files of ``sources/`` (C files and headers; :data:`GENERATED` are generated)."""
     return sorted(
-        [*KERNEL_SOURCES, GLUE[fmi_version], model.source, "config.h", *FMI_HEADERS[fmi_version]]
+        [*KERNEL_SOURCES, GLUE[fmi_version], model.source, *GENERATED, *FMI_HEADERS[fmi_version]]
     )
 
 
@@ -212,6 +216,8 @@ def _contents(model: NativeModel, fmi_version: int, token: str) -> dict[str, byt
         if name == "config.h":
             text = generate.config_header(model.name, fmi_version, token)
             files[f"sources/{name}"] = text.encode()
+        elif name == generate.LIMITS_HEADER:
+            files[f"sources/{name}"] = generate.limits_header().encode()
         elif name in FMI_HEADERS[fmi_version]:
             files[f"sources/{name}"] = (headers / name).read_bytes()
         else:
@@ -291,6 +297,7 @@ def _build(
         kernel_dir.mkdir()
         for name in KERNEL_SOURCES:
             shutil.copy2(SOURCE_DIR / name, kernel_dir / name)
+        (kernel_dir / generate.LIMITS_HEADER).write_text(generate.limits_header())
         jobs = []
         for target in platforms:
             jobs += _objects(target, kernel_c, kernel_dir, stage / "obj" / target.folder2)

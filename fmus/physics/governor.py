@@ -10,6 +10,9 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from .parameters import limits
+from .text_fields import parse_number, split_fields, strip
+
 
 def pid_output(
     speed_deviation: float,
@@ -93,6 +96,10 @@ class ClosureLaw:
     def __post_init__(self) -> None:
         if len(self.times) != len(self.openings) or len(self.times) < 1:
             raise ValueError("closure law needs as many times as openings, at least one point")
+        if len(self.times) > (n := limits().law_points):
+            raise ValueError(f"closure law has more than {n} points")
+        if not all(math.isfinite(t) for t in self.times):
+            raise ValueError(f"closure law times must be finite, got {list(self.times)}")
         if any(b <= a for a, b in zip(self.times, self.times[1:], strict=False)):
             raise ValueError(f"closure law times must increase strictly, got {list(self.times)}")
         if any(not 0.0 <= y <= 1.0 for y in self.openings):
@@ -105,14 +112,18 @@ class ClosureLaw:
 
     @classmethod
     def parse(cls, text: str) -> ClosureLaw:
-        """Law from the FMU string form ``"t0 y0; t1 y1; ..."``."""
-        points = []
+        """Law from the FMU string form ``"t0 y0; t1 y1; ..."``, read as the native FMUs read
+        it (:mod:`.text_fields`)."""
+        points: list[tuple[float, float]] = []
         for item in text.split(";"):
-            if item.strip():
-                parts = item.replace(",", " ").split()
+            if strip(item):
+                parts = split_fields(item)
                 if len(parts) != 2:
-                    raise ValueError(f"closure law point {item.strip()!r} is not 'time opening'")
-                points.append((float(parts[0]), float(parts[1])))
+                    raise ValueError(f"closure law point {strip(item)!r} is not 'time opening'")
+                t, y = (parse_number(p, "closure law") for p in parts)
+                if len(points) == (n := limits().law_points):
+                    raise ValueError(f"closure law has more than {n} points")
+                points.append((t, y))
         return cls.from_points(points)
 
     def to_text(self) -> str:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 
+from .parameters import limits
+
 Derivative = Callable[[float, Sequence[float]], Sequence[float]]
 
 
@@ -24,10 +26,17 @@ def rk4_step(f: Derivative, t: float, y: Sequence[float], h: float) -> list[floa
 
 
 def substeps(step: float, max_substep: float) -> tuple[int, float]:
-    """Number and size of equal substeps no larger than ``max_substep`` covering ``step``."""
+    """Number and size of equal substeps no larger than ``max_substep`` covering ``step``;
+    ``ValueError`` for as many as :attr:`~.parameters.Limits.substeps` or more (the native
+    kernel's ``hc_substeps`` refuses the same)."""
     if step <= 0.0:
         return 0, 0.0
-    n = max(1, math.ceil(step / max_substep - 1e-9))
+    x = step / max_substep - 1e-9
+    if not x <= limits().substeps - 1:  # ceil(x) < the limit; NaN too
+        raise ValueError(
+            f"substep {max_substep:.6g} s gives too many substeps for a step of {step:.6g} s"
+        )
+    n = max(1, math.ceil(x))
     return n, step / n
 
 

@@ -15,6 +15,9 @@ import bisect
 import math
 from dataclasses import dataclass
 
+from .parameters import limits
+from .text_fields import parse_number, split_fields, strip
+
 TIME_TOLERANCE = 1e-9
 """Relative time tolerance [s per s, at least 1e-9 s] for reaching a change time."""
 
@@ -42,6 +45,8 @@ class LoadTable:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "changes", tuple(self.changes))
+        if len(self.changes) > (n := limits().load_changes):
+            raise ValueError(f"the load schedule has more than {n} changes")
         end = -math.inf
         for c in self.changes:
             if not (math.isfinite(c.time) and math.isfinite(c.value) and c.ramp >= 0.0):
@@ -55,15 +60,19 @@ class LoadTable:
 
     @classmethod
     def parse(cls, initial: float, text: str) -> LoadTable:
-        """Table from the FMU string form ``"time value [ramp]; ..."`` (ramp defaults to 0)."""
-        changes = []
+        """Table from the FMU string form ``"time value [ramp]; ..."`` (ramp defaults to 0),
+        read as the native FMU reads it (:mod:`.text_fields`)."""
+        changes: list[LoadChange] = []
         for item in text.split(";"):
-            parts = item.replace(",", " ").split()
+            parts = split_fields(item)
             if not parts:
                 continue
             if len(parts) not in (2, 3):
-                raise ValueError(f"load change {item.strip()!r} is not 'time value [ramp]'")
-            changes.append(LoadChange(*(float(p) for p in parts)))
+                raise ValueError(f"load change {strip(item)!r} is not 'time value [ramp]'")
+            values = [parse_number(p, "load schedule") for p in parts]
+            if len(changes) == (n := limits().load_changes):
+                raise ValueError(f"the load schedule has more than {n} changes")
+            changes.append(LoadChange(*values))
         return cls(float(initial), tuple(changes))
 
     def to_text(self) -> str:

@@ -6,7 +6,8 @@ source (paper Table 1, assumed, calibrated) and a description. Named sets (``tab
 ``fit5``, ``table1-literal-d``) override a few values; a user may override any single
 parameter on top. The FMU parameters that are not model parameters (``substep``,
 ``moc_step``) have ranges in ``[fmu_parameters]``. :func:`check_value` says whether a value
-lies in its range.
+lies in its range; :func:`limits` gives the size limits (law points, load changes, MOC
+reaches, characters of a number, substeps of a step) of ``[limits]``.
 """
 
 from __future__ import annotations
@@ -58,6 +59,8 @@ class Parameter:
     """The lower bound itself is outside the range (a mass, a clearance: > 0)."""
     max_exclusive: bool = False
     """The upper bound itself is outside the range."""
+    integer: bool = False
+    """A count: only whole numbers are in the range (``N_p``)."""
 
     def range_text(self) -> str:
         """The range as ``(0, 100] s``."""
@@ -95,7 +98,10 @@ def _check_range(p: Parameter, value: float) -> str | None:
     low = p.min is not None and (x <= p.min if p.min_exclusive else x < p.min)
     high = p.max is not None and (x >= p.max if p.max_exclusive else x > p.max)
     if low or high:
-        return f"expected a number in {p.range_text()}, got {number_text(x)}"
+        kind = "a whole number" if p.integer else "a number"
+        return f"expected {kind} in {p.range_text()}, got {number_text(x)}"
+    if p.integer and not x.is_integer():
+        return f"expected a whole number in {p.range_text()}, got {number_text(x)}"
     return None
 
 
@@ -114,7 +120,37 @@ def _parameter(name: str, entry: Mapping, block: str = "") -> Parameter:
         max=bound("max"),
         min_exclusive=bool(entry.get("min_exclusive", False)),
         max_exclusive=bool(entry.get("max_exclusive", False)),
+        integer=bool(entry.get("integer", False)),
     )
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The size limits of ``[limits]`` in ``parameters.toml``: the scenario reader, the
+    pythonfmu FMUs and the native FMUs (``hc_limits.h`` is generated from them) refuse the
+    same things."""
+
+    law_points: int
+    """Points of a closure law."""
+    load_changes: int
+    """Changes of a load schedule (the LoadSchedule FMU)."""
+    moc_reaches: int
+    """MOC reaches N_p of the elastic penstock (the catalogue's max of ``N_p``)."""
+    token_chars: int
+    """Characters (bytes of UTF-8) of one number in a closure-law or load-schedule string."""
+    substeps: int
+    """RK4 substeps of one communication step: ``ceil(step/substep)`` stays below it."""
+
+
+@cache
+def limits() -> Limits:
+    """The size limits (:class:`Limits`)."""
+    data = _catalogue_data()["limits"]
+    out = Limits(**{k: int(v) for k, v in data.items()})
+    n_p = catalogue()["N_p"].max
+    if n_p != out.moc_reaches:
+        raise ParameterError(f"parameters.toml: N_p max {n_p} is not limits.moc_reaches")
+    return out
 
 
 @cache

@@ -11,6 +11,13 @@
  *               i:VR@T=VALUE set the Real input VR to VALUE at the first point t >= T
  *               o:VR         print this Real output
  *               save@T, restore@T  save the FMU state at t = T; restore it once at t = T
+ *               reload@T     at t = T: get the FMU state, serialise it (its size printed as
+ *                            "STATE n"), apply the patches, deserialise it and set it
+ *               patch:OFFSET=HEX   overwrite the serialised state at OFFSET with these bytes
+ *               foreign@T    at t = T: get the FMU state into a 64-byte buffer that is not one
+ *                            of the FMU's states (as a state of another, smaller FMU)
+ *               start=T0     the start time (default 0; nan, inf accepted)
+ *               stepsize@T=H at t = T: one doStep of H (nan, inf accepted) instead of STEP
  *
  * Output lines: "ROW t v..." (%.17g) after initialisation and after every step, "LOG status
  * category: message" for every log message, "FAIL function status" when a call fails. Exit
@@ -51,7 +58,38 @@ static char resources2[4200], resources3[4200]; /* the FMU's resources/ as URI a
 static Item items[MAX_ITEMS];
 static double values[MAX_ITEMS];
 static int n_items;
-static double save_time = -1.0, restore_time = -1.0;
+static double save_time = -1.0, restore_time = -1.0, reload_time = -1.0, foreign_time = -1.0;
+static double start_time = 0.0, odd_step_time = -1.0, odd_step = 0.0;
+#define MAX_PATCHES 16
+static struct {
+    size_t offset, n;
+    unsigned char bytes[64];
+} patches[MAX_PATCHES];
+static int n_patches;
+
+static int parse_patch(const char *a)
+{
+    const char *eq = strchr(a, '=');
+    size_t n = 0;
+    if (eq == NULL || n_patches >= MAX_PATCHES) return 0;
+    patches[n_patches].offset = (size_t)strtoul(a + 6, NULL, 10);
+    for (eq = eq + 1; eq[0] && eq[1] && n < sizeof patches[0].bytes; eq += 2) {
+        char hex[3] = {eq[0], eq[1], '\0'};
+        patches[n_patches].bytes[n++] = (unsigned char)strtoul(hex, NULL, 16);
+    }
+    patches[n_patches++].n = n;
+    return 1;
+}
+
+/* the state serialised, patched and deserialised: what a tool reading a state file does */
+static void apply_patches(char *buffer, size_t size)
+{
+    int i;
+    printf("STATE %lu\n", (unsigned long)size);
+    for (i = 0; i < n_patches; ++i)
+        if (patches[i].offset + patches[i].n <= size)
+            memcpy(buffer + patches[i].offset, patches[i].bytes, patches[i].n);
+}
 
 static void logger2(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                     fmi2String category, fmi2String message, ...)
@@ -110,6 +148,29 @@ static int parse_items(int argc, char **argv)
             restore_time = atof(a + 8);
             continue;
         }
+        if (strncmp(a, "reload@", 7) == 0) {
+            reload_time = atof(a + 7);
+            continue;
+        }
+        if (strncmp(a, "foreign@", 8) == 0) {
+            foreign_time = atof(a + 8);
+            continue;
+        }
+        if (strncmp(a, "start=", 6) == 0) {
+            start_time = strtod(a + 6, NULL);
+            continue;
+        }
+        if (strncmp(a, "stepsize@", 9) == 0) {
+            const char *eq = strchr(a, '=');
+            if (eq == NULL) return 0;
+            odd_step_time = atof(a + 9);
+            odd_step = strtod(eq + 1, NULL);
+            continue;
+        }
+        if (strncmp(a, "patch:", 6) == 0) {
+            if (!parse_patch(a)) return 0;
+            continue;
+        }
         it->kind = a[0];
         it->vr = (unsigned)strtoul(a + 2, NULL, 10);
         if (it->kind == 'i') {
@@ -151,13 +212,18 @@ static int run2(Library lib, const char *token, double stop, double step)
     LOAD(fmi2GetFMUstateTYPE *, fmi2GetFMUstate)
     LOAD(fmi2SetFMUstateTYPE *, fmi2SetFMUstate)
     LOAD(fmi2FreeFMUstateTYPE *, fmi2FreeFMUstate)
+    LOAD(fmi2SerializedFMUstateSizeTYPE *, fmi2SerializedFMUstateSize)
+    LOAD(fmi2SerializeFMUstateTYPE *, fmi2SerializeFMUstate)
+    LOAD(fmi2DeSerializeFMUstateTYPE *, fmi2DeSerializeFMUstate)
     fmi2CallbackFunctions callbacks = {logger2, calloc, free, NULL, NULL};
     fmi2Component c = fmi2Instantiate("host", fmi2CoSimulation, token, resources2, &callbacks,
                                       fmi2False, fmi2False);
-    fmi2FMUstate state = NULL;
+    fmi2FMUstate state = NULL, copy = NULL, foreign = NULL;
     fmi2Status status = fmi2OK;
     long n = (long)(stop / step + 0.5), k;
-    int i, restored = 0;
+    int i, restored = 0, reloaded = 0, odd = 0;
+    size_t size = 0;
+    char *buffer = NULL;
 #define CALL(f, ...)                                                   \
     if ((status = f(__VA_ARGS__)) > fmi2Warning) {                     \
         printf("FAIL %s %d\n", #f, (int)status);                       \
@@ -167,7 +233,7 @@ static int run2(Library lib, const char *token, double stop, double step)
         printf("FAIL fmi2Instantiate 3\n");
         return 3;
     }
-    CALL(fmi2SetupExperiment, c, fmi2False, 0.0, 0.0, fmi2True, stop)
+    CALL(fmi2SetupExperiment, c, fmi2False, 0.0, start_time, fmi2True, start_time + stop)
     for (i = 0; i < n_items; ++i) {
         Item *it = &items[i];
         fmi2Boolean b = it->value != 0.0;
@@ -177,7 +243,7 @@ static int run2(Library lib, const char *token, double stop, double step)
     }
     CALL(fmi2EnterInitializationMode, c)
     for (k = 0; k <= n; ++k) {
-        double t = k * step;
+        double t = start_time + k * step;
         for (i = 0; i < n_items; ++i) {
             Item *it = &items[i];
             if (it->kind == 'i' && !it->done && it->time <= t + 1e-9) {
@@ -200,9 +266,33 @@ static int run2(Library lib, const char *token, double stop, double step)
             restored = 1;
             printf("RESTORED\n");
         }
+        if (reload_time >= 0.0 && !reloaded && t > reload_time - 1e-9) {
+            reloaded = 1;
+            CALL(fmi2GetFMUstate, c, &copy)
+            CALL(fmi2SerializedFMUstateSize, c, copy, &size)
+            if ((buffer = (char *)malloc(size)) == NULL) goto END;
+            CALL(fmi2SerializeFMUstate, c, copy, (fmi2Byte *)buffer, size)
+            fmi2FreeFMUstate(c, &copy);
+            apply_patches(buffer, size);
+            CALL(fmi2DeSerializeFMUstate, c, (fmi2Byte *)buffer, size, &copy)
+            CALL(fmi2SetFMUstate, c, copy)
+            printf("RELOADED\n");
+        }
+        if (foreign_time >= 0.0 && foreign == NULL && t > foreign_time - 1e-9) {
+            fmi2FMUstate given = foreign = calloc(1, 64);
+            CALL(fmi2GetFMUstate, c, &given)
+        }
+        if (odd_step_time >= 0.0 && !odd && t > odd_step_time - 1e-9) {
+            odd = 1;
+            CALL(fmi2DoStep, c, t, odd_step, fmi2True)
+            continue;
+        }
         CALL(fmi2DoStep, c, t, step, fmi2True)
     }
 END:
+    free(buffer);
+    free(foreign);
+    if (copy != NULL) fmi2FreeFMUstate(c, &copy);
     if (state != NULL) fmi2FreeFMUstate(c, &state);
     if (status <= fmi2Discard) fmi2Terminate(c);
     fmi2FreeInstance(c);
@@ -225,13 +315,18 @@ static int run3(Library lib, const char *token, double stop, double step)
     LOAD(fmi3GetFMUStateTYPE *, fmi3GetFMUState)
     LOAD(fmi3SetFMUStateTYPE *, fmi3SetFMUState)
     LOAD(fmi3FreeFMUStateTYPE *, fmi3FreeFMUState)
+    LOAD(fmi3SerializedFMUStateSizeTYPE *, fmi3SerializedFMUStateSize)
+    LOAD(fmi3SerializeFMUStateTYPE *, fmi3SerializeFMUState)
+    LOAD(fmi3DeserializeFMUStateTYPE *, fmi3DeserializeFMUState)
     fmi3Instance c = fmi3InstantiateCoSimulation("host", token, resources3, fmi3False, fmi3False,
                                                  fmi3False, fmi3False, NULL, 0, NULL, logger3,
                                                  NULL);
-    fmi3FMUState state = NULL;
+    fmi3FMUState state = NULL, copy = NULL, foreign = NULL;
     fmi3Status status = fmi3OK;
     long n = (long)(stop / step + 0.5), k;
-    int i, restored = 0;
+    int i, restored = 0, reloaded = 0, odd = 0;
+    size_t size = 0;
+    char *buffer = NULL;
 #define CALL(f, ...)                                                   \
     if ((status = f(__VA_ARGS__)) > fmi3Warning) {                     \
         printf("FAIL %s %d\n", #f, (int)status);                       \
@@ -248,9 +343,9 @@ static int run3(Library lib, const char *token, double stop, double step)
         if (it->kind == 'b') CALL(fmi3SetBoolean, c, &it->vr, 1, &b, 1)
         if (it->kind == 's') CALL(fmi3SetString, c, &it->vr, 1, &it->text, 1)
     }
-    CALL(fmi3EnterInitializationMode, c, fmi3False, 0.0, 0.0, fmi3True, stop)
+    CALL(fmi3EnterInitializationMode, c, fmi3False, 0.0, start_time, fmi3True, start_time + stop)
     for (k = 0; k <= n; ++k) {
-        double t = k * step;
+        double t = start_time + k * step;
         fmi3Boolean event, terminate, early;
         fmi3Float64 last;
         for (i = 0; i < n_items; ++i) {
@@ -275,9 +370,33 @@ static int run3(Library lib, const char *token, double stop, double step)
             restored = 1;
             printf("RESTORED\n");
         }
+        if (reload_time >= 0.0 && !reloaded && t > reload_time - 1e-9) {
+            reloaded = 1;
+            CALL(fmi3GetFMUState, c, &copy)
+            CALL(fmi3SerializedFMUStateSize, c, copy, &size)
+            if ((buffer = (char *)malloc(size)) == NULL) goto END;
+            CALL(fmi3SerializeFMUState, c, copy, (fmi3Byte *)buffer, size)
+            fmi3FreeFMUState(c, &copy);
+            apply_patches(buffer, size);
+            CALL(fmi3DeserializeFMUState, c, (fmi3Byte *)buffer, size, &copy)
+            CALL(fmi3SetFMUState, c, copy)
+            printf("RELOADED\n");
+        }
+        if (foreign_time >= 0.0 && foreign == NULL && t > foreign_time - 1e-9) {
+            fmi3FMUState given = foreign = calloc(1, 64);
+            CALL(fmi3GetFMUState, c, &given)
+        }
+        if (odd_step_time >= 0.0 && !odd && t > odd_step_time - 1e-9) {
+            odd = 1;
+            CALL(fmi3DoStep, c, t, odd_step, fmi3True, &event, &terminate, &early, &last)
+            continue;
+        }
         CALL(fmi3DoStep, c, t, step, fmi3True, &event, &terminate, &early, &last)
     }
 END:
+    free(buffer);
+    free(foreign);
+    if (copy != NULL) fmi3FreeFMUState(c, &copy);
     if (state != NULL) fmi3FreeFMUState(c, &state);
     if (status <= fmi3Discard) fmi3Terminate(c);
     fmi3FreeInstance(c);

@@ -9,6 +9,7 @@
  * the FMU state stays a plain copy of the model data; more reaches are refused.
  */
 #include <math.h>
+#include <stdio.h>
 
 #include "fmu.h"
 #include "hc_kernel.h"
@@ -23,6 +24,26 @@ typedef struct {
 } Model;
 
 size_t model_data_size(void) { return sizeof(Model); }
+
+int model_check(const void *model, char *why, size_t size)
+{
+    const HcElastic *e = &((const Model *)model)->elastic;
+    if (e->N_p < 1 || e->N_p > HC_MOC_MAX_REACHES) {
+        snprintf(why, size, "N_p = %d reaches (1 to %d)", e->N_p, HC_MOC_MAX_REACHES);
+        return 1;
+    }
+    if ((e->per_unit != HC_DEVIATION && e->per_unit != HC_PER_UNIT) ||
+        (e->surge_tank != 0 && e->surge_tank != 1) ||
+        (e->region.per_unit != HC_DEVIATION && e->region.per_unit != HC_PER_UNIT)) {
+        snprintf(why, size, "a switch that is not 0 or 1");
+        return 1;
+    }
+    if (e->level_index < 0 || !(e->dt > 0.0 && isfinite(e->dt))) {
+        snprintf(why, size, "MOC level %lld of step %g s", e->level_index, e->dt);
+        return 1;
+    }
+    return 0;
+}
 
 Status model_reset(Instance *S)
 {

@@ -28,6 +28,7 @@ typedef struct {
     int has_min, has_max;
     double min, max;
     int min_exclusive, max_exclusive; /* the bound itself refused (a mass: > 0) */
+    int integer;                      /* a count: whole numbers only (N_p) */
 } VariableInfo;
 
 typedef enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, FAILED } Phase;
@@ -65,6 +66,9 @@ Status model_get_output(Instance *S, unsigned vr, double *value);
 /* Advance from t by h with the inputs held: Discard where the Python shell returns False,
    Error where it raises, a message logged either way */
 Status model_do_step(Instance *S, double t, double h);
+/* 0 if model data taken from an FMU state (deserialised, or handed back by the importer) can
+   be used: every count within its capacity, every switch 0 or 1; else 1 and why */
+int model_check(const void *model, char *why, size_t size);
 
 /* ---- provided by fmu_instance.c for the model and the glue ---------------------------- */
 void hc_log(Instance *S, Status status, const char *fmt, ...);

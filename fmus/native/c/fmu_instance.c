@@ -127,8 +127,14 @@ static Status require(Instance *S, int phases, const char *function)
 
 Status hc_enter_initialization(Instance *S, double start_time)
 {
+    char buf[32];
     Status status = require(S, IN(INSTANTIATED), "entering initialisation mode");
     if (status != OK) return status;
+    if (!isfinite(start_time)) { /* the clocks of the law and the MOC start there */
+        hc_log(S, Error, "%s: the start time must be a finite number of seconds, got %s",
+               MODEL_NAME, hc_repr(start_time, buf, sizeof buf));
+        return Error;
+    }
     S->start_time = S->time = start_time;
     S->phase = INITIALIZATION;
     status = model_reset(S);
@@ -228,6 +234,7 @@ static Status in_range(const VariableInfo *v, double value)
     if (v->causality == PARAMETER && !isfinite(value)) return Error;
     if (v->has_min && !(v->min_exclusive ? value > v->min : value >= v->min)) return Error;
     if (v->has_max && !(v->max_exclusive ? value < v->max : value <= v->max)) return Error;
+    if (v->integer && value != floor(value)) return Error; /* a count: a whole number */
     return OK;
 }
 
@@ -239,8 +246,10 @@ Status hc_set_real(Instance *S, unsigned vr, double value)
     if (v == NULL) return Error;
     if ((status = settable(S, v)) != OK) return status;
     if (in_range(v, value) != OK) {
-        hc_log(S, Error, "%s: %s = %s is outside its range %c%s, %s%c (parameters.toml)",
+        hc_log(S, Error, "%s: %s = %s is %s its range %c%s, %s%c (parameters.toml)",
                MODEL_NAME, v->name, hc_repr(value, buf, 32),
+               v->integer && isfinite(value) && value != floor(value) ? "not a whole number in"
+                                                                      : "outside",
                v->has_min && !v->min_exclusive ? '[' : '(',
                v->has_min ? hc_repr(v->min, lo, 32) : "-inf",
                v->has_max ? hc_repr(v->max, hi, 32) : "inf",
@@ -298,9 +307,9 @@ Status hc_do_step(Instance *S, double t, double h)
 {
     Status status = require(S, IN(STEPPING), "doStep");
     if (status != OK) return status;
-    if (!(h >= 0.0) || !isfinite(t)) {
-        hc_log(S, Error, "%s: doStep needs a finite time and a step >= 0, got t = %g s, step "
-               "%g s", MODEL_NAME, t, h);
+    if (!(h >= 0.0 && isfinite(h)) || !isfinite(t)) {
+        hc_log(S, Error, "%s: doStep needs a finite time and a finite step >= 0, got t = %g s, "
+               "step %g s", MODEL_NAME, t, h);
         return Error;
     }
     status = model_do_step(S, t, h);
@@ -334,6 +343,45 @@ static unsigned long state_magic(void)
 
 static void *model_part(const State *state) { return (char *)state + sizeof(State); }
 
+/* Why a state cannot be used, or NULL: every field of it checked, as a state may come from a
+   file or another tool (a count or a phase out of its range would index outside the model's
+   arrays or shift by more than an int holds). */
+static const char *state_problem(const State *s, int with_strings, char *why, size_t size)
+{
+    unsigned vr;
+    int phase;
+    char buf[32];
+    memcpy(&phase, &s->phase, sizeof phase);
+    if (phase < (int)INSTANTIATED || phase > (int)FAILED) {
+        snprintf(why, size, "phase %d is not a phase of an instance", phase);
+        return why;
+    }
+    if (!isfinite(s->start_time) || !isfinite(s->time)) {
+        snprintf(why, size, "the start time and time must be finite");
+        return why;
+    }
+    for (vr = 0; vr < N_VARIABLES; ++vr) {
+        const VariableInfo *v = &VARIABLES[vr];
+        int string = v->type == TYPE_STRING;
+        if (string != (s->string_size[vr] != 0) ||
+            (with_strings && string != (s->strings[vr] != NULL))) {
+            snprintf(why, size, "variable %s %s", v->name,
+                     string ? "has no text" : "is not a String but has a text");
+            return why;
+        }
+        if (v->type == TYPE_BOOLEAN && s->booleans[vr] != 0 && s->booleans[vr] != 1) {
+            snprintf(why, size, "Boolean %s is %d", v->name, s->booleans[vr]);
+            return why;
+        }
+        if (v->type == TYPE_REAL && v->causality == PARAMETER && in_range(v, s->reals[vr])) {
+            snprintf(why, size, "parameter %s = %s is outside its range", v->name,
+                     hc_repr(s->reals[vr], buf, sizeof buf));
+            return why;
+        }
+    }
+    return model_check(model_part(s), why, size) ? why : NULL;
+}
+
 void hc_free_state(void *state)
 {
     State *s = (State *)state;
@@ -347,6 +395,10 @@ void *hc_get_state(Instance *S, void *reuse)
 {
     State *s = (State *)reuse;
     unsigned vr;
+    if (s != NULL && s->magic != state_magic()) { /* another FMU's state: not ours to fill */
+        hc_log(S, Error, "%s: the FMU state to reuse is not a state of this model", MODEL_NAME);
+        return NULL;
+    }
     if (s == NULL && (s = (State *)calloc(1, sizeof(State) + model_data_size())) == NULL) {
         hc_log(S, Error, "%s: out of memory for the FMU state", MODEL_NAME);
         return NULL;
@@ -378,10 +430,14 @@ void *hc_get_state(Instance *S, void *reuse)
 Status hc_set_state(Instance *S, const void *state)
 {
     const State *s = (const State *)state;
-    char *copies[N_VARIABLES];
+    char *copies[N_VARIABLES], why[256];
     unsigned vr;
     if (s == NULL || s->magic != state_magic()) {
         hc_log(S, Error, "%s: not an FMU state of this model", MODEL_NAME);
+        return Error;
+    }
+    if (state_problem(s, 1, why, sizeof why) != NULL) {
+        hc_log(S, Error, "%s: a corrupt FMU state: %s", MODEL_NAME, why);
         return Error;
     }
     for (vr = 0; vr < N_VARIABLES; ++vr) { /* copy first: on failure nothing has changed */
@@ -438,40 +494,48 @@ void *hc_deserialize(Instance *S, const char *buffer, size_t size)
 {
     State *s;
     const char *p = buffer + sizeof(State) + model_data_size();
-    size_t need = sizeof(State) + model_data_size();
+    size_t head = sizeof(State) + model_data_size(), need = head;
     unsigned vr;
-    if (buffer == NULL || size < need) {
+    char why[256];
+    if (buffer == NULL || size < head) {
         hc_log(S, Error, "%s: a serialised FMU state of %lu bytes is too short", MODEL_NAME,
                (unsigned long)size);
         return NULL;
     }
-    if ((s = (State *)malloc(need)) == NULL) return NULL;
-    memcpy(s, buffer, need);
+    if ((s = (State *)malloc(head)) == NULL) return NULL;
+    memcpy(s, buffer, head);
+    for (vr = 0; vr < N_VARIABLES; ++vr) s->strings[vr] = NULL; /* not pointers of ours */
     if (s->magic != state_magic()) {
         hc_log(S, Error, "%s: not a serialised FMU state of this model", MODEL_NAME);
         free(s);
         return NULL;
     }
-    for (vr = 0; vr < N_VARIABLES; ++vr) {
-        s->strings[vr] = NULL;
+    for (vr = 0; vr < N_VARIABLES; ++vr) { /* need <= size throughout: no sum can wrap */
+        if (s->string_size[vr] > size - need) break;
         need += s->string_size[vr];
     }
-    if (size < need) {
-        hc_log(S, Error, "%s: a serialised FMU state of %lu bytes is too short", MODEL_NAME,
-               (unsigned long)size);
+    if (vr < N_VARIABLES || need != size) {
+        hc_log(S, Error, "%s: a corrupt serialised FMU state: its texts do not fill its %lu "
+               "bytes", MODEL_NAME, (unsigned long)size);
+        free(s);
+        return NULL;
+    }
+    if (state_problem(s, 0, why, sizeof why) != NULL) {
+        hc_log(S, Error, "%s: a corrupt serialised FMU state: %s", MODEL_NAME, why);
         free(s);
         return NULL;
     }
     for (vr = 0; vr < N_VARIABLES; ++vr) {
-        if (!s->string_size[vr]) continue;
-        if ((s->strings[vr] = (char *)malloc(s->string_size[vr])) == NULL ||
-            p[s->string_size[vr] - 1] != '\0') {
-            hc_log(S, Error, "%s: a corrupt serialised FMU state", MODEL_NAME);
+        size_t n = s->string_size[vr];
+        if (!n) continue;
+        if (memchr(p, '\0', n) != p + n - 1 || (s->strings[vr] = (char *)malloc(n)) == NULL) {
+            hc_log(S, Error, "%s: a corrupt serialised FMU state: the text of %s", MODEL_NAME,
+                   VARIABLES[vr].name);
             hc_free_state(s);
             return NULL;
         }
-        memcpy(s->strings[vr], p, s->string_size[vr]);
-        p += s->string_size[vr];
+        memcpy(s->strings[vr], p, n);
+        p += n;
     }
     return s;
 }

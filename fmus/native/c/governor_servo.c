@@ -3,6 +3,7 @@
  * kernel's HcGovernor, with the behaviour of fmus/shells.py GovernorServoCore.
  */
 #include <math.h>
+#include <stdio.h>
 
 #include "fmu.h"
 #include "hc_kernel.h"
@@ -12,6 +13,27 @@ typedef struct {
 } Model;
 
 size_t model_data_size(void) { return sizeof(Model); }
+
+int model_check(const void *model, char *why, size_t size)
+{
+    const HcGovernor *g = &((const Model *)model)->governor;
+    int i;
+    if ((g->per_unit != HC_DEVIATION && g->per_unit != HC_PER_UNIT) ||
+        (g->law_mode != 0 && g->law_mode != 1)) {
+        snprintf(why, size, "formulation or mode switch %d, %d", g->per_unit, g->law_mode);
+        return 1;
+    }
+    if (g->law.n < (g->law_mode ? 1 : 0) || g->law.n > HC_LAW_MAX_POINTS) {
+        snprintf(why, size, "a closure law of %d points (1 to %d)", g->law.n, HC_LAW_MAX_POINTS);
+        return 1;
+    }
+    for (i = 1; i < g->law.n; ++i)
+        if (!(g->law.times[i] > g->law.times[i - 1])) {
+            snprintf(why, size, "closure law times that do not increase");
+            return 1;
+        }
+    return 0;
+}
 
 Status model_reset(Instance *S)
 {

@@ -77,18 +77,43 @@ static double (*volatile libm_pow)(double, double) = pow; /* opaque to the optim
 
 double hc_pow(double x, double y) { return libm_pow(x, y); }
 
+static int is_digit(char c) { return c >= '0' && c <= '9'; }
+
+static int same_word(const char *a, const char *word) /* ASCII, any case */
+{
+    for (; *word; ++a, ++word)
+        if (*a == '\0' || (*a | 0x20) != *word) return 0;
+    return *a == '\0';
+}
+
+/* text_fields.parse_number's grammar: [+-](digits[.digits]|.digits)[e[+-]digits], or inf,
+   infinity, nan in any case (nothing else strtod reads: hex, nan(...), a locale's point) */
+static int is_number(const char *p)
+{
+    int digits = 0;
+    if (*p == '+' || *p == '-') ++p;
+    if (same_word(p, "inf") || same_word(p, "infinity") || same_word(p, "nan")) return 1;
+    while (is_digit(*p)) ++p, ++digits;
+    if (*p == '.')
+        for (++p; is_digit(*p); ++p) ++digits;
+    if (digits == 0) return 0;
+    if (*p == 'e' || *p == 'E') {
+        ++p;
+        if (*p == '+' || *p == '-') ++p;
+        if (!is_digit(*p)) return 0;
+        while (is_digit(*p)) ++p;
+    }
+    return *p == '\0';
+}
+
 int hc_parse_double(const char *text, double *value)
 {
     /* strtod follows the host's LC_NUMERIC (a host may run in a locale with ',' as decimal
        point): write the locale's point in place of '.' before converting */
-    char copy[64], point = localeconv()->decimal_point[0], *stop;
+    char copy[HC_TOKEN_SIZE], point = localeconv()->decimal_point[0], *stop;
     size_t i, n = strlen(text);
-    if (n == 0 || n >= sizeof copy) return 1;
-    for (i = 0; i <= n; ++i) {
-        char c = text[i];
-        if (c == 'x' || c == 'X' || (c == point && point != '.')) return 1;
-        copy[i] = c == '.' ? point : c;
-    }
+    if (n == 0 || n >= sizeof copy || !is_number(text)) return 1;
+    for (i = 0; i <= n; ++i) copy[i] = text[i] == '.' ? point : text[i];
     *value = strtod(copy, &stop);
     return stop == copy || *stop != '\0';
 }
@@ -104,21 +129,35 @@ void hc_strip(const char **a, const char **b)
     while (*b > *a && hc_is_space((*b)[-1])) --*b;
 }
 
-int hc_split_fields(const char *a, const char *b, char tokens[][HC_TOKEN_SIZE], int max)
+int hc_split_fields(const char *a, const char *b, char tokens[][HC_TOKEN_SIZE], int max,
+                    size_t *lengths)
 {
     int count = 0;
     while (a < b) {
-        size_t n = 0;
+        size_t n = 0, length = 0;
         while (a < b && (hc_is_space(*a) || *a == ',')) ++a;
         if (a >= b) break;
         while (a < b && !hc_is_space(*a) && *a != ',') {
             if (count < max && n + 1 < HC_TOKEN_SIZE) tokens[count][n++] = *a;
             ++a;
+            ++length;
         }
-        if (count < max) tokens[count][n] = '\0';
+        if (count < max) {
+            tokens[count][n] = '\0';
+            lengths[count] = length;
+        }
         ++count;
     }
     return count;
+}
+
+int hc_field_number(const char *token, size_t length, const char *what, double *value,
+                    HcError *err)
+{
+    if (length >= HC_TOKEN_SIZE) /* refused, never cut (text_fields.parse_number) */
+        return hc_invalid(err, "a number of the %s is longer than %d characters", what,
+                          HC_TOKEN_SIZE - 1);
+    return hc_parse_double(token, value) ? -1 : HC_OK;
 }
 
 /* formulation.check_formulation */
@@ -149,7 +188,7 @@ long hc_substeps(double step, double max_substep, double *h, HcError *err)
         return -1;
     }
     ratio = ceil(step / max_substep - 1e-9);
-    if (!(ratio < 1e9)) { /* also NaN: Python would loop for ever or fail to convert */
+    if (!(ratio < HC_MAX_SUBSTEPS)) { /* also NaN: integrators.substeps refuses it too */
         hc_invalid(err, "substep %.6g s gives too many substeps for a step of %.6g s", max_substep,
                 step);
         return -1;

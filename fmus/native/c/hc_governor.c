@@ -62,17 +62,21 @@ int hc_law_parse(const char *text, HcLaw *law, HcError *err)
         hc_strip(&a, &b); /* item.strip() */
         if (b > a) {
             char tokens[2][HC_TOKEN_SIZE];
+            size_t lengths[2];
             double values[2];
             int count, k;
             len = (size_t)(b - a) < sizeof item ? (size_t)(b - a) : sizeof item - 1;
             memcpy(item, a, len);
             item[len] = '\0';
-            count = hc_split_fields(a, b, tokens, 2); /* item.replace(",", " ").split() */
+            count = hc_split_fields(a, b, tokens, 2, lengths); /* text_fields.split_fields */
             if (count != 2)
                 return hc_invalid(err, "closure law point '%s' is not 'time opening'", item);
-            for (k = 0; k < 2; ++k) /* float(part) */
-                if (hc_parse_double(tokens[k], &values[k]))
+            for (k = 0; k < 2; ++k) { /* text_fields.parse_number */
+                int code = hc_field_number(tokens[k], lengths[k], "closure law", &values[k], err);
+                if (code < 0)
                     return hc_invalid(err, "could not convert string to float: '%s'", tokens[k]);
+                if (code) return code;
+            }
             if (law->n == HC_LAW_MAX_POINTS)
                 return hc_invalid(err, "closure law has more than %d points", HC_LAW_MAX_POINTS);
             law->times[law->n] = values[0];
@@ -85,6 +89,12 @@ int hc_law_parse(const char *text, HcLaw *law, HcError *err)
     if (law->n < 1)
         return hc_invalid(err,
                           "closure law needs as many times as openings, at least one point");
+    for (i = 0; i < law->n; ++i) {
+        if (!isfinite(law->times[i])) {
+            list_repr(law->times, law->n, list, sizeof list);
+            return hc_invalid(err, "closure law times must be finite, got %s", list);
+        }
+    }
     for (i = 1; i < law->n; ++i) {
         if (law->times[i] <= law->times[i - 1]) {
             list_repr(law->times, law->n, list, sizeof list);

@@ -24,6 +24,8 @@
 #define HC_API
 #endif
 
+#include "hc_limits.h" /* generated from [limits] of fmus/physics/parameters.toml */
+
 #define HC_OK 0
 #define HC_RANGE 1   /* the state is outside a model equation's range (ModelRangeError) */
 #define HC_INVALID 2 /* another error Python raises (a bad parameter, a division by zero) */
@@ -47,14 +49,19 @@ HC_API double hc_pow(double x, double y);
 HC_API int hc_parse_double(const char *text, double *value);
 /* Shortest round-tripping decimal form of v, as Python's repr(float) [buf >= 32 chars]. */
 HC_API const char *hc_repr(double v, char *buf, size_t size);
-/* The text fields of the closure-law and load-schedule strings, as Python reads them: a
-   white-space test of str.split(), item.strip() of [*a, *b) (moves a and b inwards), and
-   item.replace(",", " ").split() of [a, b): the first max fields copied into tokens (each cut
-   to HC_TOKEN_SIZE - 1 characters), the number of fields returned (it may exceed max). */
-#define HC_TOKEN_SIZE 64
+/* The text fields of the closure-law and load-schedule strings, as text_fields.py reads them:
+   ASCII white space, strip() of [*a, *b) (moves a and b inwards), and the fields of [a, b)
+   (separated by white space or ','): the first max copied into tokens with their full lengths
+   (a longer one cut in tokens, its length telling), the number of fields returned (it may
+   exceed max). hc_field_number: the number of a field, refusing one longer than
+   HC_TOKEN_SIZE - 1 characters (never cut) with text_fields.parse_number's message (0: OK;
+   HC_INVALID with the message; -1 where hc_parse_double fails: the caller says which field). */
 HC_API int hc_is_space(char c);
 HC_API void hc_strip(const char **a, const char **b);
-HC_API int hc_split_fields(const char *a, const char *b, char tokens[][HC_TOKEN_SIZE], int max);
+HC_API int hc_split_fields(const char *a, const char *b, char tokens[][HC_TOKEN_SIZE], int max,
+                           size_t *lengths);
+HC_API int hc_field_number(const char *token, size_t length, const char *what, double *value,
+                           HcError *err);
 
 /* ---- formulation.py ------------------------------------------------------------------- */
 #define HC_DEVIATION 0
@@ -110,8 +117,8 @@ HC_API void hc_governor_exact_step(double z, double y, double x, double accelera
                                    double k_p, double k_i, double k_d, double T_y, double dt,
                                    double out[2]);
 
-#define HC_LAW_MAX_POINTS 256
-typedef struct { /* ClosureLaw, fixed capacity so that an FMU state is a plain copy */
+typedef struct { /* ClosureLaw, fixed capacity (limits.law_points) so that an FMU state is a
+                   plain copy */
     int n;
     double times[HC_LAW_MAX_POINTS];
     double openings[HC_LAW_MAX_POINTS];
@@ -218,9 +225,8 @@ HC_API int hc_shaft_step(const HcShaft *m, double state[6], double torque, doubl
 
 /* ---- moc.py, surge_tank.py: the elastic waterway (SI: heads in m, flows in m^3/s) ---- */
 #define HC_GRAVITY 9.81 /* moc.GRAVITY */
-/* The largest number of MOC reaches N_p of a native FMU (the catalogue's max of N_p): the
-   node arrays have a fixed size, so that an FMU state is a plain copy; more is refused. */
-#define HC_MOC_MAX_REACHES 10000
+/* HC_MOC_MAX_REACHES (limits.moc_reaches, the catalogue's max of N_p): the node arrays have
+   a fixed size, so that an FMU state is a plain copy; more is refused. */
 
 /* check_grid: the MOC step L/(N a) into *dt after checking the grid (time_step 0: derived) */
 HC_API int hc_moc_check_grid(double length, double wave_speed, double reaches, double time_step,
@@ -291,8 +297,7 @@ HC_API int hc_elastic_advance_level(HcElastic *m, double speed, double opening, 
 HC_API int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, HcError *err);
 
 /* ---- load_schedule.LoadTable ---------------------------------------------------------- */
-#define HC_LOAD_MAX_CHANGES 1024 /* fixed capacity: an FMU state is a plain copy */
-typedef struct {
+typedef struct { /* fixed capacity (HC_LOAD_MAX_CHANGES): an FMU state is a plain copy */
     double initial;
     int n;
     double times[HC_LOAD_MAX_CHANGES], values[HC_LOAD_MAX_CHANGES], ramps[HC_LOAD_MAX_CHANGES];

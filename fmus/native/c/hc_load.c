@@ -40,21 +40,26 @@ int hc_load_parse(double initial, const char *text, HcLoadTable *table, HcError 
         size_t len = stop == NULL ? strlen(p) : (size_t)(stop - p);
         const char *a = p, *b = p + len;
         char tokens[3][HC_TOKEN_SIZE];
+        size_t lengths[3];
         double values[3] = {0.0, 0.0, 0.0};
         int count, k;
         hc_strip(&a, &b); /* item.strip(), for the message */
         len = (size_t)(b - a) < sizeof item ? (size_t)(b - a) : sizeof item - 1;
         memcpy(item, a, len);
         item[len] = '\0';
-        count = hc_split_fields(a, b, tokens, 3); /* item.replace(",", " ").split() */
+        count = hc_split_fields(a, b, tokens, 3, lengths); /* text_fields.split_fields */
         if (count != 0) {
             if (count != 2 && count != 3)
                 return hc_invalid(err, "load change %s is not 'time value [ramp]'",
                                   quoted(item, shown, sizeof shown));
-            for (k = 0; k < count; ++k) /* float(part) */
-                if (hc_parse_double(tokens[k], &values[k]))
+            for (k = 0; k < count; ++k) { /* text_fields.parse_number */
+                int code =
+                    hc_field_number(tokens[k], lengths[k], "load schedule", &values[k], err);
+                if (code < 0)
                     return hc_invalid(err, "could not convert string to float: %s",
                                       quoted(tokens[k], shown, sizeof shown));
+                if (code) return code;
+            }
             if (table->n == HC_LOAD_MAX_CHANGES)
                 return hc_invalid(err, "the load schedule has more than %d changes",
                                   HC_LOAD_MAX_CHANGES);

@@ -6,6 +6,7 @@
  * while in it) with the reason logged, as the Python shell parses it there.
  */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "fmu.h"
@@ -18,6 +19,22 @@ typedef struct {
 } Model;
 
 size_t model_data_size(void) { return sizeof(Model); }
+
+int model_check(const void *model, char *why, size_t size)
+{
+    const Model *m = (const Model *)model;
+    if (m->table.n < 0 || m->table.n > HC_LOAD_MAX_CHANGES) {
+        snprintf(why, size, "a load schedule of %d changes (0 to %d)", m->table.n,
+                 HC_LOAD_MAX_CHANGES);
+        return 1;
+    }
+    if ((m->invalid != 0 && m->invalid != 1) ||
+        memchr(m->message, '\0', sizeof m->message) == NULL) {
+        snprintf(why, size, "a corrupt parse result");
+        return 1;
+    }
+    return 0;
+}
 
 Status model_reset(Instance *S)
 {

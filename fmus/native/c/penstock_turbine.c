@@ -3,6 +3,7 @@
  * kernel's HcTurbine, with the behaviour of fmus/shells.py PenstockTurbineCore.
  */
 #include <math.h>
+#include <stdio.h>
 
 #include "fmu.h"
 #include "hc_kernel.h"
@@ -12,6 +13,14 @@ typedef struct {
 } Model;
 
 size_t model_data_size(void) { return sizeof(Model); }
+
+int model_check(const void *model, char *why, size_t size)
+{
+    const Model *m = (const Model *)model;
+    if (m->turbine.per_unit == HC_DEVIATION || m->turbine.per_unit == HC_PER_UNIT) return 0;
+    snprintf(why, size, "formulation switch %d", m->turbine.per_unit);
+    return 1;
+}
 
 Status model_reset(Instance *S)
 {

@@ -4,6 +4,7 @@
  * NaN with a warning outside the model's range, Discard where a step leaves it.
  */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "fmu.h"
@@ -30,6 +31,18 @@ typedef struct {
 } Model;
 
 size_t model_data_size(void) { return sizeof(Model); }
+
+int model_check(const void *model, char *why, size_t size)
+{
+    const Model *m = (const Model *)model;
+    if ((m->shaft.per_unit != HC_DEVIATION && m->shaft.per_unit != HC_PER_UNIT) ||
+        (m->orbit_known != 0 && m->orbit_known != 1) ||
+        (m->cache_valid != 0 && m->cache_valid != 1)) {
+        snprintf(why, size, "a switch that is not 0 or 1");
+        return 1;
+    }
+    return 0;
+}
 
 Status model_reset(Instance *S)
 {
