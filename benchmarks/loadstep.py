@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from framework import ROOT, Context, Row, Section, Target, cli_process, fmt
 
 RTOLS = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)
 SPEED = "Shafting.speed"
@@ -128,3 +129,65 @@ def measure(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
         "ratio": cosim_wall / mono_wall,
         "scan": scan,
     }
+
+
+# -- (b) the load step (pythonfmu FMUs) against the monolithic solver -------------------------
+def measure_loadstep(ctx: Context) -> None:
+    res, tmp = ctx.res, ctx.tmp
+    ls = measure(ROOT / "scenarios/load/decrease-5.toml", ctx.repeats)
+    res["loadstep"] = ls
+    res["loadstep_vs_monolithic_ratio"] = ls["ratio"]
+    scen = str(ROOT / "scenarios/load/decrease-5.toml")
+    options = ("--no-plots", "--no-progress", "--out")
+    res["cold_run"] = cli_process("run", scen, *options, str(tmp / "cold"))
+    res["cold_monolithic"] = cli_process(
+        "run", scen, "--monolithic", *options, str(tmp / "cold-mono")
+    )
+
+
+def rows_loadstep(res: dict[str, Any]) -> list[Row]:
+    ls = res.get("loadstep")
+    if not ls:
+        return []
+    rows: list[Row] = [
+        (f"(b) {Path(ls['scenario']).name}, {ls['steps']} steps", "co-simulation", "monolithic"),
+        (
+            "method",
+            f"{ls['scheme']}, {ls['coupling_step_s'] * 1e3:g} ms",
+            f"DOP853 rtol {ls['monolithic_rtol']:g}, atol {ls['monolithic_atol']:g}",
+        ),
+        (
+            "max speed error vs DOP853 1e-10 [pu]",
+            fmt(ls["cosim_speed_error"]),
+            fmt(ls["monolithic_speed_error"]),
+        ),
+        (
+            "  relative to the speed excursion",
+            fmt(ls["cosim_speed_error_rel"]),
+            fmt(ls["monolithic_speed_error_rel"]),
+        ),
+        ("max x1 error [m]", fmt(ls["cosim_x1_error_m"]), fmt(ls["monolithic_x1_error_m"])),
+        ("wall time (warm process) [s]", fmt(ls["cosim_wall_s"]), fmt(ls["monolithic_wall_s"])),
+        ("co-simulation / monolithic", fmt(ls["ratio"]), ""),
+        ("co-simulation per step [µs]", fmt(ls["cosim_us_per_step"]), ""),
+        ("tight reference (rtol 1e-10) [s]", "", fmt(ls["reference_wall_s"])),
+    ]
+    cold = res.get("cold_run")
+    if cold:
+        rows.append(("cold process `hydrocosim run --no-plots` [s]", fmt(cold["wall_s"]), ""))
+    return rows
+
+
+SECTION = Section(
+    "loadstep",
+    "(b) load step against the monolithic solver",
+    measure_loadstep,
+    rows_loadstep,
+    (
+        Target(
+            "load step faster than monolithic (ratio < 1)",
+            "loadstep_vs_monolithic_ratio",
+            lambda v: v < 1.0,
+        ),
+    ),
+)

@@ -23,6 +23,10 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
+
+import trivial_fmu
+from framework import Context, Row, Section, Target, fmt, ratio
 
 STEP = 0.01
 HERE = Path(__file__).resolve().parent
@@ -174,3 +178,117 @@ def measure(
         row["libcosim_us"], row["libcosim_note"], row["libcosim_runs_us"] = lc, why, runs
         out[kind] = row
     return out
+
+
+# -- (a) master overhead on trivial FMUs ---------------------------------------------------------
+def measure_overhead(ctx: Context) -> None:
+    res, args, tmp = ctx.res, ctx.args, ctx.tmp
+    fmus = {"c": None, "pythonfmu": trivial_fmu.build_python_fmu(tmp / "fmus")}
+    try:
+        fmus["c"] = trivial_fmu.build_c_fmu(tmp / "fmus")
+    except RuntimeError as exc:
+        print(f"no C trivial FMU: {exc}", file=sys.stderr)
+    measured = measure(
+        {k: v for k, v in fmus.items() if v is not None},
+        args.fmus,
+        ctx.steps,
+        ctx.repeat,
+        not args.no_libcosim,
+    )
+    empty = {
+        k: None for k in ("raw_fmpy_us", "raw_ctypes_us", "ours_us", "overhead_us", "libcosim_us")
+    } | {"libcosim_runs_us": {}}
+    ov = {
+        k: measured.get(k, {**empty, "libcosim_note": "no C compiler"}) for k in ("c", "pythonfmu")
+    }
+    res["overhead"] = ov
+    res["overhead_us_per_fmu_step"] = ov["c"]["overhead_us"]
+    res["overhead_us_per_fmu_step_pythonfmu"] = ov["pythonfmu"]["overhead_us"]
+    res["libcosim_available"] = (
+        ov["c"]["libcosim_us"] is not None or ov["pythonfmu"]["libcosim_us"] is not None
+    )
+    res["libcosim_reason"] = ov["c"]["libcosim_note"] or ov["pythonfmu"]["libcosim_note"]
+    res["libcosim_ratio"] = ratio(ov["c"]["libcosim_us"], ov["c"]["ours_us"])
+    res["libcosim_ratio_pythonfmu"] = ratio(
+        ov["pythonfmu"]["libcosim_us"], ov["pythonfmu"]["ours_us"]
+    )
+    # libcosim's own overhead: its total less the FMU's intrinsic cost (~0 for the C FMU; for
+    # pythonfmu the host-side cost of its calls, raw pythonfmu - raw C through fmpy)
+    intrinsic = (
+        None
+        if ov["c"]["raw_fmpy_us"] is None
+        else ov["pythonfmu"]["raw_fmpy_us"] - ov["c"]["raw_fmpy_us"]
+    )
+    lc_py = ov["pythonfmu"]["libcosim_us"]
+    res["libcosim_overhead_ratio"] = ratio(ov["c"]["libcosim_us"], ov["c"]["overhead_us"])
+    res["libcosim_overhead_ratio_pythonfmu"] = ratio(
+        None if lc_py is None or intrinsic is None else lc_py - intrinsic,
+        ov["pythonfmu"]["overhead_us"],
+    )
+
+
+def rows_overhead(res: dict[str, Any]) -> list[Row]:
+    ov = res.get("overhead")
+    if not ov:
+        return []
+    n = res["config"]["fmus"]
+    rows: list[Row] = [
+        (f"(a) trivial FMUs, {n} in a ring, µs per FMU per step", "C FMU", "pythonfmu")
+    ]
+    for label, key in (
+        ("raw fmpy calls (get+set+doStep)", "raw_fmpy_us"),
+        ("raw ctypes calls (same, no fmpy wrapper)", "raw_ctypes_us"),
+        ("our master, total", "ours_us"),
+        ("our master overhead (total - raw fmpy)", "overhead_us"),
+        ("libcosimpy, total (best run)", "libcosim_us"),
+    ):
+        rows.append((label, fmt(ov["c"][key]), fmt(ov["pythonfmu"][key])))
+    for mode, label in (("idle", "other cores idle"), ("busy", "other cores busy")):
+        runs = [
+            " ".join(f"{v:.3g}" for v in ov[k].get("libcosim_runs_us", {}).get(mode, []))
+            for k in ("c", "pythonfmu")
+        ]
+        rows.append((f"  libcosimpy, {label} (each process)", runs[0], runs[1]))
+    rows.append(
+        (
+            "libcosim / ours, total per step",
+            fmt(res["libcosim_ratio"]),
+            fmt(res["libcosim_ratio_pythonfmu"]),
+        )
+    )
+    rows.append(
+        (
+            "libcosim / our overhead",
+            fmt(res["libcosim_overhead_ratio"]),
+            fmt(res["libcosim_overhead_ratio_pythonfmu"]),
+        )
+    )
+    for kind in ("c", "pythonfmu"):
+        if ov[kind]["libcosim_note"]:
+            rows.append((f"  libcosim ({kind})", ov[kind]["libcosim_note"], ""))
+    return rows
+
+
+SECTION = Section(
+    "overhead",
+    "(a) master overhead on trivial FMUs",
+    measure_overhead,
+    rows_overhead,
+    (
+        Target(
+            "overhead <= 10 µs/FMU/step (C FMU)",
+            "overhead_us_per_fmu_step",
+            lambda v: v <= 10.0,
+        ),
+        Target(
+            "libcosim overhead >= 5x ours (C FMU)",
+            "libcosim_overhead_ratio",
+            lambda v: v >= 5.0,
+        ),
+        Target(
+            "libcosim overhead >= 5x ours (pythonfmu)",
+            "libcosim_overhead_ratio_pythonfmu",
+            lambda v: v >= 5.0,
+        ),
+    ),
+)

@@ -21,6 +21,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from framework import ROOT, Context, Row, Section, Target, fmt
+
 
 def _warm(case: str, end: float | None) -> None:
     """Run once on a worker: imports, FMUs loaded into the worker's cache."""
@@ -109,3 +111,57 @@ def measure(case: Path, runs: int = 8, rounds: int = 2, end: float | None = None
     out["study_scaling_bound"] = 2.0 / out["per_run_slowdown_2"]
     out["load_average_start"] = load_start
     return out
+
+
+# -- (e) the study engine --------------------------------------------------------------------------
+def measure_studies(ctx: Context) -> None:
+    quick = ctx.args.quick
+    st = measure(
+        ROOT / "scenarios/closure/fit5/case-1.1.toml",
+        runs=4 if quick else 8,
+        rounds=1 if quick else 2,
+        end=2.0 if quick else None,
+    )
+    ctx.res["studies"] = st
+    for key in ("study_runs_per_s_1", "study_runs_per_s_2", "study_overhead", "study_scaling"):
+        ctx.res[key] = st[key]
+
+
+def rows_studies(res: dict[str, Any]) -> list[Row]:
+    st = res.get("studies")
+    if not st:
+        return []
+    rows: list[Row] = [
+        (f"(e) study engine, {st['runs']} runs of case-1.1", "runs/s", "per run [s]"),
+        (
+            "  bare hydrocosim.run, one process",
+            fmt(st["bare_runs_per_s"]),
+            fmt(st["bare_s_per_run"]),
+        ),
+    ]
+    for n in (1, 2):
+        r = st[f"study_runs_per_s_{n}"]
+        rows.append((f"  Sweep on {n} worker{'s' if n > 1 else ''}", fmt(r), fmt(1 / r)))
+    rows.append(("  scaling 2 / 1 workers", fmt(st["study_scaling"]), ""))
+    rows.append(
+        (
+            "  one run on a worker, 1 / 2 workers busy [s]",
+            fmt(st["worker_s_per_run_1"]),
+            fmt(st["worker_s_per_run_2"]),
+        )
+    )
+    rows.append(("  scaling the CPU allowed (2 / slowdown)", fmt(st["study_scaling_bound"]), ""))
+    rows.append(("  engine overhead per run (1 worker vs bare)", fmt(st["study_overhead"]), ""))
+    return rows
+
+
+SECTION = Section(
+    "studies",
+    "(e) study engine: 1 and 2 workers against bare runs",
+    measure_studies,
+    rows_studies,
+    (
+        Target("study scaling >= 1.8x on 2 workers", "study_scaling", lambda v: v >= 1.8),
+        Target("study engine overhead <= 5 % per run", "study_overhead", lambda v: v <= 0.05),
+    ),
+)

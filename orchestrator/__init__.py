@@ -10,11 +10,13 @@ diagram, critical speeds and stability (``hydrocosim rotor``). Subpackages:
 * :mod:`hydrocosim.unit` — the hydropower unit's layer: interface, scenarios, runs, metrics;
 * :mod:`hydrocosim.interop` — SSP packages and other co-simulation tools;
 * :mod:`hydrocosim.studies` — design studies on ``dask.distributed``: :class:`Sweep`,
-  :class:`Optimize`, :class:`Calibrate` (imported on first use: ``pip install
-  "hydrocosim[studies]"``).
+  :class:`Optimize`, :class:`Calibrate` (``pip install "hydrocosim[studies]"``).
+
+Every name below but the exceptions and ``__version__`` is imported on first use.
 """
 
-from .api import StepStudy, SuiteResult, build, export, run, steps, suite
+from typing import TYPE_CHECKING
+
 from .errors import (
     FMUError,
     HydrocosimError,
@@ -25,20 +27,41 @@ from .errors import (
     ScenarioError,
 )
 from .fmus.version import __version__
-from .unit.rotor import RotorAnalysis, rotor_analysis
-from .unit.runner import RunOutput
-from .unit.scenario import Scenario, load_scenario
 
-_STUDIES = ("Calibrate", "Optimize", "Sweep")
-"""Study classes of :mod:`hydrocosim.studies`, imported on first use (Dask, pymoo)."""
+if TYPE_CHECKING:
+    from .api import StepStudy, SuiteResult, build, export, run, steps, suite
+    from .studies import Calibrate, Optimize, Sweep
+    from .unit.rotor import RotorAnalysis, rotor_analysis
+    from .unit.runner import RunOutput
+    from .unit.scenario import Scenario, load_scenario
+
+_LAZY = {
+    **dict.fromkeys(
+        ("StepStudy", "SuiteResult", "build", "export", "run", "steps", "suite"), "api"
+    ),
+    **dict.fromkeys(("Calibrate", "Optimize", "Sweep"), "studies"),
+    **dict.fromkeys(("RotorAnalysis", "rotor_analysis"), "unit.rotor"),
+    "RunOutput": "unit.runner",
+    **dict.fromkeys(("Scenario", "load_scenario"), "unit.scenario"),
+}
+"""Names imported on first use, by the module that defines them: ``import hydrocosim`` (and
+``hydrocosim --help``) loads neither numpy, scipy, pandas nor fmpy; the study classes also need
+Dask and pymoo."""
 
 
 def __getattr__(name: str):
-    if name in _STUDIES:
-        from . import studies
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hydrocosim' has no attribute {name!r}")
+    import importlib
 
-        return getattr(studies, name)
-    raise AttributeError(f"module 'hydrocosim' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 
 __all__ = [

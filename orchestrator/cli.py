@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import EXIT_OK, EXIT_RUN_FAILURE, HydrocosimError, ScenarioError, one_line, printable
+from .fmus.version import __version__
 
 PROG = "hydrocosim"
 
@@ -484,6 +485,19 @@ def _add_fmu_options(p: argparse.ArgumentParser) -> None:
 
 
 # -- design studies (hydrocosim.studies): one parser function per verb --------------------------
+def _study_command(name: str) -> Any:
+    """The study verb ``name`` of :mod:`hydrocosim.studies.commands`, imported when it runs (it
+    loads Dask, pymoo and scipy: ``hydrocosim --help`` does not)."""
+
+    def command(args: argparse.Namespace) -> int:
+        from .studies import commands
+
+        return int(getattr(commands, name)(args))
+
+    command.__name__ = name
+    return command
+
+
 def _add_study_options(p: argparse.ArgumentParser) -> None:
     """Options every study verb shares: where the runs go, where the results go."""
     p.add_argument(
@@ -507,8 +521,6 @@ def _add_study_options(p: argparse.ArgumentParser) -> None:
 
 def add_sweep_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> None:
     """``hydrocosim sweep SCENARIO --vary NAME=START:STOP:N ... [--sample lhs:N]``."""
-    from .studies.commands import cmd_sweep
-
     p = sub.add_parser("sweep", parents=parents, help="parameter sweep: a grid or an LHS sample")
     p.add_argument("scenario", help="base scenario file (TOML)")
     p.add_argument(
@@ -521,13 +533,11 @@ def add_sweep_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> None:
     p.add_argument("--sample", metavar="lhs:N", help="N Latin hypercube points instead of a grid")
     p.add_argument("--seed", type=int, help="seed of the sample")
     _add_study_options(p)
-    p.set_defaults(func=cmd_sweep)
+    p.set_defaults(func=_study_command("cmd_sweep"))
 
 
 def add_optimize_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> None:
     """``hydrocosim optimize SCENARIO --law two-stage|three-stage --objectives ...``."""
-    from .studies.commands import cmd_optimize
-
     p = sub.add_parser(
         "optimize", parents=parents, help="NSGA-II search of a closure law (Pareto set)"
     )
@@ -554,13 +564,11 @@ def add_optimize_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> Non
     p.add_argument("--seed", type=int, default=1, help="seed (default 1)")
     p.add_argument("--paper", metavar="DIR", help="folder of the paper's law scenarios")
     _add_study_options(p)
-    p.set_defaults(func=cmd_optimize)
+    p.set_defaults(func=_study_command("cmd_optimize"))
 
 
 def add_calibrate_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> None:
     """``hydrocosim calibrate SCENARIOS --fit NAME ... --target KEY=VALUE ...``."""
-    from .studies.commands import cmd_calibrate
-
     p = sub.add_parser(
         "calibrate", parents=parents, help="least squares of parameters to target metrics"
     )
@@ -591,7 +599,7 @@ def add_calibrate_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> No
     )
     p.add_argument("--seed", type=int, default=1, help="seed of --sample (default 1)")
     _add_study_options(p)
-    p.set_defaults(func=cmd_calibrate)
+    p.set_defaults(func=_study_command("cmd_calibrate"))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -608,6 +616,7 @@ def build_parser() -> argparse.ArgumentParser:
             "Shafting FMUs coupled by a fixed-step master."
         ),
     )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p_run = sub.add_parser("run", parents=[debug], help="run one scenario")
     p_run.add_argument("scenario", help="scenario file (TOML) or SSP package (.ssp)")

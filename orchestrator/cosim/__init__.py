@@ -13,10 +13,11 @@ from .algorithms import (
 )
 from .connections import Connection, VariableRef, check_connections, check_interface
 from .execution import Execution, RunResult
+from .fmu_simulator import FMUSimulator
 from .manipulators import Manipulator, Schedule, ScheduleManipulator
 from .model import ModelInfo, VariableInfo, read_model_info
 from .observers import Observer, TimeSeriesObserver
-from .simulators import FMUSimulator, Simulator
+from .simulator import Simulator
 from .stopping import StopCondition, ThresholdStop
 
 __all__ = [

@@ -43,7 +43,7 @@ import numpy as np
 from ..errors import FMUError
 from .connections import Connection, VariableRef
 from .manipulators import Manipulator
-from .simulators import Simulator
+from .simulator import Simulator
 
 Extrapolation = Literal["none", "linear"]
 EXTRAPOLATIONS: tuple[str, ...] = ("none", "linear")

@@ -21,7 +21,7 @@ from .algorithms import CouplingAlgorithm
 from .connections import Connection, VariableRef, check_connections
 from .manipulators import Manipulator
 from .observers import Observer, TimeSeriesObserver
-from .simulators import ParameterValue, Simulator
+from .simulator import ParameterValue, Simulator
 from .stopping import StopCondition
 
 ProgressCallback = Callable[[int, int], None]

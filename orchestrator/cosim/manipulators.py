@@ -14,7 +14,7 @@ from typing import Protocol
 import numpy as np
 
 from .connections import VariableRef
-from .simulators import Simulator
+from .simulator import Simulator
 
 
 class Manipulator(ABC):

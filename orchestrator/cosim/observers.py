@@ -18,7 +18,7 @@ import pandas as pd
 
 from ..errors import ModelError
 from .connections import VariableRef
-from .simulators import Simulator
+from .simulator import Simulator
 
 
 class Observer(Protocol):

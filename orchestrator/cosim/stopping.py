@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Protocol
 
-from .simulators import Simulator
+from .simulator import Simulator
 
 
 class StopCondition(Protocol):

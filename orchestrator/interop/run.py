@@ -28,9 +28,10 @@ from .. import results as results_io
 from ..cosim.algorithms import ALGORITHMS, EXTRAPOLATIONS, CouplingAlgorithm, make_algorithm
 from ..cosim.connections import VariableRef
 from ..cosim.execution import Execution, ProgressCallback
+from ..cosim.fmu_simulator import FMUSimulator
 from ..cosim.manipulators import Manipulator, Schedule, ScheduleManipulator
 from ..cosim.observers import TimeSeriesObserver
-from ..cosim.simulators import FMUSimulator, Simulator
+from ..cosim.simulator import Simulator
 from ..cosim.stopping import StopCondition
 from ..errors import HydrocosimError, ScenarioError
 from ..signals import Pending

@@ -39,7 +39,7 @@ from hydrocosim.fmus.interface import UNITS
 
 from ..cosim.connections import Connection
 from ..cosim.model import read_model_info
-from ..cosim.simulators import ParameterValue
+from ..cosim.simulator import ParameterValue
 from ..errors import ModelError, ScenarioError
 from ..unit.interface import BLOCKS, SHAFTING, unit_connections
 from ..unit.scenario import Scenario, ScenarioLike, resolve_scenario

@@ -32,7 +32,7 @@ import pandas as pd
 from ..cosim.algorithms import CouplingAlgorithm, check_outputs_finite
 from ..cosim.connections import Connection
 from ..cosim.manipulators import Manipulator
-from ..cosim.simulators import Simulator
+from ..cosim.simulator import Simulator
 from .ssp import PARAMETER_SET, SspSystem, read_ssp
 
 

@@ -2,7 +2,7 @@
 
 A :class:`RunTask` is one run: a validated scenario (the study's inputs applied), the metrics to
 keep and its run id. :func:`execute` runs it on a worker with the worker process's
-:class:`~hydrocosim.cosim.simulators.FMUCache`: every FMU is extracted and loaded once per
+:class:`~hydrocosim.cosim.fmu_cache.FMUCache`: every FMU is extracted and loaded once per
 process and instantiated afresh for each run, which gives the same results, bit for bit, as a
 fresh ``hydrocosim.run``. A run that fails is a row with its error, never an exception.
 
@@ -74,7 +74,7 @@ def worker_name() -> str:
 def execute(task: RunTask) -> dict[str, Any]:
     """Run ``task`` in this process (FMUs from the process's cache) and return its row:
     the inputs, the metrics, ``status``, ``error``, ``wall_s`` and ``worker``."""
-    from ..cosim.simulators import process_fmu_cache
+    from ..cosim.fmu_cache import process_fmu_cache
     from ..unit.runner import run_scenario
 
     t0 = time.perf_counter()

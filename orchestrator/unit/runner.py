@@ -27,9 +27,10 @@ from .. import results as results_io
 from ..cosim.algorithms import make_algorithm
 from ..cosim.connections import VariableRef, check_connections, check_interface
 from ..cosim.execution import Execution, ProgressCallback, RunResult
+from ..cosim.fmu_simulator import FMUSimulator
 from ..cosim.model import ModelInfo
 from ..cosim.observers import TimeSeriesObserver
-from ..cosim.simulators import FMUSimulator, ParameterValue, Simulator
+from ..cosim.simulator import ParameterValue, Simulator
 from ..errors import FMUError, InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
 from ..signals import Pending, deferred_interrupts
 from .fmu_sets import resolve_fmu_paths
