@@ -1,12 +1,16 @@
 """Units for pythonfmu 0.7: a Real variable with a ``unit`` and a slave that writes
-``UnitDefinitions``.
+``UnitDefinitions`` and the outputs' direct dependencies.
 
-pythonfmu writes neither; rather than editing the XML after the build, the two small subclasses
-here add them where pythonfmu builds the model description.
+pythonfmu writes neither (its ``ModelStructure/Outputs/Unknown`` elements have no
+``dependencies``, so every output would depend on every input); rather than editing the XML
+after the build, the small subclasses here add them where pythonfmu builds the model
+description.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
@@ -40,12 +44,18 @@ class RealWithUnit(Real):
 
 
 class Fmi2SlaveWithUnits(Fmi2Slave):
-    """pythonfmu slave whose model description has ``UnitDefinitions`` for the units used.
+    """pythonfmu slave whose model description has ``UnitDefinitions`` for the units used and
+    the ``dependencies`` of each output in :attr:`feedthrough`.
 
     It also gets and sets reals without pythonfmu's per-variable type check on every call (the
     check is made once per variable): the same values, and pythonfmu's own error for a variable
     that is not a settable Real.
     """
+
+    feedthrough: Mapping[str, tuple[str, ...]] = MappingProxyType({})
+    """Output name -> the inputs it depends on directly (``()``: the states alone), written as
+    the output's ``dependencies`` in ``ModelStructure``; an output not listed gets none (it
+    then depends on every input)."""
 
     def log_error(self, message: str) -> None:
         """Log ``message`` with status Error (it reaches the master's logger)."""
@@ -92,6 +102,7 @@ class Fmi2SlaveWithUnits(Fmi2Slave):
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         root = super().to_xml(model_options or {})
+        write_dependencies(root, [v.name for v in self.vars.values()], self.feedthrough)
         used = sorted({v.unit for v in self.vars.values() if isinstance(v, RealWithUnit)})
         if used:
             defs = Element("UnitDefinitions")
@@ -106,3 +117,16 @@ class Fmi2SlaveWithUnits(Fmi2Slave):
             index = [child.tag for child in root].index("CoSimulation") + 1
             root.insert(index, defs)
         return root
+
+
+def write_dependencies(
+    root: Element, names: list[str], feedthrough: Mapping[str, tuple[str, ...]]
+) -> None:
+    """Set ``dependencies`` (1-based indices of the inputs) on each ``ModelStructure/Outputs/
+    Unknown`` of an FMI 2.0 model description whose output ``feedthrough`` lists; ``names``
+    are the variables in ``ModelVariables`` order."""
+    index = {name: i + 1 for i, name in enumerate(names)}
+    for unknown in root.iterfind("ModelStructure/Outputs/Unknown"):
+        output = names[int(unknown.get("index", "0")) - 1]
+        if output in feedthrough:
+            unknown.set("dependencies", " ".join(str(index[n]) for n in feedthrough[output]))

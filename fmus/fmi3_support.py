@@ -1,6 +1,8 @@
 """Helpers of the FMI 3.0 shells (``fmus/slaves3``, pythonfmu3): every variable of a block
-registered from its one definition (:func:`hydrocosim.fmus.interface.block_variables`), and
-the ``UnitDefinitions``.
+registered from its one definition (:func:`hydrocosim.fmus.interface.block_variables`), the
+``UnitDefinitions`` and the outputs' direct dependencies in ``ModelStructure`` (pythonfmu3
+writes ``Output`` and ``InitialUnknown`` without ``dependencies``: every output would depend
+on every input).
 
 The same roles as :mod:`.slave_support` and :mod:`.fmi2_units` for pythonfmu 0.7, but
 functions instead of a base class: pythonfmu3 finds the slave class by a regular expression on
@@ -10,6 +12,8 @@ itself among its bases.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
 from xml.etree.ElementTree import Element
 
 from pythonfmu3 import (
@@ -23,7 +27,7 @@ from pythonfmu3 import (
     Unit,
 )
 
-from .interface import UNITS, block_variables, checked_setter
+from .interface import FEEDTHROUGH, UNITS, block_variables, checked_setter
 
 __all__ = ["Float64WithUnit", "Fmi3Logging", "register_interface", "register_units"]
 
@@ -45,7 +49,31 @@ class Float64WithUnit(Float64):
 
 
 class Fmi3Logging:
-    """``log_error``/``log_warning`` of the shell cores (:mod:`.shells`) for pythonfmu3."""
+    """What the shells add to pythonfmu3's ``Fmi3Slave``: ``log_error``/``log_warning`` of the
+    shell cores (:mod:`.shells`), and the ``dependencies`` of every ``Output`` and
+    ``InitialUnknown`` of the model description (from :attr:`feedthrough`)."""
+
+    feedthrough: Mapping[str, tuple[str, ...]] = MappingProxyType({})
+    """Output name -> the inputs it depends on directly (``()``: the states alone); set by
+    :func:`register_interface`."""
+
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
+        # to_xml and vars are Fmi3Slave's, the shell's other base class
+        root = super().to_xml(model_options or {})  # type: ignore[misc]
+        variables = self.vars.values()  # type: ignore[attr-defined]
+        names = {v.value_reference: v.name for v in variables}
+        vrs = {v.name: v.value_reference for v in variables}
+        # in initialisation mode an output depends on the parameters and the start time too
+        knowns = [v.value_reference for v in variables if v.causality == Fmi3Causality.parameter]
+        knowns += [v.value_reference for v in variables if v.causality == Fmi3Causality.independent]
+        for tag in ("Output", "InitialUnknown"):
+            for unknown in root.iterfind(f"ModelStructure/{tag}"):
+                output = names[int(unknown.get("valueReference", "-1"))]
+                if output in self.feedthrough:
+                    deps = [vrs[n] for n in self.feedthrough[output]]
+                    deps += knowns if tag == "InitialUnknown" else []
+                    unknown.set("dependencies", " ".join(str(vr) for vr in sorted(deps)))
+        return root
 
     def log_error(self, message: str) -> None:
         """Log ``message`` with status Error."""
@@ -60,7 +88,10 @@ class Fmi3Logging:
 def register_interface(slave: Fmi3Slave, block: str) -> None:
     """Give ``slave`` every variable of ``block`` in value-reference order (an attribute set to
     the start value for each parameter and input); outputs are read through properties of the
-    slave class and calculated (no start value). Call :func:`register_units` after it."""
+    slave class and calculated (no start value); the outputs' direct dependencies
+    (:data:`~hydrocosim.fmus.interface.FEEDTHROUGH`) go to ``slave.feedthrough``. Call
+    :func:`register_units` after it."""
+    slave.feedthrough = dict(FEEDTHROUGH[block])
     for v in block_variables(block):
         if v.causality == "output":
             slave.register_variable(

@@ -7,7 +7,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, String
 from pythonfmu.enums import Fmi2Initial
 
 from .fmi2_units import Fmi2SlaveWithUnits, RealWithUnit
-from .interface import DEFAULT_SUBSTEP, Variable, block_variables, checked_setter
+from .interface import DEFAULT_SUBSTEP, FEEDTHROUGH, Variable, block_variables, checked_setter
 
 __all__ = ["DEFAULT_SUBSTEP", "register_interface"]
 
@@ -49,7 +49,9 @@ def _register(slave: Fmi2SlaveWithUnits, v: Variable) -> None:
 
 
 def register_interface(slave: Fmi2SlaveWithUnits, block: str) -> None:
-    """Give ``slave`` every variable of ``block`` in value-reference order: an attribute set to
-    the start value for each parameter and input, an FMU variable for each."""
+    """Give ``slave`` every variable of ``block`` in value-reference order (an attribute set to
+    the start value for each parameter and input, an FMU variable for each) and its outputs'
+    direct dependencies (:data:`~hydrocosim.fmus.interface.FEEDTHROUGH`)."""
     for v in block_variables(block):
         _register(slave, v)
+    slave.feedthrough = dict(FEEDTHROUGH[block])

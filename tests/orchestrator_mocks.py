@@ -10,6 +10,7 @@ from pathlib import Path
 from hydrocosim.cosim.model import ModelInfo, VariableInfo
 from hydrocosim.cosim.simulators import ParameterValue, Simulator
 from hydrocosim.errors import FMUError
+from hydrocosim.fmus.interface import FEEDTHROUGH
 from hydrocosim.fmus.physics.governor import ClosureLaw
 from hydrocosim.fmus.physics.parameters import catalogue
 
@@ -25,8 +26,11 @@ def make_model(
     inputs: Mapping[str, str],
     outputs: Mapping[str, str],
     parameters: Mapping[str, ParameterValue],
+    feedthrough: Mapping[str, tuple[str, ...]] | None = None,
 ) -> ModelInfo:
-    """A model description with real inputs/outputs (name → unit) and typed parameters."""
+    """A model description with real inputs/outputs (name → unit), typed parameters and the
+    outputs' declared direct dependencies (output → inputs; ``None``: none declared, each
+    output then depends on every input)."""
     variables: dict[str, VariableInfo] = {}
     vr = 0
     for pname, value in parameters.items():
@@ -45,6 +49,7 @@ def make_model(
         variables=variables,
         model_identifier=name,
         guid=f"mock-{name}",
+        dependencies=dict(feedthrough or {}),
     )
 
 
@@ -52,7 +57,8 @@ class MockSimulator(Simulator):
     """A block defined by ``outputs_fn(t, state, u, p)`` and ``step_fn(t, dt, state, u, p)``.
 
     ``fail_at`` makes ``do_step`` fail (``fail_kind`` "discard", "error" or "interrupt") at the
-    first communication point >= fail_at. Every call is appended to ``calls``.
+    first communication point >= fail_at. Every call is appended to ``calls``. ``feedthrough``
+    declares the outputs' direct dependencies (output → inputs) in the model description.
     """
 
     def __init__(
@@ -66,8 +72,9 @@ class MockSimulator(Simulator):
         step_fn: StepFn,
         fail_at: float | None = None,
         fail_kind: str = "discard",
+        feedthrough: Mapping[str, tuple[str, ...]] | None = None,
     ) -> None:
-        super().__init__(name, make_model(name, inputs, outputs, parameters))
+        super().__init__(name, make_model(name, inputs, outputs, parameters, feedthrough))
         self.defaults = dict(parameters)
         self.initial, self.outputs_fn, self.step_fn = initial, outputs_fn, step_fn
         self.fail_at, self.fail_kind = fail_at, fail_kind
@@ -133,6 +140,7 @@ def oscillator(extra_outputs: bool = False) -> dict[str, MockSimulator]:
         lambda p: [1.0],
         lambda t, s, u, p: {"x": s[0]},
         lambda t, dt, s, u, p: [s[0] + dt * u["y"]],
+        feedthrough={"x": ()},
     )
     outs = {"y": "1"} | ({"speed": "1", "angular_acceleration": "1/s"} if extra_outputs else {})
     b = MockSimulator(
@@ -143,6 +151,7 @@ def oscillator(extra_outputs: bool = False) -> dict[str, MockSimulator]:
         lambda p: [0.0],
         lambda t, s, u, p: {"y": s[0], "speed": s[0], "angular_acceleration": -u["x"]},
         lambda t, dt, s, u, p: [s[0] - dt * u["x"]],
+        feedthrough={"y": (), "speed": (), "angular_acceleration": ("x",)},
     )
     return {"A": a, "B": b}
 
@@ -188,6 +197,7 @@ def penstock_turbine(**kw) -> MockSimulator:
         lambda p: [_rated(p)],
         outputs,
         step,
+        feedthrough=FEEDTHROUGH["PenstockTurbine"],
         **kw,
     )
 
@@ -223,6 +233,7 @@ def governor_servo(**kw) -> MockSimulator:
         lambda p: [0.0, 0.0],
         lambda t, s, u, p: {"opening": opening(t, s, p)},
         step,
+        feedthrough={"opening": ()},
         **kw,
     )
 
@@ -278,6 +289,7 @@ def shafting(**kw) -> MockSimulator:
         lambda p: [_rated(p), 0.0],
         outputs,
         step,
+        feedthrough=FEEDTHROUGH["Shafting"],
         **kw,
     )
 

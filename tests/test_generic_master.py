@@ -56,7 +56,10 @@ def fmus(tmp_path_factory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("two_mass")
     for script in ("wall_mass.py", "coupled_mass.py"):
         subprocess.run(
-            [sys.executable, "-m", "pythonfmu", "build", "-f", str(SOURCES / script), "-d", "."],
+            [
+                *(sys.executable, "-m", "pythonfmu", "build", "-f", str(SOURCES / script)),
+                *(str(SOURCES / "structure.py"), "-d", "."),
+            ],
             cwd=folder,
             check=True,
             capture_output=True,
@@ -227,6 +230,19 @@ def test_run_ssp_of_a_foreign_package_uses_the_generic_master_only(package, tmp_
     assert set(out.files) == {"csv", "json", "parquet", "summary"}
     assert out.out_dir == tmp_path / "out"
     assert max_error(out.frame) < 2e-3  # Jacobi, held inputs, at the package's 10 ms
+
+
+def test_a_foreign_package_transfers_in_the_order_of_its_fmus_declared_dependencies(
+    package, fmus, tmp_path
+):
+    """Listed WallMass first, the package still transfers CoupledMass first (its output F
+    depends directly on its inputs, as its ModelStructure declares): the same numbers as the
+    package that lists it first, not the half-step lag of the file order."""
+    swapped = two_mass_system(("WallMass", "CoupledMass"))
+    swapped_ssp = write_ssp(swapped, fmus, tmp_path / "swapped.ssp")
+    assert read_ssp(swapped_ssp).order() == ["WallMass", "CoupledMass"]
+    frames = [run_ssp(p, write=False).frame for p in (package, swapped_ssp)]
+    assert frames[1][frames[0].columns].equals(frames[0])
 
 
 def test_units_of_a_foreign_system_must_be_defined():

@@ -263,14 +263,22 @@ def _fmi3_variables(root: ET.Element, block: str, variables: list[Variable]) -> 
     )
     structure = ET.SubElement(root, "ModelStructure")
     outputs = [v for v in variables if v.causality == "output"]
-    for v in outputs:
-        attrib = {"valueReference": str(vrs[v.name])}
-        deps = FEEDTHROUGH.get(block, {}).get(v.name)
-        if deps is not None:
-            attrib["dependencies"] = " ".join(str(vrs[d]) for d in deps)
-        ET.SubElement(structure, "Output", attrib)
-    for v in outputs:
-        ET.SubElement(structure, "InitialUnknown", {"valueReference": str(vrs[v.name])})
+    knowns = initial_knowns(variables, len(variables))
+    for kind in ("Output", "InitialUnknown"):
+        for v in outputs:
+            attrib = {"valueReference": str(vrs[v.name])}
+            deps = FEEDTHROUGH.get(block, {}).get(v.name)
+            if deps is not None:
+                deps_vrs = [vrs[d] for d in deps] + (knowns if kind == "InitialUnknown" else [])
+                attrib["dependencies"] = " ".join(str(vr) for vr in sorted(deps_vrs))
+            ET.SubElement(structure, kind, attrib)
+
+
+def initial_knowns(variables: list[Variable], time_vr: int) -> list[int]:
+    """The value references an FMI 3.0 ``InitialUnknown`` depends on besides its direct
+    inputs: every parameter (an output in initialisation mode is computed from the model
+    built from them) and the independent ``time`` (the start time)."""
+    return [vr for vr, v in enumerate(variables) if v.causality == "parameter"] + [time_vr]
 
 
 def _c_double(value: float) -> str:

@@ -2,7 +2,8 @@
 checks, coupling algorithms (Jacobi, Gauss-Seidel, input extrapolation), manipulators,
 observers, stop conditions and the execution that wires them (libcosim's roles, one module
 each). Nothing here knows what the blocks are: the unit's layer (:mod:`hydrocosim.unit`)
-hands over its block names, connections, dependency order and derivative pairs as data.
+hands over its block names, connections and derivative pairs as data; the transfer order
+comes from the FMUs' declared direct feedthrough (:mod:`.ordering`).
 """
 
 from .algorithms import (
@@ -16,10 +17,12 @@ from .execution import Execution, RunResult
 from .manipulators import Manipulator, Schedule, ScheduleManipulator
 from .model import ModelInfo, VariableInfo, read_model_info
 from .observers import Observer, TimeSeriesObserver
+from .ordering import AlgebraicLoopError, output_dependencies, transfer_order
 from .simulators import FMUSimulator, Simulator
 from .stopping import StopCondition, ThresholdStop
 
 __all__ = [
+    "AlgebraicLoopError",
     "Connection",
     "CouplingAlgorithm",
     "Execution",
@@ -41,5 +44,7 @@ __all__ = [
     "check_connections",
     "check_interface",
     "make_algorithm",
+    "output_dependencies",
     "read_model_info",
+    "transfer_order",
 ]

@@ -66,6 +66,11 @@ class ModelInfo:
     """The model's own ``version`` attribute, if any."""
     generation_tool: str | None = None
     """``generationTool`` attribute, if any."""
+    dependencies: dict[str, tuple[str, ...] | None] = field(default_factory=dict)
+    """Output name -> the inputs it depends on directly, as ModelStructure declares them
+    (FMI 2.0 ``Outputs/Unknown``, FMI 3.0 ``Output``): ``()`` for an output of the states
+    alone, ``None`` where the attribute is absent (FMI: it then depends on every input). An
+    output not listed here is treated as ``None``."""
 
     def names(self, causality: str) -> list[str]:
         """Names of the variables of a causality, in model-description order."""
@@ -122,6 +127,7 @@ def read_model_info(path: Path) -> ModelInfo:
         for v in md.modelVariables
     }
     return ModelInfo(
+        dependencies=_output_dependencies(md),
         model_name=str(md.modelName),
         fmi_version=str(md.fmiVersion),
         variables=variables,
@@ -130,6 +136,21 @@ def read_model_info(path: Path) -> ModelInfo:
         version=md.version,
         generation_tool=md.generationTool,
     )
+
+
+def _output_dependencies(md) -> dict[str, tuple[str, ...] | None]:
+    """The outputs' declared direct dependencies on inputs (fmpy's ``outputs``: dependencies
+    ``None`` where the attribute is absent; those on other variables, states or parameters,
+    are no direct feedthrough between blocks and are left out)."""
+    out: dict[str, tuple[str, ...] | None] = {}
+    for unknown in md.outputs:
+        deps = unknown.dependencies
+        out[str(unknown.variable.name)] = (
+            None
+            if deps is None
+            else tuple(str(v.name) for v in deps if str(v.causality) == "input")
+        )
+    return out
 
 
 def check_fmu_archive(path: Path) -> list[str]:

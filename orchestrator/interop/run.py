@@ -4,8 +4,9 @@ The package's FMUs are unpacked into a temporary folder, its parameter sets are 
 before initialisation and its connections wired; the components step on the package's step.
 
 * Any package: the generic master (:mod:`hydrocosim.cosim`) alone, Jacobi with held inputs and
-  the components in file order unless an ``algorithm`` is given; the results files are written,
-  without metrics.
+  the components in the order of their FMUs' declared direct feedthrough (ModelStructure; file
+  order among equals; an algebraic loop between them is refused, naming it) unless an
+  ``algorithm`` is given; the results files are written, without metrics.
 * A package that carries the hydrocosim scenario annotation (``hydrocosim export``): the unit's
   layer as well, the scenario's scheme and dependency order, the unit's derivative pairs for the
   input extrapolation, the restart of the extrapolation at load steps, the standstill stop, the
@@ -30,11 +31,12 @@ from ..cosim.connections import VariableRef
 from ..cosim.execution import Execution, ProgressCallback
 from ..cosim.manipulators import Manipulator, Schedule, ScheduleManipulator
 from ..cosim.observers import TimeSeriesObserver
+from ..cosim.ordering import transfer_order
 from ..cosim.simulators import FMUSimulator, Simulator
 from ..cosim.stopping import StopCondition
 from ..errors import HydrocosimError, ScenarioError
 from ..signals import Pending
-from ..unit.interface import DERIVATIVE_OUTPUTS, standstill_stop
+from ..unit.interface import BLOCKS, DERIVATIVE_OUTPUTS, standstill_stop
 from ..unit.runner import RunOutput, commit_run_files
 from ..unit.scenario import Scenario, validate_scenario
 from ..unit.summary import summarize
@@ -99,7 +101,9 @@ def ssp_execution(
     """The execution of an SSP system with its FMUs unpacked at ``fmu_files``.
 
     Without a hydrocosim scenario annotation nothing of the hydropower unit is used: the
-    ``algorithm`` (default Jacobi, held inputs, file order) steps the components as they are.
+    ``algorithm`` (default Jacobi, held inputs, the order of the FMUs' declared direct
+    feedthrough, :func:`~hydrocosim.cosim.ordering.transfer_order`) steps the components as
+    they are.
     With it and without an ``algorithm`` the package runs as it says: the scheme, order and
     extrapolation it was made for (annotation ``org.hydrocosim.coupling``; else the
     scenario's), the unit's derivative pairs, the standstill stop, and its master inputs (the
@@ -124,15 +128,19 @@ def ssp_execution(
     connections = list(system.connections)
     manipulators: list[Manipulator] = []
     stops: list[StopCondition] = []
+    models = {n: s.model for n, s in sims.items()}
     if scenario is None:  # any package: the generic master only
         if algorithm is None:
-            algorithm = make_algorithm("jacobi", system.order())
+            algorithm = make_algorithm(
+                "jacobi", transfer_order(models, connections, system.order())
+            )
     else:  # exported by hydrocosim: the unit's order, derivative pairs, load and stop
         if algorithm is None:
             c = scenario.coupling
+            blocks = {n: m for n, m in models.items() if n in BLOCKS}
             coupling = system.coupling or {
                 "scheme": c.scheme,
-                "order": list(c.order),
+                "order": list(c.order or transfer_order(blocks, connections, BLOCKS)),
                 "extrapolation": c.extrapolation,
             }
             field = f"{SSD_FILE}: Annotation {COUPLING_ANNOTATION_TYPE} Coupling"

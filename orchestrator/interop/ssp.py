@@ -39,6 +39,7 @@ from hydrocosim.fmus.interface import UNITS
 
 from ..cosim.connections import Connection
 from ..cosim.model import read_model_info
+from ..cosim.ordering import transfer_order
 from ..cosim.simulators import ParameterValue
 from ..errors import ModelError, ScenarioError
 from ..unit.interface import BLOCKS, SHAFTING, unit_connections
@@ -119,7 +120,8 @@ class SspSystem:
     SI base-unit exponents and ``factor``, e.g. ``{"N": {"kg": 1, "m": 1, "s": -2}}``."""
 
     def order(self) -> list[str]:
-        """Transfer order for the master: the components in file order."""
+        """The components in file order (the master's transfer order among components whose
+        FMUs' declared dependencies leave them free, :func:`~hydrocosim.cosim.transfer_order`)."""
         return list(self.components)
 
 
@@ -133,6 +135,7 @@ def system_from_scenario(
     models = {b: read_model_info(Path(fmu_paths[b])) for b in BLOCKS}
     params = block_parameters(scenario, models, scenario_file)
     connections = unit_connections()
+    order = list(scenario.coupling.order or transfer_order(models, connections, BLOCKS))
     load = scenario.load
     if load.changes:
         if LOAD_SCHEDULE not in fmu_paths:
@@ -174,7 +177,7 @@ def system_from_scenario(
         scenario.model_dump(mode="json"),
         coupling={
             "scheme": scenario.coupling.scheme,
-            "order": list(scenario.coupling.order),
+            "order": order,
             "extrapolation": scenario.coupling.extrapolation,
         },
         master_inputs=[(LOAD_SCHEDULE, f"{SHAFTING}.load_torque")] if load.changes else [],

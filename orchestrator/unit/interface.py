@@ -1,6 +1,7 @@
 """The hydropower unit as the generic master sees it: its three blocks, their documented
-interface, the signals they exchange, the dependency order and the derivative pairs used for
-input extrapolation (docs/model.md, Block partition).
+interface, the signals they exchange and the derivative pairs used for input extrapolation
+(docs/model.md, Block partition). The transfer order is not here: the master derives it from
+the FMUs' declared direct feedthrough (:func:`hydrocosim.cosim.transfer_order`).
 
 The generic master (:mod:`hydrocosim.cosim`) knows none of these names; the unit's layer hands
 them over as data.
@@ -20,9 +21,6 @@ GOVERNOR_SERVO: Final = "GovernorServo"
 SHAFTING: Final = "Shafting"
 BLOCKS: tuple[str, str, str] = (PENSTOCK_TURBINE, GOVERNOR_SERVO, SHAFTING)
 """The three blocks of the hydropower unit (docs/model.md, Block partition)."""
-DEFAULT_ORDER: tuple[BlockName, BlockName, BlockName] = (PENSTOCK_TURBINE, SHAFTING, GOVERNOR_SERVO)
-"""Dependency order of the direct-feedthrough outputs (docs/model.md, Causality): states →
-torque (A) → angular acceleration (C) → governor (B)."""
 
 LOAD_TORQUE_INPUT = (SHAFTING, "load_torque")
 """The master-driven input: load torque m_g (deviation) or M_g (per-unit) [pu]."""

@@ -29,6 +29,7 @@ from ..cosim.connections import VariableRef, check_connections, check_interface
 from ..cosim.execution import Execution, ProgressCallback, RunResult
 from ..cosim.model import ModelInfo
 from ..cosim.observers import TimeSeriesObserver
+from ..cosim.ordering import transfer_order
 from ..cosim.simulators import FMUSimulator, ParameterValue, Simulator
 from ..errors import FMUError, InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
 from ..signals import Pending, deferred_interrupts
@@ -202,7 +203,9 @@ def build_execution(
     The FMUs' interfaces are checked here, before anything is instantiated: a block that lacks
     a documented variable, or declares it with another causality or unit, is refused
     (:class:`InvalidConnectionError`). An FMU named in the scenario's ``[fmus]`` that cannot be
-    used is a :class:`ScenarioError` on that field.
+    used is a :class:`ScenarioError` on that field. The blocks transfer in ``[coupling] order``,
+    by default in the order of their FMUs' declared direct feedthrough
+    (:func:`~hydrocosim.cosim.ordering.transfer_order`; an algebraic loop is refused).
     """
     file = _name(scenario_file)
     given_files = scenario.fmus.files()
@@ -256,10 +259,11 @@ def build_execution(
                 "output.variables",
                 f"expected outputs of the blocks, got {str(ref)!r} ({where})",
             )
+    order = c.order or transfer_order(models, unit_connections(), BLOCKS)
     return Execution(
         sims,
         unit_connections(),
-        make_algorithm(c.scheme, c.order, c.extrapolation, DERIVATIVE_OUTPUTS),
+        make_algorithm(c.scheme, order, c.extrapolation, DERIVATIVE_OUTPUTS),
         start=0.0,
         stop=scenario.scenario.end_time,
         step=c.step,

@@ -30,7 +30,7 @@ from hydrocosim.fmus.physics.parameters import catalogue, fmu_parameters, parame
 
 from ..cosim.connections import VariableRef
 from ..errors import ScenarioError
-from .interface import BLOCKS, DEFAULT_ORDER, BlockName
+from .interface import BLOCKS, BlockName
 from .loads import LoadChange, LoadSchedule
 
 
@@ -110,15 +110,16 @@ class CouplingConfig(_Section):
     """Communication step Δt [s]."""
     scheme: Literal["jacobi", "gauss-seidel"] = "jacobi"
     """Coupling scheme."""
-    order: tuple[BlockName, BlockName, BlockName] = DEFAULT_ORDER
-    """Transfer order (and stepping order for Gauss–Seidel)."""
+    order: tuple[BlockName, BlockName, BlockName] | None = None
+    """Transfer order (and stepping order for Gauss–Seidel); ``None``: the order of the FMUs'
+    declared direct feedthrough (:func:`hydrocosim.cosim.transfer_order`)."""
     extrapolation: Literal["none", "linear"] = "none"
     """Input option: hold values over a step, or extrapolate to the step midpoint."""
 
     @field_validator("order")
     @classmethod
-    def _permutation(cls, value: tuple[str, ...]) -> tuple[str, ...]:
-        if sorted(value) != sorted(BLOCKS):
+    def _permutation(cls, value: tuple[str, ...] | None) -> tuple[str, ...] | None:
+        if value is not None and sorted(value) != sorted(BLOCKS):
             raise ValueError(f"expected each of {', '.join(BLOCKS)} once, got {list(value)}")
         return value
 

@@ -11,6 +11,10 @@ state advances by RK4 with ``substeps`` equal substeps. Built by
 """
 
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
+from structure import declare_dependencies
+
+FEEDTHROUGH = {"x2": (), "v2": (), "F": ("x1", "v1")}
+"""Direct dependencies of the outputs: F on the inputs, x2 and v2 none (states)."""
 
 
 class CoupledMass(Fmi2Slave):
@@ -68,3 +72,7 @@ class CoupledMass(Fmi2Slave):
             v += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
         self.x2, self.v2 = x, v
         return True
+
+    def to_xml(self, model_options=None):
+        root = super().to_xml(model_options or {})
+        return declare_dependencies(root, [v.name for v in self.vars.values()], FEEDTHROUGH)

@@ -9,6 +9,10 @@ nothing here knows of hydrocosim.
 """
 
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
+from structure import declare_dependencies
+
+FEEDTHROUGH = {"x1": (), "v1": ()}
+"""Direct dependencies of the outputs: none (states)."""
 
 
 class WallMass(Fmi2Slave):
@@ -54,3 +58,7 @@ class WallMass(Fmi2Slave):
             v += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
         self.x1, self.v1 = x, v
         return True
+
+    def to_xml(self, model_options=None):
+        root = super().to_xml(model_options or {})
+        return declare_dependencies(root, [v.name for v in self.vars.values()], FEEDTHROUGH)
