@@ -15,6 +15,7 @@ import math
 from . import interface
 from .physics.elastic import ElasticPenstockParameters, ElasticPenstockTurbineModel
 from .physics.errors import ModelRangeError
+from .physics.turbine import SurfaceCluster
 from .shells import _Core
 
 NAME = "ElasticPenstockTurbine"
@@ -37,7 +38,10 @@ class ElasticPenstockTurbineCore(_Core):
             params = ElasticPenstockParameters.from_mapping(
                 values, bool(self.surge_tank), float(self.moc_step)
             )
-            self._model = ElasticPenstockTurbineModel(params, self.formulation, self._start_time)
+            runner = SurfaceCluster.from_mapping(values)
+            self._model = ElasticPenstockTurbineModel(
+                params, runner, self.formulation, self._start_time
+            )
         except ValueError as exc:
             # pythonfmu drops the log queue of a call that raises: the reason goes in the error
             msg = f"{NAME}: {exc}"

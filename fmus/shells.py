@@ -28,6 +28,8 @@ from . import interface
 from .physics.blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
 from .physics.errors import ModelRangeError
 from .physics.governor import ClosureLaw
+from .physics.turbine import PARAMETER_NAMES as RUNNER_PARAMETERS
+from .physics.turbine import RunnerParameterError, SurfaceCluster
 
 _UNDEFINED = (ArithmeticError, ValueError)
 """What the models raise outside their range: ModelRangeError (an ArithmeticError) at the air
@@ -94,13 +96,22 @@ class PenstockTurbineCore(_Core):
     """Block A: rigid-water-column penstock and surface-cluster turbine (Eq. 2-4, 8, 28)."""
 
     T_w: float
+    """Penstock flow inertia time constant [s]; the runner's coefficients of Eq. 2 are
+    attributes of their catalogue names too (:data:`~.physics.turbine.PARAMETER_NAMES`)."""
     speed: float
     opening: float
 
     def _reset(self) -> None:
         # the surface cluster integrates from the rated point (Eq. 1): the region state starts
         # there, so a start at another opening shifts D as the path through the limits requires
-        self._model = PenstockTurbineModel(self.T_w, self.formulation)
+        runner = SurfaceCluster.from_mapping({n: getattr(self, n) for n in RUNNER_PARAMETERS})
+        try:
+            self._model = PenstockTurbineModel(self.T_w, runner, self.formulation)
+        except RunnerParameterError as exc:
+            # pythonfmu drops the log queue of a call that raises: the reason goes in the error
+            msg = f"PenstockTurbine: {exc}"
+            self.log_error(msg)
+            raise ValueError(msg) from None
 
     def _undefined(self, name: str, exc: Exception) -> float:
         self.log_warning(f"PenstockTurbine: output {name} is undefined at the current state: {exc}")

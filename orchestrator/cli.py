@@ -28,7 +28,8 @@ def _say(*parts: object, file: Any = None, sep: str = " ") -> None:
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     """Dotted scenario overrides from ``--step``, ``--scheme``, ``--end``, ``--extrapolation``,
-    ``--fmus``, ``--fmi``, ``--waterway`` and ``--set NAME=VALUE``, each remembering its option
+    ``--fmus``, ``--fmi``, ``--waterway``, ``--parameter-set`` and ``--set NAME=VALUE``, each
+    remembering its option
     (a bad value is then blamed on the command line, not on the scenario file)."""
     from .unit.scenario import Overrides, parse_value
 
@@ -44,6 +45,11 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     ):
         if getattr(args, dest, None) is not None:
             out.set(key, getattr(args, dest), "command line", option)
+    parameter_set = getattr(args, "parameter_set", None)
+    if parameter_set is not None:
+        out.set(
+            "scenario.parameter_set", _set_name(parameter_set), "command line", "--parameter-set"
+        )
     for item in args.set or []:
         name, sep, text = item.partition("=")
         if not sep or not name.strip():
@@ -58,6 +64,14 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             ) from None
         out.set(f"parameters.{name.strip()}", value, "command line", f"--set {name.strip()}")
     return out
+
+
+def _set_name(text: str) -> str:
+    """A ``--parameter-set``: a bundled set's name, or a file made absolute (relative to the
+    current folder)."""
+    from hydrocosim.fmus.physics.parameters import is_parameter_set_file
+
+    return str(Path(text).absolute()) if is_parameter_set_file(text) else text
 
 
 def _fmt(v: Any, spec: str = ".4f") -> str:
@@ -376,7 +390,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def cmd_rotor(args: argparse.Namespace) -> int:
     """``hydrocosim rotor``: Campbell diagram, critical speeds, stability, unbalance response."""
-    from hydrocosim.fmus.physics.parameters import ParameterError
+    from hydrocosim.fmus.physics.parameters import ParameterError, parameter_set_label
 
     from .results import write_json
     from .unit.rotor import format_rotor_summary, parse_speeds, rotor_analysis
@@ -398,14 +412,15 @@ def cmd_rotor(args: argparse.Namespace) -> int:
             ) from None
     try:
         analysis = rotor_analysis(
-            args.parameter_set, overrides, speeds, args.hydraulics, args.runaway
+            _set_name(args.parameter_set), overrides, speeds, args.hydraulics, args.runaway
         )
     except ParameterError as exc:
         field = "--parameter-set" if "parameter set" in str(exc) else "--set"
         raise ScenarioError("command line", field, str(exc)) from None
     except (ValueError, ArithmeticError) as exc:  # e.g. an overdamped or singular shaft
         raise ScenarioError("command line", "--set", f"shaft not analysable: {exc}") from None
-    out = Path(args.out) if args.out else Path("results") / "rotor" / args.parameter_set
+    label = parameter_set_label(args.parameter_set)
+    out = Path(args.out) if args.out else Path("results") / "rotor" / label
     files = analysis.save(out, plots=not args.no_plots)
     print(format_rotor_summary(analysis))
     print(f"rotor table, critical speeds and plots written to {out} ({len(files)} files)")
@@ -425,7 +440,12 @@ def _add_rotor_parser(sub: Any, debug: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
     )
-    p.add_argument("--parameter-set", default="table1", metavar="NAME", help="default table1")
+    p.add_argument(
+        "--parameter-set",
+        default="table1",
+        metavar="NAME",
+        help="a bundled set or a parameter set file (FILE.toml); default table1",
+    )
     p.add_argument(
         "--speeds",
         default="0:3:151",
@@ -455,13 +475,22 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheme", choices=["jacobi", "gauss-seidel"], help="coupling scheme")
     p.add_argument("--extrapolation", choices=["none", "linear"], help="input option")
     p.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
-    )
+    _add_parameter_options(p)
     _add_fmu_options(p)
     p.add_argument("--json", metavar="FILE", help="write the machine-readable records (a list)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _add_parameter_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--parameter-set",
+        metavar="NAME",
+        help="a bundled parameter set or a parameter set file, FILE.toml (scenario.parameter_set)",
+    )
+    p.add_argument(
+        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
+    )
 
 
 def _add_fmu_options(p: argparse.ArgumentParser) -> None:
@@ -596,6 +625,7 @@ def add_calibrate_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> No
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hydrocosim``."""
+
     debug = argparse.ArgumentParser(add_help=False)
     debug.add_argument(
         "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks"
@@ -663,9 +693,7 @@ def build_parser() -> argparse.ArgumentParser:
         "gauss-seidel+extrapolation (default: all)",
     )
     p_steps.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p_steps.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
-    )
+    _add_parameter_options(p_steps)
     _add_fmu_options(p_steps)
     p_steps.add_argument("--out", metavar="DIR", help="output folder (default results/steps/…)")
     p_steps.add_argument("--json", metavar="FILE", help="write the rows and orders as JSON")
@@ -698,9 +726,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_export.add_argument("--step", type=float, help="coupling step [s] (coupling.step)")
     p_export.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p_export.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
-    )
+    _add_parameter_options(p_export)
     _add_fmu_options(p_export)
     p_export.set_defaults(func=cmd_export, scheme=None, extrapolation=None)
     _add_rotor_parser(sub, debug)

@@ -7,11 +7,14 @@ import ctypes
 import shutil
 import subprocess
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import astuple, dataclass, field
 from pathlib import Path
 
 import numpy as np
 from fmpy import read_model_description
+
+from hydrocosim.fmus.physics.turbine import PARAMETER_NAMES as RUNNER_PARAMETERS
+from hydrocosim.fmus.physics.turbine import SurfaceCluster
 
 HERE = Path(__file__).resolve().parent
 HOST_SOURCE = HERE / "native_host" / "host.c"
@@ -27,10 +30,42 @@ class HcError(ctypes.Structure):
     _fields_ = (("code", ctypes.c_int), ("message", ctypes.c_char * 512))
 
 
+class HcSurfaceCluster(ctypes.Structure):
+    """The kernel's HcSurfaceCluster (turbine.SurfaceCluster, fields in its order)."""
+
+    _fields_ = tuple((name, D) for name in RUNNER_PARAMETERS)
+
+    @classmethod
+    def of(cls, runner: SurfaceCluster) -> HcSurfaceCluster:
+        """The kernel's struct of a Python runner."""
+        return cls(*astuple(runner))
+
+
+OTHER_RUNNER = SurfaceCluster(
+    e_x1=-0.21,
+    e_x0=-0.42,
+    e_h1=1.4,
+    c_y1=1.7,
+    c_y2=1.05,
+    c_y3=0.52,
+    c_yx=0.45,
+    y_b1=0.5,
+    y_b2=0.8,
+    e_qx=-0.12,
+    e_qy0=1.52,
+    e_qy1=-0.8,
+    e_qh0=0.2,
+    e_qh1=0.35,
+)
+"""A runner other than the paper's (every coefficient changed, steady per-unit rated point:
+1.52 - 0.8/2 - 0.12 = 1), for the native = Python checks of non-default coefficients."""
+
+
 class HcTurbine(ctypes.Structure):
     """The kernel's HcTurbine (the rigid block; the elastic one's region state)."""
 
     _fields_ = (
+        ("runner", HcSurfaceCluster),
         ("T_w", D),
         ("per_unit", ctypes.c_int),
         ("flow", D),

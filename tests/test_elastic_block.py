@@ -22,6 +22,7 @@ from hydrocosim.fmus.physics.governor import ClosureLaw
 from hydrocosim.fmus.physics.parameters import catalogue, parameter_values
 from hydrocosim.fmus.physics.surge_tank import SurgeTankLevelError
 
+PAPER = turbine.SurfaceCluster.paper()
 CASE_11 = ClosureLaw.from_points([(0.0, 1.0), (4.0, 0.7), (20.0, 0.0)])
 CASE_13 = ClosureLaw.from_points([(0.0, 1.0), (4.0, 0.5), (20.0, 0.0)])
 
@@ -34,11 +35,11 @@ def fit5(**changes: float) -> dict[str, float]:
 
 def model(formulation: str = "per-unit", surge_tank: bool = False, **changes: float):
     params = ElasticPenstockParameters.from_mapping(fit5(**changes), surge_tank)
-    return ElasticPenstockTurbineModel(params, formulation)
+    return ElasticPenstockTurbineModel(params, PAPER, formulation)
 
 
 def test_interface_is_the_rigid_blocks():
-    rigid = PenstockTurbineModel(2.0, "per-unit")
+    rigid = PenstockTurbineModel(2.0, PAPER, "per-unit")
     elastic = model()
     assert isinstance(elastic, TorqueRegionState) and isinstance(rigid, TorqueRegionState)
     for name in ("outputs", "step", "head", "update_region", "flow", "offset", "formulation"):
@@ -77,7 +78,7 @@ def test_rated_state_is_steady(formulation, rated, surge_tank):
 
 
 def _rigid_reference(law: ClosureLaw, end: float):
-    rigid = PenstockTurbineModel(2.0, "per-unit")
+    rigid = PenstockTurbineModel(2.0, PAPER, "per-unit")
     sol = solve_ivp(
         lambda t, y: [rigid.flow_derivative(y[0], 1.0, law.opening(t))],
         (0.0, end),
@@ -88,7 +89,9 @@ def _rigid_reference(law: ClosureLaw, end: float):
         max_step=0.01,
         dense_output=True,
     )
-    return lambda t: turbine.turbine_head(float(sol.sol(t)[0]), 1.0, law.opening(t), "per-unit")
+    return lambda t: turbine.turbine_head(
+        PAPER, float(sol.sol(t)[0]), 1.0, law.opening(t), "per-unit"
+    )
 
 
 def _limit_error(a: float, law: ClosureLaw, reference, end: float, inputs_at_end: bool) -> float:
@@ -122,7 +125,7 @@ def test_same_T_w_with_a_to_infinity_gives_the_rigid_result():
 def test_region_switch_offset_is_that_of_the_rigid_block():
     """Case 1.3 crosses the limits 0.85 and 0.6: the elastic and the rigid block, given the same
     inputs, shift the torque offset D identically (one implementation, TorqueRegionState)."""
-    rigid, elastic = PenstockTurbineModel(2.0, "per-unit"), model()
+    rigid, elastic = PenstockTurbineModel(2.0, PAPER, "per-unit"), model()
     offsets = set()
     for k in range(1500):
         t, speed = 0.01 * k, 1.0 + 0.02 * k * 0.01

@@ -20,6 +20,8 @@ from elastic_support import (
 from hydrocosim.fmus.physics import moc, turbine
 from hydrocosim.fmus.physics.errors import ModelRangeError
 
+PAPER = turbine.SurfaceCluster.paper()
+
 
 def test_instantaneous_closure_gives_the_joukowsky_rise():
     line = ValveLine(reaches=32)
@@ -115,19 +117,19 @@ def test_turbine_boundary_meets_the_turbine_and_the_characteristic(formulation, 
     rng = np.random.default_rng(3)
     for x, y, cp in rng.uniform([-0.2, 0.05, 200.0], [0.6, 1.0, 600.0], size=(30, 3)):
         speed, opening = rated + x, (y if formulation == "per-unit" else 0.4 * (y - 0.6))
-        H, Q = moc.turbine_boundary(cp, B, speed, opening, H_r, Q_r, formulation)
+        H, Q = moc.turbine_boundary(PAPER, cp, B, speed, opening, H_r, Q_r, formulation)
         assert pytest.approx(cp - B * Q, rel=1e-12) == H
         q = Q / Q_r - (1.0 - rated)
-        h = turbine.turbine_head(q, speed, opening, formulation)
+        h = turbine.turbine_head(PAPER, q, speed, opening, formulation)
         assert h == pytest.approx(H / H_r - (1.0 - rated), rel=1e-10, abs=1e-12)
     # at rated the node is steady: H = H_r, Q = Q_r when C_P = H_r + B Q_r
-    H, Q = moc.turbine_boundary(H_r + B * Q_r, B, rated, rated, H_r, Q_r, formulation)
+    H, Q = moc.turbine_boundary(PAPER, H_r + B * Q_r, B, rated, rated, H_r, Q_r, formulation)
     assert (pytest.approx(H_r), pytest.approx(Q_r)) == (H, Q)
 
 
 def test_turbine_boundary_refuses_a_singular_turbine():
     with pytest.raises(ModelRangeError, match="e_qh"):
-        moc.turbine_boundary(100.0, 10.0, 0.0, -0.5, 60.0, 27.7, "deviation")
+        moc.turbine_boundary(PAPER, 100.0, 10.0, 0.0, -0.5, 60.0, 27.7, "deviation")
 
 
 def test_grid_check_gives_one_line_errors():

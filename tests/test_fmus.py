@@ -44,6 +44,8 @@ CONTRACT = {
     },
 }
 
+PAPER = turbine.SurfaceCluster.paper()
+
 
 @pytest.mark.parametrize("block", list(CONTRACT))
 def test_fmu_validates_and_declares_the_contract(built_fmus, block):
@@ -99,13 +101,13 @@ def test_penstock_turbine_alone_matches_independent_solution(built_fmus):
     )
 
     def rhs(_t, s):
-        h = turbine.turbine_head(s[0], x, y, "deviation")
+        h = turbine.turbine_head(PAPER, s[0], x, y, "deviation")
         return [penstock.flow_derivative(h, T_w, "deviation")]
 
     sol = solve_ivp(rhs, (0.0, 3.0), [0.0], rtol=1e-12, atol=1e-14, dense_output=True)
     q = sol.sol(res["time"])[0]
-    h = np.array([turbine.turbine_head(qi, x, y, "deviation") for qi in q])
-    m = np.array([turbine.turbine_torque(x, y, hi, 0.0, "deviation") for hi in h])
+    h = np.array([turbine.turbine_head(PAPER, qi, x, y, "deviation") for qi in q])
+    m = np.array([turbine.turbine_torque(PAPER, x, y, hi, 0.0, "deviation") for hi in h])
     np.testing.assert_allclose(res["flow"], q, atol=1e-9)
     np.testing.assert_allclose(res["head"], h, atol=1e-8)
     np.testing.assert_allclose(res["torque"], m, atol=1e-8)

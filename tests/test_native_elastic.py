@@ -16,10 +16,12 @@ import numpy as np
 import pytest
 from native_support import (
     MOC_MAX_REACHES,
+    OTHER_RUNNER,
     TANK_PARAMETERS,
     TANK_STATE,
     HcElastic,
     HcError,
+    HcSurfaceCluster,
     HcTankParameters,
     HcTankState,
     Protocol,
@@ -37,10 +39,12 @@ from hydrocosim.fmus.physics.elastic import (
 )
 from hydrocosim.fmus.physics.errors import ModelRangeError
 from hydrocosim.fmus.physics.parameters import parameter_values
+from hydrocosim.fmus.physics.turbine import PARAMETER_NAMES as RUNNER_PARAMETERS
+from hydrocosim.fmus.physics.turbine import SurfaceCluster
 
 D = ctypes.c_double
 NAMES = ("T_w", *PARAMETER_NAMES)
-FIT5 = {n: parameter_values("fit5-elastic")[n] for n in NAMES}
+FIT5 = {n: parameter_values("fit5-elastic")[n] for n in (*NAMES, *RUNNER_PARAMETERS)}
 """The elastic geometry of scenarios/elastic (fit5-elastic: L_p = 300 m, N_p = 25, dt 10 ms)."""
 TANKS = {"reservoir": (False, 0.0), "tank": (True, 0.0), "throttled": (True, 1.7e-3)}
 
@@ -49,6 +53,7 @@ TANKS = {"reservoir": (False, 0.0), "tank": (True, 0.0), "throttled": (True, 1.7
 def k(tmp_path_factory):
     lib = compile_kernel(tmp_path_factory.mktemp("kernel"))
     lib.hc_elastic_parameter_names.restype = ctypes.c_char_p
+    lib.hc_surface_cluster_names.restype = ctypes.c_char_p
     lib.hc_elastic_size.restype = ctypes.c_size_t
     lib.hc_elastic_tank_level.restype = D
     lib.hc_tank_junction_step.restype = D
@@ -66,6 +71,7 @@ def c_init(k, values, tank=False, moc_step=0.0, formulation="deviation", start=0
     code = k.hc_elastic_init(
         ctypes.byref(m),
         arr(*(float(values[n]) for n in NAMES)),
+        ctypes.byref(HcSurfaceCluster.of(SurfaceCluster.from_mapping(values))),
         int(tank),
         D(moc_step),
         formulation.encode(),
@@ -79,14 +85,22 @@ def python_init(values, tank=False, moc_step=0.0, formulation="deviation", start
     """(message or None, model) as the shell builds it (ElasticPenstockTurbineCore._reset)."""
     try:
         params = ElasticPenstockParameters.from_mapping(values, tank, moc_step)
-        return None, ElasticPenstockTurbineModel(params, formulation, start)
+        runner = SurfaceCluster.from_mapping(values)
+        return None, ElasticPenstockTurbineModel(params, runner, formulation, start)
     except ValueError as exc:
         return str(exc), None
 
 
 def test_kernel_takes_the_catalogue_parameters_in_their_order(k):
     names = k.hc_elastic_parameter_names().decode().split()
-    assert names == interface.parameter_names("ElasticPenstockTurbine") == list(NAMES)
+    assert names == list(NAMES)
+    runner = k.hc_surface_cluster_names().decode().split()
+    assert runner == list(RUNNER_PARAMETERS)
+    assert interface.parameter_names("ElasticPenstockTurbine") == [
+        "T_w",
+        *RUNNER_PARAMETERS,
+        *PARAMETER_NAMES,
+    ]
     assert k.hc_elastic_size() == ctypes.sizeof(HcElastic)  # the ctypes mirror is right
 
 
@@ -111,6 +125,10 @@ BAD = [
     ({"z_min": 65.0}, True, 0.0, "deviation"),
     ({}, False, 0.0, "pu"),
     ({"T_w": -1.0}, False, 0.0, "pu"),  # the parameters are checked first
+    ({"y_b2": 0.5}, False, 0.0, "deviation"),  # the runner: limits out of order
+    ({"e_qh1": -0.3}, True, 0.0, "per-unit"),  # e_qh < 0 at full opening
+    ({"e_qy0": 1.7}, False, 0.0, "per-unit"),  # an unsteady per-unit rated point
+    ({"y_b2": 0.5}, False, 0.0, "pu"),  # the formulation before the runner
 ]
 
 
@@ -148,12 +166,16 @@ def test_boundaries_are_bit_identical(k):
     for ks in (0.0, 1.7e-3, 0.5):
         tp = surge_tank.SurgeTankParameters(**{**vars(p.tank()), "throttle_loss": ks})
         c_tp = HcTankParameters(*(getattr(tp, n) for n in TANK_PARAMETERS))
-        for _ in range(200):
+        for i in range(200):
             cp, x, y = rng.uniform([20.0, -0.3, -0.4], [120.0, 1.6, 1.2])
+            runner = (SurfaceCluster.paper(), OTHER_RUNNER)[i % 2]
+            c_runner = HcSurfaceCluster.of(runner)
             for pu, form in ((0, "deviation"), (1, "per-unit")):
                 args = (float(cp), p.impedance, float(x), float(y), p.H_r, p.Q_r)
-                code = k.hc_moc_turbine_boundary(*map(D, args), pu, out, ctypes.byref(err))
-                assert code == 0 and tuple(out) == moc.turbine_boundary(*args, form)
+                code = k.hc_moc_turbine_boundary(
+                    ctypes.byref(c_runner), *map(D, args), pu, out, ctypes.byref(err)
+                )
+                assert code == 0 and tuple(out) == moc.turbine_boundary(runner, *args, form)
             state = surge_tank.SurgeTankState(*rng.uniform([0, 50, -20, 50], [40, 70, 20, 70]))
             c_minus = float(rng.uniform(20.0, 120.0))
             new, inflow = surge_tank.tank_junction_step(state, c_minus, p.impedance, 0.01, tp)
@@ -170,9 +192,13 @@ def test_boundaries_are_bit_identical(k):
             assert [getattr(c_new, n) for n in TANK_STATE] == [getattr(new, n) for n in TANK_STATE]
     # e_qh <= 0 at the turbine node; the level limits
     args = (60.0, p.impedance, 1.0, -0.5, p.H_r, p.Q_r)
-    assert k.hc_moc_turbine_boundary(*map(D, args), 0, out, ctypes.byref(err)) == 1
+    runner = SurfaceCluster.paper()
+    code = k.hc_moc_turbine_boundary(
+        ctypes.byref(HcSurfaceCluster.of(runner)), *map(D, args), 0, out, ctypes.byref(err)
+    )
+    assert code == 1
     with pytest.raises(ModelRangeError) as info:
-        moc.turbine_boundary(*args, "deviation")
+        moc.turbine_boundary(runner, *args, "deviation")
     assert err.message.decode() == str(info.value)
     tp = p.tank()
     c_tp = HcTankParameters(*(getattr(tp, n) for n in TANK_PARAMETERS))
@@ -200,14 +226,19 @@ def assert_same(m: HcElastic, ref: ElasticPenstockTurbineModel) -> None:
         ]
 
 
-@pytest.mark.parametrize("waterway", list(TANKS))
+@pytest.mark.parametrize(
+    ("waterway", "runner"), [(w, "paper") for w in TANKS] + [("throttled", "other")]
+)
 @pytest.mark.parametrize("formulation", ["deviation", "per-unit"])
-def test_model_walk_is_bit_identical(k, waterway, formulation):
+def test_model_walk_is_bit_identical(k, waterway, formulation, runner):
     """Random inputs through all three opening regions, communication steps that are and are
     not multiples of the MOC step (outputs interpolated in between), inputs changed between
-    output reads: the nodes, tank, offset and outputs agree exactly."""
+    output reads: the nodes, tank, offset and outputs agree exactly, for the paper's runner
+    and another one."""
     tank, ks = TANKS[waterway]
     values = {**FIT5, "k_s": ks}
+    if runner == "other":
+        values.update(OTHER_RUNNER.as_dict())
     code, _, m = c_init(k, values, tank, 0.0, formulation, start=0.5)
     _, ref = python_init(values, tank, 0.0, formulation, start=0.5)
     assert code == 0

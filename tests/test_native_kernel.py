@@ -12,16 +12,17 @@ bit, so results through it are compared to a few ulps.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import math
-from dataclasses import fields
+from dataclasses import astuple, fields
 
 import numpy as np
 import pytest
-from native_support import HcError, HcTurbine, compile_kernel
+from native_support import OTHER_RUNNER, HcError, HcSurfaceCluster, HcTurbine, compile_kernel
 
 from hydrocosim.fmus import interface
 from hydrocosim.fmus.physics import governor as gov
-from hydrocosim.fmus.physics import initial_state, turbine
+from hydrocosim.fmus.physics import initial_state, penstock, turbine
 from hydrocosim.fmus.physics import shaft_forces as sf
 from hydrocosim.fmus.physics.blocks import ORBIT_SUBSTEP, PenstockTurbineModel, ShaftingBlock
 from hydrocosim.fmus.physics.errors import ModelRangeError
@@ -45,6 +46,7 @@ def arr(*values: float):
 def k(tmp_path_factory):
     lib = compile_kernel(tmp_path_factory.mktemp("kernel"))
     lib.hc_shaft_parameter_names.restype = ctypes.c_char_p
+    lib.hc_surface_cluster_names.restype = ctypes.c_char_p
     lib.hc_shaft_size.restype = ctypes.c_size_t
     for name in (
         "hc_head_flow_coefficient",
@@ -53,6 +55,8 @@ def k(tmp_path_factory):
         "hc_turbine_torque",
         "hc_region_change_offset",
         "hc_flow_derivative",
+        "hc_region_limit",
+        "hc_region_coefficient",
         "hc_pid_output",
         "hc_law_opening",
         "hc_law_slope",
@@ -170,10 +174,14 @@ def test_range_errors_have_the_python_messages(k):
     seal = (p.K0, p.D0, p.tau0, p.n_seal, p.b_seal, p.c_s)
     assert call(k.hc_seal_coefficients, 0.0031, 1.0, *seal, coef, ctypes.byref(err)) == 1
     assert err.message.decode() == python_message(sf.seal_coefficients, 0.0031, 1.0, *seal)
-    msg = python_message(turbine.turbine_head, 0.0, 0.0, -0.5, "deviation")
-    head = D()
-    assert call(k.hc_turbine_head, 0.0, 0.0, -0.5, 0, ctypes.byref(head), ctypes.byref(err)) == 1
-    assert err.message.decode() == msg
+    for runner in (turbine.SurfaceCluster.paper(), OTHER_RUNNER):
+        msg = python_message(turbine.turbine_head, runner, 0.0, 0.0, -0.8, "deviation")
+        head, c_runner = D(), ctypes.byref(HcSurfaceCluster.of(runner))
+        code = call(
+            k.hc_turbine_head, c_runner, 0.0, 0.0, -0.8, 0, ctypes.byref(head), ctypes.byref(err)
+        )
+        assert code == 1
+        assert err.message.decode() == msg
 
 
 # -- Lagrange equations, RK4, checks ------------------------------------------------------------
@@ -250,38 +258,82 @@ def test_check_state_has_the_python_messages(k):
 # -- turbine and penstock -----------------------------------------------------------------------
 
 
-def test_turbine_regions_torque_and_offset_are_bit_identical(k):
+RUNNERS = {"paper": turbine.SurfaceCluster.paper(), "other": OTHER_RUNNER}
+
+
+@pytest.mark.parametrize("name", list(RUNNERS))
+def test_turbine_regions_torque_and_offset_are_bit_identical(k, name):
+    runner = RUNNERS[name]
+    p = ctypes.byref(HcSurfaceCluster.of(runner))
     rng = np.random.default_rng(5)
-    for y in [0.6, 0.85, np.nextafter(0.6, 0), np.nextafter(0.85, 1), -0.3, 1.0, math.nan]:
-        assert call(k.hc_opening_region, float(y)) == turbine.opening_region(float(y))
+    b1, b2 = runner.region_limits
+    for y in [b1, b2, np.nextafter(b1, 0), np.nextafter(b2, 1), -0.3, 1.0, math.nan]:
+        assert call(k.hc_opening_region, p, float(y)) == turbine.opening_region(runner, float(y))
     for form, pu in (("deviation", 0), ("per-unit", 1)):
         for x, y, q in rng.uniform([-0.5, -0.3, -0.3], [1.8, 1.0, 1.5], (300, 3)):
             x, y, q = float(x), float(y), float(q)
             h, err = D(), HcError()
-            assert call(k.hc_turbine_head, q, x, y, pu, ctypes.byref(h), ctypes.byref(err)) == 0
-            assert h.value == turbine.turbine_head(q, x, y, form)
+            code = call(k.hc_turbine_head, p, q, x, y, pu, ctypes.byref(h), ctypes.byref(err))
+            assert code == 0
+            assert h.value == turbine.turbine_head(runner, q, x, y, form)
             for region in (None, 0, 1, 2):
-                ref = turbine.turbine_torque(x, y, h.value, 0.01, form, region)
+                ref = turbine.turbine_torque(runner, x, y, h.value, 0.01, form, region)
                 c_region = -1 if region is None else region
-                assert call(k.hc_turbine_torque, x, y, h.value, 0.01, pu, c_region) == ref
+                assert call(k.hc_turbine_torque, p, x, y, h.value, 0.01, pu, c_region) == ref
             for a in range(3):
                 for b in range(3):
-                    ref = turbine.region_change_offset(0.003, x, a, b, form)
-                    assert call(k.hc_region_change_offset, 0.003, x, a, b, pu) == ref
-            ref = penstock_flow_derivative = __import__(
-                "hydrocosim.fmus.physics.penstock", fromlist=["flow_derivative"]
-            ).flow_derivative(h.value, 0.8, form)
-            assert call(k.hc_flow_derivative, h.value, 0.8, pu) == penstock_flow_derivative
+                    ref = turbine.region_change_offset(runner, 0.003, x, a, b, form)
+                    assert call(k.hc_region_change_offset, p, 0.003, x, a, b, pu) == ref
+            ref = penstock.flow_derivative(h.value, 0.8, form)
+            assert call(k.hc_flow_derivative, h.value, 0.8, pu) == ref
 
 
+def test_the_kernel_takes_the_runner_in_the_catalogue_order(k):
+    names = k.hc_surface_cluster_names().decode().split()
+    assert names == list(turbine.PARAMETER_NAMES)
+    assert interface.parameter_names("PenstockTurbine") == ["T_w", *turbine.PARAMETER_NAMES]
+    c = HcSurfaceCluster()
+    k.hc_surface_cluster_from_values(ctypes.byref(c), arr(*astuple(OTHER_RUNNER)))
+    assert astuple(OTHER_RUNNER) == tuple(getattr(c, n) for n in turbine.PARAMETER_NAMES)
+
+
+BAD_RUNNERS = [
+    ({"y_b2": 0.55}, "deviation"),
+    ({"y_b1": 0.85}, "per-unit"),
+    ({"e_qh1": -0.17}, "deviation"),
+    ({"e_qh0": 0.1, "e_qh1": -0.2}, "per-unit"),
+    ({"e_qy0": 1.66}, "per-unit"),
+    ({"e_qx": -0.2}, "per-unit"),
+]
+
+
+@pytest.mark.parametrize(("change", "formulation"), BAD_RUNNERS)
+def test_singular_or_unsteady_runners_are_refused_with_the_python_message(k, change, formulation):
+    runner = dataclasses.replace(turbine.SurfaceCluster.paper(), **change)
+    problem = runner.problem(formulation)
+    assert problem is not None and problem.parameter in str(problem)
+    err = HcError()
+    pu = int(formulation == "per-unit")
+    c_runner = ctypes.byref(HcSurfaceCluster.of(runner))
+    code = k.hc_surface_cluster_check(c_runner, pu, ctypes.byref(err))
+    assert (code, err.message.decode()) == (2, str(problem))
+    # the rated point of the deviation formulation is steady whatever e_qy0 + e_qy1/2 + e_qx
+    if "e_qy0" in change or "e_qx" in change:
+        assert runner.problem("deviation") is None
+        assert k.hc_surface_cluster_check(c_runner, 0, ctypes.byref(err)) == 0
+
+
+@pytest.mark.parametrize("name", list(RUNNERS))
 @pytest.mark.parametrize("formulation", ["deviation", "per-unit"])
-def test_penstock_turbine_block_with_region_switches_is_bit_identical(k, formulation):
+def test_penstock_turbine_block_with_region_switches_is_bit_identical(k, formulation, name):
     """A random walk of the inputs through all three regions: the offset D (with the speed
     interpolated at each crossing), the outputs and the RK4 flow step agree exactly."""
+    runner = RUNNERS[name]
     pu = formulation == "per-unit"
-    ref = PenstockTurbineModel(2.0, formulation)
+    ref = PenstockTurbineModel(2.0, runner, formulation)
     c, err = HcTurbine(), HcError()
-    assert call(k.hc_turbine_init, ctypes.byref(c), 2.0, int(pu), ctypes.byref(err)) == 0
+    p = ctypes.byref(HcSurfaceCluster.of(runner))
+    assert call(k.hc_turbine_init, ctypes.byref(c), p, 2.0, int(pu), ctypes.byref(err)) == 0
     rng = np.random.default_rng(11)
     opening = 1.0 if pu else 0.0
     speed = 1.0 if pu else 0.0

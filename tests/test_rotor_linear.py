@@ -31,6 +31,7 @@ from scipy.integrate import solve_ivp
 from hydrocosim.fmus.physics import rotor_linear as rl
 from hydrocosim.fmus.physics.initial_state import periodic_orbit
 from hydrocosim.fmus.physics.integrators import rk4_step
+from hydrocosim.fmus.physics.turbine import SurfaceCluster
 from hydrocosim.unit.rotor import shaft_parameters
 
 LINEAR_ONLY = {"mu": 0.0, "I_j": 0.0, "K0": 0.0, "D0": 0.0, "m_f": 0.0, "k_w": 0.0, "B0": 0.0}
@@ -190,10 +191,11 @@ def test_whirl_classification_and_standstill_degeneracy():
 
 
 def test_runaway_speed_is_the_zero_torque_line():
-    from hydrocosim.fmus.physics.turbine import turbine_torque
+    from hydrocosim.fmus.physics.turbine import SurfaceCluster, turbine_torque
 
-    x = rl.runaway_speed()
-    assert turbine_torque(x, 1.0, 1.0, 0.0, "per-unit") == pytest.approx(0.0, abs=1e-12)
+    runner = SurfaceCluster.paper()
+    x = rl.runaway_speed(runner)
+    assert turbine_torque(runner, x, 1.0, 1.0, 0.0, "per-unit") == pytest.approx(0.0, abs=1e-12)
     # M = 1 - 0.08 (X^2 - 1) - 0.3 (X - 1) at Y = H = 1: 0.08 X^2 + 0.3 X - 1.38 = 0
     assert x == pytest.approx((-0.3 + math.sqrt(0.09 + 4 * 0.08 * 1.38)) / 0.16, rel=1e-12)
 
@@ -204,3 +206,14 @@ def test_bad_speed_and_hydraulics_are_refused():
         rl.linearise(model, -0.1)
     with pytest.raises(ValueError, match="hydraulics"):
         rl.linearise(model, 1.0, "runaway")  # type: ignore[arg-type]
+
+
+def test_runaway_speed_follows_the_runner():
+    """Another runner's zero-torque line: M = 1 + e_x1 (X^2 - 1)/2 + e_x0 (X - 1) at Y = H = 1,
+    a quadratic in X."""
+    from native_support import OTHER_RUNNER as r
+
+    a, b, c = 0.5 * r.e_x1, r.e_x0, 1.0 - 0.5 * r.e_x1 - r.e_x0
+    root = (-b - math.sqrt(b * b - 4 * a * c)) / (2 * a)
+    assert rl.runaway_speed(r) == pytest.approx(root, rel=1e-12)
+    assert abs(rl.runaway_speed(r) - rl.runaway_speed(SurfaceCluster.paper())) > 0.1

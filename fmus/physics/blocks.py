@@ -28,8 +28,10 @@ class TorqueRegionState:
     blocks, which differ only in the waterway.
     """
 
-    def __init__(self, formulation: Formulation):
+    def __init__(self, runner: turbine.SurfaceCluster, formulation: Formulation):
         self.formulation = check_formulation(formulation)
+        self.runner = runner.check(self.formulation)
+        """The runner's coefficients of Eq. 2, checked (:meth:`.turbine.SurfaceCluster.problem`)."""
         rated = rated_value(self.formulation)
         self.offset = 0.0
         self.region_opening = rated
@@ -46,15 +48,16 @@ class TorqueRegionState:
         two, which keeps the offset, and hence the torque, second-order accurate in the step.
         """
         old_opening, old_speed = self.region_opening, self.region_speed
-        region = turbine.opening_region(old_opening)
-        new_region = turbine.opening_region(opening)
+        runner = self.runner
+        region = turbine.opening_region(runner, old_opening)
+        new_region = turbine.opening_region(runner, opening)
         while region != new_region:
             nxt = region + (1 if new_region > region else -1)
-            limit = turbine.REGION_LIMITS[min(region, nxt)]
+            limit = runner.region_limits[min(region, nxt)]
             frac = (limit - old_opening) / (opening - old_opening)
             speed_at_limit = old_speed + frac * (speed - old_speed)
             self.offset = turbine.region_change_offset(
-                self.offset, speed_at_limit, region, nxt, self.formulation
+                runner, self.offset, speed_at_limit, region, nxt, self.formulation
             )
             region = nxt
         self.region_opening, self.region_speed = opening, speed
@@ -65,18 +68,21 @@ class PenstockTurbineModel(TorqueRegionState):
 
     State: flow q (or Q). Discrete state: the torque offset D and the active opening region.
     Inputs: speed x (X), opening y (Y). Outputs: torque, flow, head (direct feedthrough).
+    Parameters: T_w [s] and the runner's coefficients of Eq. 2.
     """
 
-    def __init__(self, T_w: float, formulation: Formulation = DEVIATION):
+    def __init__(
+        self, T_w: float, runner: turbine.SurfaceCluster, formulation: Formulation = DEVIATION
+    ):
         if not T_w > 0.0:
             raise ValueError(f"T_w must be > 0 s, got {T_w}")
-        super().__init__(formulation)
+        super().__init__(runner, formulation)
         self.T_w = T_w
         self.flow = rated_value(self.formulation)
 
     def head(self, flow: float, speed: float, opening: float) -> float:
         """Relative head h (H) from the repaired Eq. 3."""
-        return turbine.turbine_head(flow, speed, opening, self.formulation)
+        return turbine.turbine_head(self.runner, flow, speed, opening, self.formulation)
 
     def flow_derivative(self, flow: float, speed: float, opening: float) -> float:
         """dq/dt = -h/T_w (Eq. 4/8)."""
@@ -86,7 +92,7 @@ class PenstockTurbineModel(TorqueRegionState):
         """(torque, flow, head) at the current state for the given inputs."""
         self.update_region(speed, opening)
         h = self.head(self.flow, speed, opening)
-        m = turbine.turbine_torque(speed, opening, h, self.offset, self.formulation)
+        m = turbine.turbine_torque(self.runner, speed, opening, h, self.offset, self.formulation)
         return m, self.flow, h
 
     def step(self, speed: float, opening: float, dt: float, substep: float) -> None:

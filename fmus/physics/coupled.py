@@ -56,7 +56,9 @@ class CoupledSystem:
         """``load`` gives the load torque m_g(t) (M_g) [pu]; ``load_breakpoints`` are the times
         where it is not smooth (steps, ends of ramps), where the integration restarts."""
         self.formulation = formulation
-        self.turbine = PenstockTurbineModel(values["T_w"], formulation)
+        self.runner = turbine.SurfaceCluster.from_mapping(values)
+        """The runner's coefficients of Eq. 2 (catalogue values, as the FMU takes them)."""
+        self.turbine = PenstockTurbineModel(values["T_w"], self.runner, formulation)
         self.governor = GovernorServoModel(
             values["k_p"],
             values["k_i"],
@@ -70,7 +72,7 @@ class CoupledSystem:
         self.load = load
         self.load_breakpoints = tuple(load_breakpoints)
         self.offset = 0.0
-        self.region = turbine.opening_region(rated_value(formulation))
+        self.region = turbine.opening_region(self.runner, rated_value(formulation))
 
     def initial_state(self) -> list[float]:
         """Rated steady state: (q, z, y) = rated and the shaft on its rated orbit."""
@@ -88,7 +90,7 @@ class CoupledSystem:
         opening = self.governor.opening_at(t, y)
         head = self.turbine.head(q, speed, opening)
         torque = turbine.turbine_torque(
-            speed, opening, head, self.offset, self.formulation, self.region
+            self.runner, speed, opening, head, self.offset, self.formulation, self.region
         )
         dq = self.turbine.flow_derivative(q, speed, opening)
         sm = self.shafting.model
@@ -130,8 +132,8 @@ class CoupledSystem:
         return deriv
 
     def region_event(self, limit_index: int) -> Callable[[float, Sequence[float]], float]:
-        """Event function: opening minus a region limit (0.6 or 0.85)."""
-        limit = turbine.REGION_LIMITS[limit_index]
+        """Event function: opening minus a region limit (y_b1 or y_b2, paper 0.6 or 0.85)."""
+        limit = self.runner.region_limits[limit_index]
         return lambda t, s: self.opening(t, s) - limit
 
     def switch_region(self, t: float, s: Sequence[float]) -> None:
@@ -143,10 +145,10 @@ class CoupledSystem:
         dt = 1e-9
         ds = self.rhs(t, s)
         ahead = self.opening(t + dt, [si + dt * di for si, di in zip(s, ds, strict=True)])
-        new_region = turbine.opening_region(ahead)
+        new_region = turbine.opening_region(self.runner, ahead)
         if new_region != self.region:
             self.offset = turbine.region_change_offset(
-                self.offset, s[3], self.region, new_region, self.formulation
+                self.runner, self.offset, s[3], self.region, new_region, self.formulation
             )
             self.region = new_region
 

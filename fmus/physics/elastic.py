@@ -206,10 +206,11 @@ class ElasticPenstockTurbineModel(TorqueRegionState):
     def __init__(
         self,
         params: ElasticPenstockParameters,
+        runner: turbine.SurfaceCluster,
         formulation: Formulation = DEVIATION,
         start_time: float = 0.0,
     ):
-        super().__init__(formulation)
+        super().__init__(runner, formulation)
         params.check()
         self.params = params
         self.dt = params.time_step
@@ -260,11 +261,13 @@ class ElasticPenstockTurbineModel(TorqueRegionState):
     def head(self, flow: float, speed: float, opening: float) -> float:
         """Relative head h (H) of the turbine at flow q (Q): the repaired Eq. 3, as the rigid
         block (it holds at the turbine node)."""
-        return turbine.turbine_head(flow, speed, opening, self.formulation)
+        return turbine.turbine_head(self.runner, flow, speed, opening, self.formulation)
 
     def _turbine_node(self, c_plus: float, speed: float, opening: float) -> tuple[float, float]:
         p = self.params
-        return moc.turbine_boundary(c_plus, self.B, speed, opening, p.H_r, p.Q_r, self.formulation)
+        return moc.turbine_boundary(
+            self.runner, c_plus, self.B, speed, opening, p.H_r, p.Q_r, self.formulation
+        )
 
     def _incoming(self) -> float:
         """C+ value reaching the turbine now, interpolated between t_k and t_k + dt [m]."""
@@ -280,7 +283,7 @@ class ElasticPenstockTurbineModel(TorqueRegionState):
         self.update_region(speed, opening)
         H, Q = self._turbine_node(self._incoming(), speed, opening)
         h, q = self._relative(H, Q)
-        m = turbine.turbine_torque(speed, opening, h, self.offset, self.formulation)
+        m = turbine.turbine_torque(self.runner, speed, opening, h, self.offset, self.formulation)
         return m, q, h
 
     def _advance_level(self, speed: float, opening: float) -> None:

@@ -215,6 +215,7 @@ def orifice_loss(relative_opening: float, rated_flow: float, rated_drop: float) 
 
 
 def turbine_boundary(
+    runner: turbine.SurfaceCluster,
     c_plus: float,
     B: float,
     speed: float,
@@ -235,6 +236,7 @@ def turbine_boundary(
 
     Parameters
     ----------
+    runner : the turbine's coefficients of Eq. 2
     c_plus : C_P arriving at the turbine [m]
     B : characteristic impedance [s/m^2]
     speed, opening : turbine speed x (X) and guide-vane opening y (Y) [pu]
@@ -247,15 +249,14 @@ def turbine_boundary(
 
     Raises :class:`ModelRangeError` where e_qh <= 0, as :func:`turbine.turbine_head` does.
     """
-    e = turbine.head_flow_coefficient(opening)
+    e = turbine.head_flow_coefficient(runner, opening)
     if e <= 0.0:
         raise ModelRangeError(
-            f"flow-head coefficient e_qh = 0.17 + 0.4 y = {e:.4g} <= 0 at opening y = "
-            f"{opening:.6g}: the turbine's flow-head relation (Eq. 3) is singular"
+            f"flow-head coefficient e_qh = {runner.e_qh0:g} + {runner.e_qh1:g} y = {e:.4g} <= 0 "
+            f"at opening y = {opening:.6g}: the turbine's flow-head relation (Eq. 3) is singular"
         )
-    q0 = to_per_unit(
-        turbine.turbine_flow(rated_value(formulation), speed, opening, formulation), formulation
-    )
+    rated = rated_value(formulation)
+    q0 = to_per_unit(turbine.turbine_flow(runner, rated, speed, opening, formulation), formulation)
     Z = B * rated_flow / rated_head
     q = (q0 + e * (c_plus / rated_head - 1.0)) / (1.0 + e * Z)
     Q = rated_flow * q

@@ -2,9 +2,10 @@
 
 Every parameter has a value (set ``table1``), a unit, the block (FMU) that owns it, a physical
 range (``min``, ``max``, each bound inclusive unless ``min_exclusive``/``max_exclusive``), a
-source (paper Table 1, assumed, calibrated) and a description. Named sets (``table1``,
-``fit5``, ``table1-literal-d``) override a few values; a user may override any single
-parameter on top. The FMU parameters that are not model parameters (``substep``,
+source (paper Table 1, paper Eq. 2, assumed, calibrated) and a description. Named sets
+(``table1``, ``fit5``, ``table1-literal-d``) override a few values, a parameter set file
+(``*.toml``, :func:`read_parameter_set_file`) those of a named set; a user may override any
+single parameter on top. The FMU parameters that are not model parameters (``substep``,
 ``moc_step``) have ranges in ``[fmu_parameters]``. :func:`check_value` says whether a value
 lies in its range.
 """
@@ -140,23 +141,99 @@ def parameter_set_names() -> list[str]:
     return list(_catalogue_data()["sets"])
 
 
+def is_parameter_set_file(set_name: str) -> bool:
+    """Whether ``set_name`` names a parameter set file (``*.toml``) rather than a bundled set."""
+    return str(set_name).lower().endswith(".toml")
+
+
+def parameter_set_label(set_name: str) -> str:
+    """A short name of the set for folders and tables: the bundled set's name, or the file's
+    stem (``my-runner`` for ``runners/my-runner.toml``)."""
+    return Path(set_name).stem if is_parameter_set_file(set_name) else str(set_name)
+
+
+@dataclass(frozen=True)
+class ParameterSetFile:
+    """A parameter set file: NAME = value lines on top of a bundled set (docs/turbine.md).
+
+    ``description`` (text) and ``base`` (a bundled set, default ``table1``) are optional; every
+    other key is a catalogue parameter with a number in its range. ``hydrocosim turbine fit``
+    writes such files.
+    """
+
+    path: Path
+    """The file."""
+    base: str
+    """The bundled set the values override."""
+    description: str
+    """Free text."""
+    values: dict[str, float]
+    """The file's parameter values by name, in file order."""
+
+
+def read_parameter_set_file(path: Path | str) -> ParameterSetFile:
+    """Read and check a parameter set file; :class:`ParameterError` naming the file, the key
+    and what was expected."""
+    path = Path(path)
+    where = f"parameter set file {path}"
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"{where}: file does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{where}: not valid TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{where}: cannot read: {exc}") from None
+    base = data.pop("base", "table1")
+    description = data.pop("description", "")
+    sets = _catalogue_data()["sets"]
+    if not isinstance(base, str) or base not in sets:
+        raise ParameterError(f"{where}: base: expected one of {', '.join(sets)}, got {base!r}")
+    if not isinstance(description, str):
+        raise ParameterError(f"{where}: description: expected text, got {description!r}")
+    cat, values = catalogue(), {}
+    for name, value in data.items():
+        if name not in cat:
+            raise ParameterError(
+                f"{where}: {name}: unknown parameter; expected description, base or a catalogue "
+                f"parameter ({', '.join(cat)})"
+            )
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParameterError(f"{where}: {name}: expected a number, got {value!r}")
+        problem = cat[name].check(value)
+        if problem is not None:
+            raise ParameterError(f"{where}: {name}: {problem}")
+        values[name] = float(value)
+    return ParameterSetFile(path, base, description, values)
+
+
+def _set_values(set_name: str) -> dict[str, float]:
+    """The values a set (bundled or a file) gives on top of the catalogue defaults."""
+    sets = _catalogue_data()["sets"]
+    if is_parameter_set_file(set_name):
+        file = read_parameter_set_file(set_name)
+        return {**_set_values(file.base), **file.values}
+    if set_name not in sets:
+        raise ParameterError(
+            f"unknown parameter set {set_name!r}; expected one of {', '.join(sets)} or a "
+            f"parameter set file (*.toml)"
+        )
+    return {n: float(v) for n, v in sets[set_name].items() if n != "description"}
+
+
 def parameter_values(
     set_name: str = "table1", overrides: Mapping[str, float] | None = None, block: str | None = None
 ) -> dict[str, float]:
-    """Values of a named set with single-parameter overrides, optionally for one block only.
+    """Values of a set with single-parameter overrides, optionally for one block only.
 
-    Raises :class:`ParameterError` for an unknown set or parameter name.
+    ``set_name`` is a bundled set or a parameter set file (``*.toml``,
+    :func:`read_parameter_set_file`; a relative path is relative to the current folder).
+    Raises :class:`ParameterError` for an unknown set or parameter name or a bad set file.
     """
     cat = catalogue()
-    sets = _catalogue_data()["sets"]
-    if set_name not in sets:
-        raise ParameterError(
-            f"unknown parameter set {set_name!r}; expected one of {', '.join(sets)}"
-        )
     values = {name: p.value for name, p in cat.items()}
-    for name, value in sets[set_name].items():
-        if name != "description":
-            values[name] = float(value)
+    values.update(_set_values(set_name))
     for name, value in (overrides or {}).items():
         if name not in cat:
             raise ParameterError(f"unknown parameter {name!r}; expected one of {', '.join(cat)}")

@@ -38,7 +38,7 @@ from scipy.optimize import brentq
 
 from .formulation import PER_UNIT
 from .shafting import ShaftingModel, ShaftingParameters
-from .turbine import turbine_torque
+from .turbine import SurfaceCluster, turbine_torque
 
 ANGLES = 8
 """Rotation angles per revolution for the averages and the 1x harmonic."""
@@ -275,13 +275,13 @@ def orbit_amplitudes(amplitude: np.ndarray) -> tuple[float, float, float]:
     return abs(x), abs(y), major
 
 
-def runaway_speed(opening: float = 1.0, head_pu: float = 1.0) -> float:
+def runaway_speed(runner: SurfaceCluster, opening: float = 1.0, head_pu: float = 1.0) -> float:
     """Steady runaway speed X [pu]: the zero-torque line M(X, Y, H) = 0 of the per-unit turbine
-    (Eq. 28) at opening Y [pu] and head H [pu], default full opening and rated head (a steady
-    rigid water column has H = 1)."""
+    (Eq. 28) of ``runner`` (its coefficients of Eq. 2) at opening Y [pu] and head H [pu],
+    default full opening and rated head (a steady rigid water column has H = 1)."""
 
     def torque(x: float) -> float:
-        return turbine_torque(x, opening, head_pu, 0.0, PER_UNIT)
+        return turbine_torque(runner, x, opening, head_pu, 0.0, PER_UNIT)
 
     return float(brentq(torque, 1.0, 10.0, xtol=1e-12))
 

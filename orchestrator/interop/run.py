@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from hydrocosim.fmus.physics.load_schedule import LoadTable
+from hydrocosim.fmus.physics.parameters import parameter_set_label
 
 from .. import results as results_io
 from ..cosim.algorithms import ALGORITHMS, EXTRAPOLATIONS, CouplingAlgorithm, make_algorithm
@@ -256,7 +257,7 @@ def default_ssp_out_dir(path: Path | str, scenario: dict[str, Any] | None = None
     if isinstance(scenario, dict):
         info = scenario.get("scenario")
         if isinstance(info, dict) and isinstance(info.get("parameter_set"), str):
-            parameter_set = info["parameter_set"]
+            parameter_set = parameter_set_label(info["parameter_set"])
     return Path("results") / parameter_set / path.stem
 
 

@@ -25,6 +25,7 @@ from scipy.optimize import minimize_scalar
 from hydrocosim.fmus.physics import rotor_linear as rl
 from hydrocosim.fmus.physics.parameters import parameter_values
 from hydrocosim.fmus.physics.shafting import ShaftingParameters
+from hydrocosim.fmus.physics.turbine import SurfaceCluster
 
 from ..results import atomic_write
 
@@ -291,8 +292,8 @@ def rotor_analysis(
     hydraulics : {"rated", "affinity"}
         Flow and head against speed: held at rated, or Q = X, H = X^2.
     runaway_speed : float, optional
-        Runaway speed [pu] to mark; default the turbine's zero-torque line at full opening and
-        rated head (:func:`rotor_linear.runaway_speed`).
+        Runaway speed [pu] to mark; default the zero-torque line at full opening and rated
+        head of the set's turbine (:func:`rotor_linear.runaway_speed`).
 
     Returns
     -------
@@ -336,8 +337,11 @@ def rotor_analysis(
         )
         onset = roots[0] if roots else None
     if runaway_speed is None:
+        runner = SurfaceCluster.from_mapping(
+            parameter_values(parameter_set, overrides, block="PenstockTurbine")
+        )
         runaway, source = (
-            rl.runaway_speed(),
+            rl.runaway_speed(runner),
             "zero-torque line of the turbine (Eq. 28) at full opening and rated head",
         )
     else:

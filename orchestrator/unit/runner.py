@@ -20,6 +20,7 @@ from hydrocosim.fmus.physics.parameters import (
     BLOCK_VARIANTS,
     ParameterError,
     catalogue,
+    parameter_set_label,
     parameter_values,
 )
 
@@ -275,14 +276,15 @@ def default_out_dir(
     scenario: Scenario, scenario_file: Path | None, root: Path = Path("results")
 ) -> Path:
     """``results/<parameter_set>/<file stem>``, e.g. ``results/fit5/case-1.1`` (the case
-    name, made safe for a folder name, for a scenario built in code). With the elastic
+    name, made safe for a folder name, for a scenario built in code; a parameter set file's
+    stem for a set given as a file). With the elastic
     waterway the set's folder ends in ``-elastic`` (``results/fit5-elastic/case-1.1``), so that
     a rigid and an elastic run of one file do not overwrite each other."""
     if scenario_file is not None:
         stem = Path(scenario_file).stem
     else:
         stem = "".join(c if c.isalnum() or c in "-_.+" else "_" for c in scenario.scenario.case)
-    folder = scenario.scenario.parameter_set
+    folder = parameter_set_label(scenario.scenario.parameter_set)
     if scenario.fmus.waterway == "elastic" and not folder.endswith("-elastic"):
         folder += "-elastic"
     return root / folder / stem

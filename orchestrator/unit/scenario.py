@@ -26,7 +26,16 @@ from pydantic import (
 )
 
 from hydrocosim.fmus.physics.governor import ClosureLaw
-from hydrocosim.fmus.physics.parameters import catalogue, fmu_parameters, parameter_set_names
+from hydrocosim.fmus.physics.parameters import (
+    ParameterError,
+    catalogue,
+    fmu_parameters,
+    is_parameter_set_file,
+    parameter_set_names,
+    parameter_values,
+    read_parameter_set_file,
+)
+from hydrocosim.fmus.physics.turbine import SurfaceCluster
 
 from ..cosim.connections import VariableRef
 from ..errors import ScenarioError
@@ -87,7 +96,8 @@ class ScenarioInfo(_Section):
     formulation: Literal["deviation", "per-unit"]
     """``deviation`` (sections 3–4, rated 0) or ``per-unit`` (section 5, rated 1)."""
     parameter_set: str = "table1"
-    """Named parameter set of ``fmus/physics/parameters.toml``."""
+    """Named parameter set of ``fmus/physics/parameters.toml``, or a parameter set file
+    (``*.toml``, relative to the scenario file; docs/turbine.md)."""
     end_time: Number = Field(gt=0.0)
     """End of the run [s] (the run starts at 0)."""
     stop_at_standstill: bool = False
@@ -97,9 +107,18 @@ class ScenarioInfo(_Section):
     @field_validator("parameter_set")
     @classmethod
     def _known_set(cls, value: str) -> str:
+        if is_parameter_set_file(value):
+            try:
+                read_parameter_set_file(value)
+            except ParameterError as exc:
+                raise ValueError(str(exc)) from None
+            return value
         names = parameter_set_names()
         if value not in names:
-            raise ValueError(f"expected one of {', '.join(names)}, got {value!r}")
+            raise ValueError(
+                f"expected one of {', '.join(names)} or a parameter set file (*.toml), got "
+                f"{value!r}"
+            )
         return value
 
 
@@ -358,6 +377,7 @@ class Scenario(_Section):
             problem = p.check(value)
             if problem is not None:
                 raise ValueError(f"parameters.{name}::{problem}")
+        self._check_runner()
         substep = self.parameters.get("substep")
         if isinstance(substep, float) and substep > self.coupling.step * (1.0 + 1e-12):
             raise ValueError(
@@ -365,6 +385,30 @@ class Scenario(_Section):
                 f"{self.coupling.step:g} s, got {substep:g} s"
             )
         return self
+
+    def _check_runner(self) -> None:
+        """The turbine's coefficients together (singular or unsteady ones refused, naming the
+        parameter: :meth:`SurfaceCluster.problem`), from the set and ``[parameters]``."""
+        problem = self.runner().problem(self.scenario.formulation)
+        if problem is None:
+            return
+        for name in problem.involved:  # an override made the relation fail
+            if name in self.parameters:
+                raise ValueError(f"parameters.{name}::{problem}")
+        raise ValueError(f"scenario.parameter_set::{self.scenario.parameter_set}: {problem}")
+
+    def model_values(self, block: str | None = None) -> dict[str, float]:
+        """The catalogue values of the run: the parameter set with the numeric
+        ``[parameters]`` overrides of catalogue parameters, optionally of one block only."""
+        cat = catalogue()
+        overrides = {
+            k: float(v) for k, v in self.parameters.items() if k in cat and not isinstance(v, bool)
+        }
+        return parameter_values(self.scenario.parameter_set, overrides, block)
+
+    def runner(self) -> SurfaceCluster:
+        """The surface-cluster turbine of the run (its coefficients of Eq. 2), unchecked."""
+        return SurfaceCluster.from_mapping(self.model_values("PenstockTurbine"))
 
     @model_validator(mode="after")
     def _grid(self) -> Scenario:
@@ -641,8 +685,21 @@ def load_scenario(path: Path | str, overrides: Mapping[str, Any] | None = None) 
         raise ScenarioError(name, "(syntax)", "arrays or tables nested too deeply") from None
     except OSError as exc:
         raise ScenarioError(name, "(file)", f"cannot read: {exc}") from None
+    _resolve_set_file(data, path.parent)
     try:
         data = apply_overrides(data, overrides or {})
     except ValueError as exc:
         raise ScenarioError(name, "(override)", str(exc)) from None
     return validate_scenario(data, name, origins_of(overrides))
+
+
+def _resolve_set_file(data: dict[str, Any], folder: Path) -> None:
+    """A parameter set file named in the scenario file is relative to its folder: made
+    absolute in place (an override from the command line stays relative to the current
+    folder)."""
+    info = data.get("scenario")
+    if not isinstance(info, dict):
+        return
+    value = info.get("parameter_set")
+    if isinstance(value, str) and is_parameter_set_file(value) and not Path(value).is_absolute():
+        info["parameter_set"] = str((folder / value).absolute())

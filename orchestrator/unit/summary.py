@@ -17,6 +17,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hydrocosim.fmus.physics import turbine
+from hydrocosim.fmus.physics.turbine import SurfaceCluster
+
 from . import metrics
 from .scenario import Scenario
 
@@ -147,42 +150,45 @@ def summarize(
     out.update(vibration_keys(frame, scenario, start, stop))
     out.update(critical_passage_keys(frame, scenario))
     if info.formulation == "deviation":
-        out["validity_warnings"] = deviation_validity(frame)
+        out["validity_warnings"] = deviation_validity(frame, scenario.runner())
     out["paper"] = scenario.paper.model_dump(exclude_defaults=True)
     return out
 
 
-def deviation_validity(frame: pd.DataFrame) -> list[str]:
+def deviation_validity(frame: pd.DataFrame, runner: SurfaceCluster) -> list[str]:
     """Where a deviation-formulation run leaves the range of its linearisation.
 
     The deviation model (Eq. 8) keeps the turbine coefficients of the rated region; the surface
-    cluster (Eq. 2) changes them where the absolute opening Y = 1 + y (rated = full opening)
-    passes 0.85 and 0.6. Returns one message per limit crossed, with the time (empty: valid).
+    cluster (Eq. 2) of ``runner`` changes them where the absolute opening Y = 1 + y (rated =
+    full opening) passes its region limits. Returns one message per limit crossed, with the
+    time, and one where e_qh falls below half its rated value (empty: valid).
     """
-    from hydrocosim.fmus.physics.turbine import REGION_LIMITS
-
     y = _col(frame, OPENING)
     if y is None or not y.size:
         return []
     t = frame["time"].to_numpy()
+    rated_c = turbine.opening_coefficient(runner, 0.0)
     warnings = []
-    for limit in sorted(REGION_LIMITS, reverse=True):
+    for limit in sorted(runner.region_limits, reverse=True):
         below = np.nonzero(1.0 + y < limit)[0]
         if below.size:
             i = int(below[0])
             warnings.append(
                 f"opening Y = 1 + y = {1.0 + float(y.min()):.3f} falls below the turbine region "
                 f"limit {limit} at t = {t[i]:.3f} s: the deviation model keeps the rated-region "
-                f"coefficients of Eq. 2 (c = 1.548) and extrapolates past it"
+                f"coefficients of Eq. 2 (c = {rated_c}) and extrapolates past it"
             )
-    a_min = 0.17 + 0.4 * float(y.min())
-    if a_min < 0.5 * 0.17:
+    rated_a = turbine.head_flow_coefficient(runner, 0.0)
+    a_min = turbine.head_flow_coefficient(runner, float(y.min()))
+    if a_min < 0.5 * rated_a:
         i = int(np.argmin(y))
+        singular = -runner.e_qh0 / runner.e_qh1 if runner.e_qh1 else math.inf
         warnings.append(
-            f"flow-head coefficient e_qh = 0.17 + 0.4 y falls to {a_min:.4f} at t = {t[i]:.3f} s"
-            f" (rated 0.17): the head is {0.17 / max(a_min, 1e-12):.0f} times as sensitive to "
-            f"flow as at rated, near the singularity e_qh = 0 (y = -0.425) of the deviation "
-            f"model; results there depend strongly on the coupling step"
+            f"flow-head coefficient e_qh = {runner.e_qh0:g} + {runner.e_qh1:g} y falls to "
+            f"{a_min:.4f} at t = {t[i]:.3f} s (rated {rated_a:g}): the head is "
+            f"{rated_a / max(a_min, 1e-12):.0f} times as sensitive to flow as at rated, near the "
+            f"singularity e_qh = 0 (y = {singular:.4g}) of the deviation model; results there "
+            f"depend strongly on the coupling step"
         )
     return warnings
 

@@ -17,6 +17,10 @@
 static const unsigned PARAMETERS[HC_ELASTIC_N_PARAMETERS] = {
     VR_T_w, VR_L_p, VR_a_p, VR_f_p, VR_N_p, VR_H_r, VR_Q_r,
     VR_L_t, VR_D_t, VR_f_t, VR_A_s, VR_k_s, VR_z_max, VR_z_min};
+/* the runner's catalogue parameters in the kernel's order (HC_SURFACE_CLUSTER_NAMES) */
+static const unsigned RUNNER[HC_SURFACE_CLUSTER_N] = {
+    VR_e_x1, VR_e_x0, VR_e_h1, VR_c_y1,  VR_c_y2,  VR_c_y3,  VR_c_yx,
+    VR_y_b1, VR_y_b2, VR_e_qx, VR_e_qy0, VR_e_qy1, VR_e_qh0, VR_e_qh1};
 
 typedef struct {
     HcElastic elastic;
@@ -27,12 +31,15 @@ size_t model_data_size(void) { return sizeof(Model); }
 Status model_reset(Instance *S)
 {
     Model *m = (Model *)S->model;
-    double values[HC_ELASTIC_N_PARAMETERS];
+    double values[HC_ELASTIC_N_PARAMETERS], runner_values[HC_SURFACE_CLUSTER_N];
+    HcSurfaceCluster runner;
     HcError err;
     int i;
     for (i = 0; i < HC_ELASTIC_N_PARAMETERS; ++i) values[i] = S->reals[PARAMETERS[i]];
-    if (hc_elastic_init(&m->elastic, values, S->booleans[VR_surge_tank], S->reals[VR_moc_step],
-                        S->strings[VR_formulation], S->start_time, &err)) {
+    for (i = 0; i < HC_SURFACE_CLUSTER_N; ++i) runner_values[i] = S->reals[RUNNER[i]];
+    hc_surface_cluster_from_values(&runner, runner_values);
+    if (hc_elastic_init(&m->elastic, values, &runner, S->booleans[VR_surge_tank],
+                        S->reals[VR_moc_step], S->strings[VR_formulation], S->start_time, &err)) {
         hc_log(S, Error, "ElasticPenstockTurbine: %s", err.message);
         return Error;
     }

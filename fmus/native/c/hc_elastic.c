@@ -44,20 +44,20 @@ int hc_moc_check_grid(double length, double wave_speed, double reaches, double t
 }
 
 /* turbine_boundary: Q/Q_r = (q_0 + e_qh (C_P/H_r - 1))/(1 + e_qh Z), Z = B Q_r/H_r */
-int hc_moc_turbine_boundary(double c_plus, double B, double speed, double opening,
-                            double rated_head, double rated_flow, int per_unit, double out[2],
-                            HcError *err)
+int hc_moc_turbine_boundary(const HcSurfaceCluster *p, double c_plus, double B, double speed,
+                            double opening, double rated_head, double rated_flow, int per_unit,
+                            double out[2], HcError *err)
 {
-    double e = hc_head_flow_coefficient(opening), rated = per_unit ? 1.0 : 0.0;
+    double e = hc_head_flow_coefficient(p, opening), rated = per_unit ? 1.0 : 0.0;
     double h, flow, q0, Z, q, Q;
     if (e <= 0.0)
         return hc_fail(err,
-                       "flow-head coefficient e_qh = 0.17 + 0.4 y = %.4g <= 0 at opening y = "
-                       "%.6g: the turbine's flow-head relation (Eq. 3) is singular",
-                       e, opening);
+                       "flow-head coefficient e_qh = %g + %g y = %.4g <= 0 at opening y = %.6g: "
+                       "the turbine's flow-head relation (Eq. 3) is singular",
+                       p->e_qh0, p->e_qh1, e, opening);
     /* turbine.turbine_flow(rated_value, speed, opening), then to_per_unit */
     h = per_unit ? rated - 1.0 : rated;
-    flow = hc_flow_at_rated_head(speed, opening) + hc_head_flow_coefficient(opening) * h;
+    flow = hc_flow_at_rated_head(p, speed, opening) + hc_head_flow_coefficient(p, opening) * h;
     q0 = per_unit ? flow : 1.0 + flow;
     Z = B * rated_flow / rated_head;
     q = (q0 + e * (c_plus / rated_head - 1.0)) / (1.0 + e * Z);
@@ -151,9 +151,10 @@ static int non_negative(const char *name, double value, const char *unit, HcErro
 }
 
 /* ElasticPenstockParameters.from_mapping and .check, the derived values, then the model:
-   formulation, region state, the rated steady state */
-int hc_elastic_init(HcElastic *m, const double v[HC_ELASTIC_N_PARAMETERS], int surge_tank,
-                    double moc_step, const char *formulation, double start_time, HcError *err)
+   formulation, region state and runner, the rated steady state */
+int hc_elastic_init(HcElastic *m, const double v[HC_ELASTIC_N_PARAMETERS],
+                    const HcSurfaceCluster *runner, int surge_tank, double moc_step,
+                    const char *formulation, double start_time, HcError *err)
 {
     double n = v[4], area, diameter, tunnel_area, penstock_loss, inlet;
     char buf[32];
@@ -225,7 +226,9 @@ int hc_elastic_init(HcElastic *m, const double v[HC_ELASTIC_N_PARAMETERS], int s
     /* ElasticPenstockTurbineModel.__init__: the formulation (TorqueRegionState) first */
     if (hc_formulation(formulation, &per_unit, err)) return HC_INVALID;
     m->per_unit = per_unit;
-    if (hc_turbine_init(&m->region, m->T_w, per_unit, err)) return HC_INVALID;
+    if (hc_turbine_init(&m->region, runner, m->T_w, per_unit, err) ||
+        hc_surface_cluster_check(runner, per_unit, err))
+        return HC_INVALID;
     m->start_time = start_time;
     m->time = start_time;
     m->level_index = 0;
@@ -271,8 +274,8 @@ int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3]
 {
     double node[2], h, q;
     hc_turbine_update_region(&m->region, speed, opening);
-    if (hc_moc_turbine_boundary(incoming(m), m->B, speed, opening, m->H_r, m->Q_r, m->per_unit,
-                                node, err))
+    if (hc_moc_turbine_boundary(&m->region.runner, incoming(m), m->B, speed, opening, m->H_r,
+                                m->Q_r, m->per_unit, node, err))
         return HC_RANGE;
     h = node[0] / m->H_r; /* _relative */
     q = node[1] / m->Q_r;
@@ -280,7 +283,8 @@ int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3]
         h = h - 1.0;
         q = q - 1.0;
     }
-    out[0] = hc_turbine_torque(speed, opening, h, m->region.offset, m->per_unit, -1);
+    out[0] = hc_turbine_torque(&m->region.runner, speed, opening, h, m->region.offset,
+                               m->per_unit, -1);
     out[1] = q;
     out[2] = h;
     return HC_OK;
@@ -311,8 +315,8 @@ int hc_elastic_advance_level(HcElastic *m, double speed, double opening, HcError
         Qn[0] = (m->reservoir_level - cm0) / B;
     }
     cp_last = H[n - 1] + B * Q[n - 1] - R * Q[n - 1] * fabs(Q[n - 1]);
-    if (hc_moc_turbine_boundary(cp_last, B, speed, opening, m->H_r, m->Q_r, m->per_unit, node,
-                                err))
+    if (hc_moc_turbine_boundary(&m->region.runner, cp_last, B, speed, opening, m->H_r, m->Q_r,
+                                m->per_unit, node, err))
         return HC_RANGE;
     Hn[n] = node[0];
     Qn[n] = node[1];

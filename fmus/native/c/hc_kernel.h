@@ -74,27 +74,55 @@ HC_API int hc_rk4_integrate(HcRhs f, const void *ctx, double t, double *y, int n
                             double max_substep, HcError *err);
 
 /* ---- turbine.py, penstock.py ---------------------------------------------------------- */
-HC_API int hc_opening_region(double opening);
-HC_API double hc_head_flow_coefficient(double opening);
-HC_API double hc_flow_at_rated_head(double speed, double opening);
-HC_API int hc_turbine_head(double flow, double speed, double opening, int per_unit, double *head,
-                           HcError *err);
-HC_API double hc_opening_term_factor(double speed, double opening, int per_unit);
+/* turbine.SurfaceCluster: one runner's transfer coefficients of Eq. 2 and its region limits,
+   the catalogue parameters of the same names in this order (HC_SURFACE_CLUSTER_NAMES) */
+#define HC_SURFACE_CLUSTER_N 14
+#define HC_SURFACE_CLUSTER_NAMES                                                             \
+    "e_x1 e_x0 e_h1 c_y1 c_y2 c_y3 c_yx y_b1 y_b2 e_qx e_qy0 e_qy1 e_qh0 e_qh1"
+typedef struct {
+    double e_x1, e_x0;       /* e_x = e_x1 x + e_x0 */
+    double e_h1;             /* e_h = e_h1 y */
+    double c_y1, c_y2, c_y3; /* e_y = c (1 - c_yx x), c of each opening region */
+    double c_yx;
+    double y_b1, y_b2;   /* the region limits */
+    double e_qx;         /* e_qx */
+    double e_qy0, e_qy1; /* e_qy = e_qy0 + e_qy1 y */
+    double e_qh0, e_qh1; /* e_qh = e_qh0 + e_qh1 y */
+} HcSurfaceCluster;
+HC_API const char *hc_surface_cluster_names(void);
+/* SurfaceCluster.from_mapping: the values in HC_SURFACE_CLUSTER_NAMES order */
+HC_API void hc_surface_cluster_from_values(HcSurfaceCluster *p,
+                                           const double values[HC_SURFACE_CLUSTER_N]);
+/* SurfaceCluster.problem: HC_INVALID with its message (the parameter first) */
+HC_API int hc_surface_cluster_check(const HcSurfaceCluster *p, int per_unit, HcError *err);
+HC_API int hc_opening_region(const HcSurfaceCluster *p, double opening);
+HC_API double hc_region_limit(const HcSurfaceCluster *p, int index);       /* 0 or 1 */
+HC_API double hc_region_coefficient(const HcSurfaceCluster *p, int region); /* 0, 1, 2 */
+HC_API double hc_head_flow_coefficient(const HcSurfaceCluster *p, double opening);
+HC_API double hc_flow_at_rated_head(const HcSurfaceCluster *p, double speed, double opening);
+HC_API int hc_turbine_head(const HcSurfaceCluster *p, double flow, double speed, double opening,
+                           int per_unit, double *head, HcError *err);
+HC_API double hc_opening_term_factor(const HcSurfaceCluster *p, double speed, double opening,
+                                     int per_unit);
 /* region < 0: the region of the opening (Python's region=None). */
-HC_API double hc_turbine_torque(double speed, double opening, double head, double offset,
-                                int per_unit, int region);
-HC_API double hc_region_change_offset(double offset, double speed, int old_region,
-                                      int new_region, int per_unit);
+HC_API double hc_turbine_torque(const HcSurfaceCluster *p, double speed, double opening,
+                                double head, double offset, int per_unit, int region);
+HC_API double hc_region_change_offset(const HcSurfaceCluster *p, double offset, double speed,
+                                      int old_region, int new_region, int per_unit);
 HC_API double hc_flow_derivative(double head, double T_w, int per_unit);
 
-/* blocks.PenstockTurbineModel */
+/* blocks.PenstockTurbineModel (and TorqueRegionState, the elastic block's region state) */
 typedef struct {
+    HcSurfaceCluster runner;
     double T_w;
     int per_unit;
     double flow, offset;
     double region_opening, region_speed; /* inputs when D was last brought up to date */
 } HcTurbine;
-HC_API int hc_turbine_init(HcTurbine *m, double T_w, int per_unit, HcError *err);
+/* checks T_w (PenstockTurbineModel checks the runner after the formulation: the caller calls
+   hc_surface_cluster_check then) */
+HC_API int hc_turbine_init(HcTurbine *m, const HcSurfaceCluster *runner, double T_w,
+                           int per_unit, HcError *err);
 HC_API void hc_turbine_update_region(HcTurbine *m, double speed, double opening);
 /* outputs(): torque, flow, head (updates the region first, as Python does) */
 HC_API int hc_turbine_outputs(HcTurbine *m, double speed, double opening, double out[3],
@@ -226,9 +254,9 @@ HC_API int hc_shaft_step(const HcShaft *m, double state[6], double torque, doubl
 HC_API int hc_moc_check_grid(double length, double wave_speed, double reaches, double time_step,
                              double *dt, HcError *err);
 /* turbine_boundary: (H, Q) of the turbine node from the C+ value arriving there */
-HC_API int hc_moc_turbine_boundary(double c_plus, double B, double speed, double opening,
-                                   double rated_head, double rated_flow, int per_unit,
-                                   double out[2], HcError *err);
+HC_API int hc_moc_turbine_boundary(const HcSurfaceCluster *p, double c_plus, double B,
+                                   double speed, double opening, double rated_head,
+                                   double rated_flow, int per_unit, double out[2], HcError *err);
 
 typedef struct { /* surge_tank.SurgeTankParameters */
     double reservoir_level, tunnel_inertance, tunnel_loss, tank_area, throttle_loss, level_min,
@@ -261,7 +289,8 @@ typedef struct {
     /* derived in ElasticPenstockTurbineModel.__init__ */
     double dt, B, R, reservoir_level;
     HcTankParameters tank_params;
-    /* state: the region state (offset D; the flow and T_w of HcTurbine are not used), the
+    /* state: the region state (the runner and offset D; the flow and T_w of HcTurbine are not
+       used), the
        master's time, the last MOC level k at t_k = start_time + k dt with its nodes, the C+
        value that reached the turbine there and the tunnel and tank */
     HcTurbine region;
@@ -275,10 +304,11 @@ typedef struct {
 HC_API const char *hc_elastic_parameter_names(void);
 HC_API size_t hc_elastic_size(void);
 /* ElasticPenstockParameters.from_mapping + the model: every check of the Python reference in
-   its order (HC_INVALID with its message), the formulation after them; the rated steady state */
+   its order (HC_INVALID with its message), the formulation and the runner after them; the
+   rated steady state */
 HC_API int hc_elastic_init(HcElastic *m, const double values[HC_ELASTIC_N_PARAMETERS],
-                           int surge_tank, double moc_step, const char *formulation,
-                           double start_time, HcError *err);
+                           const HcSurfaceCluster *runner, int surge_tank, double moc_step,
+                           const char *formulation, double start_time, HcError *err);
 /* outputs(): torque, flow, head at m->time (the region brought up to date first) */
 HC_API int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3],
                               HcError *err);

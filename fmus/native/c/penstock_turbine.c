@@ -7,6 +7,11 @@
 #include "fmu.h"
 #include "hc_kernel.h"
 
+/* the runner's catalogue parameters in the kernel's order (HC_SURFACE_CLUSTER_NAMES) */
+static const unsigned RUNNER[HC_SURFACE_CLUSTER_N] = {
+    VR_e_x1, VR_e_x0, VR_e_h1, VR_c_y1,  VR_c_y2,  VR_c_y3,  VR_c_yx,
+    VR_y_b1, VR_y_b2, VR_e_qx, VR_e_qy0, VR_e_qy1, VR_e_qh0, VR_e_qh1};
+
 typedef struct {
     HcTurbine turbine;
 } Model;
@@ -16,12 +21,17 @@ size_t model_data_size(void) { return sizeof(Model); }
 Status model_reset(Instance *S)
 {
     Model *m = (Model *)S->model;
+    HcSurfaceCluster runner;
+    double values[HC_SURFACE_CLUSTER_N];
     HcError err;
-    int per_unit = HC_DEVIATION;
-    /* PenstockTurbineModel checks T_w before the formulation */
-    if (hc_turbine_init(&m->turbine, S->reals[VR_T_w], HC_DEVIATION, &err) ||
+    int per_unit = HC_DEVIATION, i;
+    for (i = 0; i < HC_SURFACE_CLUSTER_N; ++i) values[i] = S->reals[RUNNER[i]];
+    hc_surface_cluster_from_values(&runner, values);
+    /* PenstockTurbineModel checks T_w, then the formulation, then the runner */
+    if (hc_turbine_init(&m->turbine, &runner, S->reals[VR_T_w], HC_DEVIATION, &err) ||
         hc_formulation(S->strings[VR_formulation], &per_unit, &err) ||
-        hc_turbine_init(&m->turbine, S->reals[VR_T_w], per_unit, &err)) {
+        hc_turbine_init(&m->turbine, &runner, S->reals[VR_T_w], per_unit, &err) ||
+        hc_surface_cluster_check(&runner, per_unit, &err)) {
         hc_log(S, Error, "PenstockTurbine: %s", err.message);
         return Error;
     }
@@ -51,7 +61,8 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
             *value = m->turbine.flow;
             return OK;
         case VR_head:
-            if (hc_turbine_head(m->turbine.flow, speed, opening, m->turbine.per_unit, value, &err))
+            if (hc_turbine_head(&m->turbine.runner, m->turbine.flow, speed, opening,
+                                m->turbine.per_unit, value, &err))
                 return undefined(S, "head", &err, value);
             return OK;
         default:
