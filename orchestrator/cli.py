@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import EXIT_OK, EXIT_RUN_FAILURE, HydrocosimError, ScenarioError, one_line, printable
+from .fmus.version import __version__
 
 PROG = "hydrocosim"
 
@@ -28,7 +29,8 @@ def _say(*parts: object, file: Any = None, sep: str = " ") -> None:
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     """Dotted scenario overrides from ``--step``, ``--scheme``, ``--end``, ``--extrapolation``,
-    ``--fmus``, ``--fmi``, ``--waterway`` and ``--set NAME=VALUE``, each remembering its option
+    ``--fmus``, ``--fmi``, ``--waterway``, ``--parameter-set`` and ``--set NAME=VALUE``, each
+    remembering its option
     (a bad value is then blamed on the command line, not on the scenario file)."""
     from .unit.scenario import Overrides, parse_value
 
@@ -44,6 +46,11 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     ):
         if getattr(args, dest, None) is not None:
             out.set(key, getattr(args, dest), "command line", option)
+    parameter_set = getattr(args, "parameter_set", None)
+    if parameter_set is not None:
+        out.set(
+            "scenario.parameter_set", _set_name(parameter_set), "command line", "--parameter-set"
+        )
     for item in args.set or []:
         name, sep, text = item.partition("=")
         if not sep or not name.strip():
@@ -58,6 +65,14 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             ) from None
         out.set(f"parameters.{name.strip()}", value, "command line", f"--set {name.strip()}")
     return out
+
+
+def _set_name(text: str) -> str:
+    """A ``--parameter-set``: a bundled set's name, or a file made absolute (relative to the
+    current folder)."""
+    from hydrocosim.fmus.physics.parameters import is_parameter_set_file
+
+    return str(Path(text).absolute()) if is_parameter_set_file(text) else text
 
 
 def _fmt(v: Any, spec: str = ".4f") -> str:
@@ -376,7 +391,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def cmd_rotor(args: argparse.Namespace) -> int:
     """``hydrocosim rotor``: Campbell diagram, critical speeds, stability, unbalance response."""
-    from hydrocosim.fmus.physics.parameters import ParameterError
+    from hydrocosim.fmus.physics.parameters import ParameterError, parameter_set_label
 
     from .results import write_json
     from .unit.rotor import format_rotor_summary, parse_speeds, rotor_analysis
@@ -398,7 +413,7 @@ def cmd_rotor(args: argparse.Namespace) -> int:
             ) from None
     try:
         analysis = rotor_analysis(
-            args.parameter_set, overrides, speeds, args.hydraulics, args.runaway
+            _set_name(args.parameter_set), overrides, speeds, args.hydraulics, args.runaway
         )
     except ParameterError as exc:
         field = "--parameter-set" if "parameter set" in str(exc) else "--set"
@@ -407,7 +422,8 @@ def cmd_rotor(args: argparse.Namespace) -> int:
         # the parameters are to blame only if the shaft cannot be analysed up to rated speed
         field = "--set"
         try:
-            rotor_analysis(args.parameter_set, overrides, [0.0, 1.0], args.hydraulics, 1.0)
+            rated = [0.0, 1.0]
+            rotor_analysis(_set_name(args.parameter_set), overrides, rated, args.hydraulics, 1.0)
             field = "--speeds"
         except (ValueError, ArithmeticError, ParameterError):
             pass
@@ -417,7 +433,8 @@ def cmd_rotor(args: argparse.Namespace) -> int:
             else ""
         )
         raise ScenarioError("command line", field, f"shaft not analysable: {exc}{hint}") from None
-    out = Path(args.out) if args.out else Path("results") / "rotor" / args.parameter_set
+    label = parameter_set_label(args.parameter_set)
+    out = Path(args.out) if args.out else Path("results") / "rotor" / label
     files = analysis.save(out, plots=not args.no_plots)
     print(format_rotor_summary(analysis))
     print(f"rotor table, critical speeds and plots written to {out} ({len(files)} files)")
@@ -437,7 +454,12 @@ def _add_rotor_parser(sub: Any, debug: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
     )
-    p.add_argument("--parameter-set", default="table1", metavar="NAME", help="default table1")
+    p.add_argument(
+        "--parameter-set",
+        default="table1",
+        metavar="NAME",
+        help="a bundled set or a parameter set file (FILE.toml); default table1",
+    )
     p.add_argument(
         "--speeds",
         default="0:3:151",
@@ -467,13 +489,22 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheme", choices=["jacobi", "gauss-seidel"], help="coupling scheme")
     p.add_argument("--extrapolation", choices=["none", "linear"], help="input option")
     p.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
-    )
+    _add_parameter_options(p)
     _add_fmu_options(p)
     p.add_argument("--json", metavar="FILE", help="write the machine-readable records (a list)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _add_parameter_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--parameter-set",
+        metavar="NAME",
+        help="a bundled parameter set or a parameter set file, FILE.toml (scenario.parameter_set)",
+    )
+    p.add_argument(
+        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
+    )
 
 
 def _add_fmu_options(p: argparse.ArgumentParser) -> None:
@@ -496,6 +527,19 @@ def _add_fmu_options(p: argparse.ArgumentParser) -> None:
 
 
 # -- design studies (hydrocosim.studies): one parser function per verb --------------------------
+def _study_command(name: str) -> Any:
+    """The study verb ``name`` of :mod:`hydrocosim.studies.commands`, imported when it runs (it
+    loads Dask, pymoo and scipy: ``hydrocosim --help`` does not)."""
+
+    def command(args: argparse.Namespace) -> int:
+        from .studies import commands
+
+        return int(getattr(commands, name)(args))
+
+    command.__name__ = name
+    return command
+
+
 def _add_study_options(p: argparse.ArgumentParser) -> None:
     """Options every study verb shares: where the runs go, where the results go."""
     p.add_argument(
@@ -531,8 +575,6 @@ def _add_study_options(p: argparse.ArgumentParser) -> None:
 
 def add_sweep_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> None:
     """``hydrocosim sweep SCENARIO --vary NAME=START:STOP:N ... [--sample lhs:N]``."""
-    from .studies.commands import cmd_sweep
-
     p = sub.add_parser("sweep", parents=parents, help="parameter sweep: a grid or an LHS sample")
     p.add_argument("scenario", help="base scenario file (TOML)")
     p.add_argument(
@@ -545,13 +587,11 @@ def add_sweep_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> None:
     p.add_argument("--sample", metavar="lhs:N", help="N Latin hypercube points instead of a grid")
     p.add_argument("--seed", type=int, help="seed of the sample")
     _add_study_options(p)
-    p.set_defaults(func=cmd_sweep)
+    p.set_defaults(func=_study_command("cmd_sweep"))
 
 
 def add_optimize_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> None:
     """``hydrocosim optimize SCENARIO --law two-stage|three-stage --objectives ...``."""
-    from .studies.commands import cmd_optimize
-
     p = sub.add_parser(
         "optimize", parents=parents, help="NSGA-II search of a closure law (Pareto set)"
     )
@@ -578,13 +618,11 @@ def add_optimize_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> Non
     p.add_argument("--seed", type=int, default=1, help="seed (default 1)")
     p.add_argument("--paper", metavar="DIR", help="folder of the paper's law scenarios")
     _add_study_options(p)
-    p.set_defaults(func=cmd_optimize)
+    p.set_defaults(func=_study_command("cmd_optimize"))
 
 
 def add_calibrate_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> None:
     """``hydrocosim calibrate SCENARIOS --fit NAME ... --target KEY=VALUE ...``."""
-    from .studies.commands import cmd_calibrate
-
     p = sub.add_parser(
         "calibrate", parents=parents, help="least squares of parameters to target metrics"
     )
@@ -615,11 +653,12 @@ def add_calibrate_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> No
     )
     p.add_argument("--seed", type=int, default=1, help="seed of --sample (default 1)")
     _add_study_options(p)
-    p.set_defaults(func=cmd_calibrate)
+    p.set_defaults(func=_study_command("cmd_calibrate"))
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hydrocosim``."""
+
     debug = argparse.ArgumentParser(add_help=False)
     debug.add_argument(
         "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks"
@@ -632,6 +671,7 @@ def build_parser() -> argparse.ArgumentParser:
             "Shafting FMUs coupled by a fixed-step master."
         ),
     )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p_run = sub.add_parser("run", parents=[debug], help="run one scenario")
     p_run.add_argument("scenario", help="scenario file (TOML) or SSP package (.ssp)")
@@ -687,9 +727,7 @@ def build_parser() -> argparse.ArgumentParser:
         "gauss-seidel+extrapolation (default: all)",
     )
     p_steps.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p_steps.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
-    )
+    _add_parameter_options(p_steps)
     _add_fmu_options(p_steps)
     p_steps.add_argument("--out", metavar="DIR", help="output folder (default results/steps/…)")
     p_steps.add_argument("--json", metavar="FILE", help="write the rows and orders as JSON")
@@ -722,9 +760,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_export.add_argument("--step", type=float, help="coupling step [s] (coupling.step)")
     p_export.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p_export.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
-    )
+    _add_parameter_options(p_export)
     _add_fmu_options(p_export)
     p_export.set_defaults(func=cmd_export, scheme=None, extrapolation=None)
     _add_rotor_parser(sub, debug)

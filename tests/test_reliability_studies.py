@@ -68,7 +68,7 @@ def test_a_dask_worker_with_two_threads_on_an_existing_cluster(tmp_path):
 def test_a_failure_of_the_environment_is_run_again_on_resume(threads, tmp_path, monkeypatch):
     base, _ = load_base(CASE, SHORT)
     task = make_tasks(base, [{"T_w": 2.0}], metric_list(None))[0]
-    import hydrocosim.cosim.simulators as sims
+    import hydrocosim.cosim.fmu_cache as sims
 
     def broken():
         raise OSError(28, "No space left on device")

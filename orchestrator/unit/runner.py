@@ -20,6 +20,7 @@ from hydrocosim.fmus.physics.parameters import (
     BLOCK_VARIANTS,
     ParameterError,
     catalogue,
+    parameter_set_label,
     parameter_values,
 )
 
@@ -27,9 +28,11 @@ from .. import results as results_io
 from ..cosim.algorithms import make_algorithm
 from ..cosim.connections import VariableRef, check_connections, check_interface
 from ..cosim.execution import Execution, ProgressCallback, RunResult
+from ..cosim.fmu_simulator import FMUSimulator
 from ..cosim.model import ModelInfo
 from ..cosim.observers import TimeSeriesObserver
-from ..cosim.simulators import FMUSimulator, ParameterValue, Simulator
+from ..cosim.ordering import transfer_order
+from ..cosim.simulator import ParameterValue, Simulator
 from ..errors import FMUError, InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
 from ..signals import Pending, deferred_interrupts
 from .fmu_sets import resolve_fmu_paths
@@ -202,7 +205,9 @@ def build_execution(
     The FMUs' interfaces are checked here, before anything is instantiated: a block that lacks
     a documented variable, or declares it with another causality or unit, is refused
     (:class:`InvalidConnectionError`). An FMU named in the scenario's ``[fmus]`` that cannot be
-    used is a :class:`ScenarioError` on that field.
+    used is a :class:`ScenarioError` on that field. The blocks transfer in ``[coupling] order``,
+    by default in the order of their FMUs' declared direct feedthrough
+    (:func:`~hydrocosim.cosim.ordering.transfer_order`; an algebraic loop is refused).
     """
     file = _name(scenario_file)
     given_files = scenario.fmus.files()
@@ -256,10 +261,11 @@ def build_execution(
                 "output.variables",
                 f"expected outputs of the blocks, got {str(ref)!r} ({where})",
             )
+    order = c.order or transfer_order(models, unit_connections(), BLOCKS)
     return Execution(
         sims,
         unit_connections(),
-        make_algorithm(c.scheme, c.order, c.extrapolation, DERIVATIVE_OUTPUTS),
+        make_algorithm(c.scheme, order, c.extrapolation, DERIVATIVE_OUTPUTS),
         start=0.0,
         stop=scenario.scenario.end_time,
         step=c.step,
@@ -275,14 +281,15 @@ def default_out_dir(
     scenario: Scenario, scenario_file: Path | None, root: Path = Path("results")
 ) -> Path:
     """``results/<parameter_set>/<file stem>``, e.g. ``results/fit5/case-1.1`` (the case
-    name, made safe for a folder name, for a scenario built in code). With the elastic
+    name, made safe for a folder name, for a scenario built in code; a parameter set file's
+    stem for a set given as a file). With the elastic
     waterway the set's folder ends in ``-elastic`` (``results/fit5-elastic/case-1.1``), so that
     a rigid and an elastic run of one file do not overwrite each other."""
     if scenario_file is not None:
         stem = Path(scenario_file).stem
     else:
         stem = "".join(c if c.isalnum() or c in "-_.+" else "_" for c in scenario.scenario.case)
-    folder = scenario.scenario.parameter_set
+    folder = parameter_set_label(scenario.scenario.parameter_set)
     if scenario.fmus.waterway == "elastic" and not folder.endswith("-elastic"):
         folder += "-elastic"
     return root / folder / stem
