@@ -15,7 +15,7 @@ block's own parameters, the inputs, the outputs; FMI 3.0 adds the independent ``
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -372,6 +372,30 @@ def parameter_problem(name: str, value: Any) -> str | None:
             return f"expected 'time opening; ...' points: {exc}"
         return None
     return check_value(name, value)
+
+
+def block_problem(block: str, values: Mapping[str, Any]) -> str | None:
+    """None if the parameters of model ``block`` build its model together, else what its FMU
+    would say when it builds it (entering initialisation): the checks of the model's own
+    constructor that no single range holds, the elastic waterway's grid (``N_p``, ``moc_step``:
+    Courant number 1) and tank levels (``z_min`` < the rated level < ``z_max``). ``values``:
+    the block's parameters (a missing one takes its start value). The readers of scenarios and
+    packages call it before any FMU starts, so that nothing they let through fails there."""
+    if block != "ElasticPenstockTurbine":
+        return None
+    from .physics.elastic import ElasticPenstockParameters
+
+    full: dict[str, Any] = {
+        v.name: v.start for v in block_variables(block) if v.causality == "parameter"
+    }
+    full.update(values)
+    try:
+        ElasticPenstockParameters.from_mapping(
+            full, bool(full["surge_tank"]), float(full["moc_step"])
+        )
+    except (ValueError, ArithmeticError) as exc:
+        return str(exc)
+    return None
 
 
 def checked_setter(slave: Any, name: str) -> Callable[[Any], None]:

@@ -150,10 +150,12 @@ def test_surge_tank_overflow_stops_the_run_naming_time_and_level(built_fmus):
 
 
 def test_courant_check_reaches_the_user(built_fmus):
-    out = run_scenario(CASE_11, {**ELASTIC, "parameters.moc_step": 0.011}, fmu_paths=built_fmus,
-                       write=False)  # fmt: skip
-    assert not out.complete
-    assert "Courant number a_p*moc_step*N_p/L_p = 1.1 must be 1" in str(out.result.error)
+    """Refused when the scenario is read (the elastic model's own check, before any FMU)."""
+    with pytest.raises(ScenarioError) as info:
+        run_scenario(CASE_11, {**ELASTIC, "parameters.moc_step": 0.011}, fmu_paths=built_fmus,
+                     write=False)  # fmt: skip
+    assert info.value.field == "parameters.moc_step"
+    assert "Courant number a_p*moc_step*N_p/L_p = 1.1 must be 1" in str(info.value)
 
 
 def test_monolithic_reference_refuses_the_elastic_waterway():

@@ -290,6 +290,8 @@ def _probe_values(v: interface.Variable) -> list[float]:
     for bound in (v.min, v.max):
         if bound is not None:
             out += [bound, math.nextafter(bound, -math.inf), math.nextafter(bound, math.inf)]
+    if v.integer and v.min is not None:  # a count: whole numbers only
+        out += [v.min + 0.5, v.min + 1.0, math.nextafter(v.min + 1.0, math.inf)]
     return out
 
 

@@ -221,7 +221,7 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
     FMU, of its type, and lies in the catalogue range for the hydrocosim blocks (substep no
     longer than the step); :class:`ScenarioError` naming the package, the ``.ssv`` and the
     parameter otherwise (before anything is instantiated)."""
-    from hydrocosim.fmus.interface import parameter_problem
+    from hydrocosim.fmus.interface import block_problem, parameter_problem
     from hydrocosim.fmus.physics.parameters import number_text
 
     for name, comp in system.components.items():
@@ -258,6 +258,11 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
                     )
                 if problem is not None:
                     raise ScenarioError(str(path), field, problem)
+        if ours:  # the parameters together, as the FMU's model takes them when it is built
+            problem = block_problem(model.model_name, comp.parameters)
+            if problem is not None:
+                origin = next(iter(set(comp.origins.values())), f"component {name}")
+                raise ScenarioError(str(path), f"{origin}: component {name}", problem)
 
 
 def default_ssp_out_dir(path: Path | str, scenario: dict[str, Any] | None = None) -> Path:

@@ -16,6 +16,7 @@ from typing import Any
 
 import pandas as pd
 
+from hydrocosim.fmus.interface import block_problem
 from hydrocosim.fmus.physics.parameters import (
     BLOCK_VARIANTS,
     ParameterError,
@@ -241,6 +242,10 @@ def build_execution(
         raise (
             given(culprit, exc, f"an FMU with the parameters of {culprit}") if culprit else exc
         ) from None
+    for b, info in models.items():  # what the model (an FMU named by file too) refuses
+        problem = block_problem(info.model_name, params[b])
+        if problem is not None:
+            raise ScenarioError(file, "parameters", f"the {info.model_name} block: {problem}")
     c = scenario.coupling
     variables = (
         [VariableRef.parse(v) for v in scenario.output.variables]

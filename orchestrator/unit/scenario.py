@@ -386,6 +386,11 @@ class Scenario(_Section):
                 f"parameters.substep::expected a substep no longer than coupling.step = "
                 f"{number_text(self.coupling.step)} s, got {number_text(substep)} s"
             )
+        from .parameter_checks import parameter_problems
+
+        together = parameter_problems(self)  # what the FMUs would refuse of them together
+        if together is not None:
+            raise ValueError(f"{together[0]}::{together[1]}")
         return self
 
     def _check_runner(self) -> None:
