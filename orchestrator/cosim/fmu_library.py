@@ -4,6 +4,7 @@ and that folder removed again."""
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,7 @@ def load_fmu(path: Path, model: ModelInfo, instance_name: str) -> tuple[str, Any
         raise ModelError(f"cannot extract {path}: {exc}") from exc
     cls = FMU3Slave if model.fmi_version.startswith("3.") else FMU2Slave
     import_host_pythonfmu(model.generation_tool)
+    cwd = os.getcwd()
     try:
         fmu = cls(
             guid=model.guid,
@@ -37,8 +39,13 @@ def load_fmu(path: Path, model: ModelInfo, instance_name: str) -> tuple[str, Any
             instanceName=instance_name,
         )
     except Exception as exc:
+        # fmpy loads the library from its folder and goes back only when the load succeeds:
+        # a failed load would leave this process in the folder removed next
+        os.chdir(cwd)
         shutil.rmtree(unzipdir, ignore_errors=True)
-        raise ModelError(f"cannot load the binary of {path} for this platform: {exc}") from exc
+        # the binary named by its place in the FMU, not by the folder just removed
+        reason = str(exc).replace(str(Path(unzipdir)) + os.sep, "").replace(str(unzipdir), "")
+        raise ModelError(f"cannot load the binary of {path} for this platform: {reason}") from exc
     return unzipdir, fmu
 
 

@@ -23,6 +23,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from hydrocosim.fmus.integrity import content_problem
 from hydrocosim.fmus.physics.load_schedule import LoadTable
 from hydrocosim.fmus.physics.parameters import parameter_set_label
 
@@ -36,7 +37,7 @@ from ..cosim.observers import TimeSeriesObserver
 from ..cosim.ordering import transfer_order
 from ..cosim.simulator import Simulator
 from ..cosim.stopping import StopCondition
-from ..errors import HydrocosimError, ScenarioError
+from ..errors import HydrocosimError, ModelError, ScenarioError
 from ..signals import Pending
 from ..unit.interface import BLOCKS, DERIVATIVE_OUTPUTS, standstill_stop
 from ..unit.runner import RunOutput, commit_run_files
@@ -124,7 +125,17 @@ def ssp_execution(
             "expected a stopTime and an OSP FixedStepAlgorithm baseStepSize",
         )
     check_experiment(system, where, end)
-    sims = {name: FMUSimulator(name, Path(fmu_files[name])) for name in system.components}
+    sims = {}
+    for name, comp in system.components.items():
+        field = f"{SSD_FILE}: Component {name} source {comp.source}"
+        problem = content_problem(fmu_files[name])  # one of ours, edited after its build
+        if problem is not None:
+            raise ScenarioError(str(where), field, problem)
+        try:
+            sims[name] = FMUSimulator(name, Path(fmu_files[name]))
+        except ModelError as exc:  # named by the package's member, not the unpacked copy
+            message = str(exc).replace(str(fmu_files[name]), comp.source)
+            raise ScenarioError(str(where), field, message) from None
     check_parameters(system, sims, where)
     scenario = _annotation_scenario(system, path)
     connections = list(system.connections)
@@ -326,10 +337,15 @@ def run_ssp(
     pending = Pending()
     try:
         with ssp_temp_dir() as tmp:
-            execution = ssp_execution(
-                system, extract_fmus(path, tmp), algorithm, progress, stop, path
-            )
-            result = execution.run()
+            files = extract_fmus(path, tmp)
+            execution = ssp_execution(system, files, algorithm, progress, stop, path)
+            try:
+                result = execution.run()
+            except ModelError as exc:  # the FMU named by the package's member
+                message = str(exc)
+                for name, f in files.items():
+                    message = message.replace(str(f), f"{path}: {system.components[name].source}")
+                raise ModelError(message) from exc
         summary: dict[str, Any] = {
             "ssp": path.name,
             "complete": result.complete,

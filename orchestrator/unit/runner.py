@@ -16,6 +16,7 @@ from typing import Any
 
 import pandas as pd
 
+from hydrocosim.fmus.integrity import content_problem
 from hydrocosim.fmus.interface import block_problem
 from hydrocosim.fmus.physics.parameters import (
     BLOCK_VARIANTS,
@@ -235,6 +236,10 @@ def build_execution(
             ) from None
     check_interface(models, UNIT_INTERFACE, sources=sources)
     check_connections(models, unit_connections(), [VariableRef(*LOAD_TORQUE_INPUT)])
+    for b in BLOCKS:  # the interface is right, but is it the FMU that was built?
+        problem = content_problem(fmu_paths[b])  # one of ours, edited after its build
+        if problem is not None:
+            raise given(b, ModelError(f"FMU {fmu_paths[b]}: {problem}"), "an unedited FMU")
     try:
         params = block_parameters(scenario, models, scenario_file)
     except ModelError as exc:
