@@ -110,7 +110,8 @@ def run(
     fmu_paths : an FMU file per block, used instead of the built ones
     overrides : dotted scenario fields, e.g. ``{"output.interval": 0.1}``
     force : replace an ``out`` folder that holds another scenario's results (without it,
-        :class:`~hydrocosim.results.OutputError`, exit status 2 on the command line)
+        :class:`~hydrocosim.results.OutputError`, exit status 2 on the command line), and run
+        past the cost and step-stability guards (:mod:`hydrocosim.unit.guards`)
     out_option : how messages name ``out`` (the command line passes ``"--out"``)
     **keywords : overrides by name, e.g. ``step=0.005, T_w=2.0, fmus="native"``
 

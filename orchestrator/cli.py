@@ -681,7 +681,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument(
         "--force",
         action="store_true",
-        help="replace an output folder that holds another scenario's results",
+        help="replace an output folder that holds another scenario's results; run beyond the "
+        "cost and step-stability guards (docs/reliability.md)",
     )
     p_run.add_argument(
         "--monolithic",
@@ -705,7 +706,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_suite.add_argument(
         "--force",
         action="store_true",
-        help="replace output folders that hold another scenario's results",
+        help="replace output folders that hold another scenario's results; run beyond the "
+        "cost and step-stability guards",
     )
     _add_run_options(p_suite)
     p_suite.set_defaults(func=cmd_suite)

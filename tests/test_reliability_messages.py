@@ -52,6 +52,7 @@ def test_a_single_step_that_fails_says_where_the_results_end(tmp_path, fmus, cap
     last good point and the failure is at the end of the step, without contradiction."""
     path = REPO / "scenarios" / "load" / "decrease-5.toml"
     args = ["run", str(path), "--step", "60", "--out", str(tmp_path / "o"), "--no-progress"]
+    args.append("--force")  # past the step-stability guard: the run is to fail
     code = cli.main([*args, "--no-plots"])
     stdout = capsys.readouterr().out
     line = stdout.splitlines()[1]

@@ -38,6 +38,7 @@ from ..cosim.simulator import ParameterValue, Simulator
 from ..errors import FMUError, InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
 from ..signals import Pending, deferred_interrupts
 from .fmu_sets import resolve_fmu_paths
+from .guards import check_run
 from .interface import (
     BLOCKS,
     DERIVATIVE_OUTPUTS,
@@ -420,9 +421,10 @@ def run_scenario(
 
     The output folder is checked and locked before anything runs and written as a whole
     (:class:`~hydrocosim.results.ResultFolder`): a folder holding another scenario's results
-    is refused unless ``force``. ``scenario_root`` is the folder the result files name the
-    scenario file relative to (default: its own folder); ``out_option`` names the output in
-    messages (``--out`` on the command line).
+    is refused unless ``force``; so is a run whose estimated cost or communication step is
+    beyond the guards of :mod:`hydrocosim.unit.guards`. ``scenario_root`` is the folder the
+    result files name the scenario file relative to (default: its own folder); ``out_option``
+    names the output in messages (``--out`` on the command line).
 
     Raises :class:`ScenarioError`/:class:`ModelError`/:class:`InvalidConnectionError` for bad
     input (an :class:`~hydrocosim.results.OutputError` for the output folder); an FMU failure,
@@ -430,6 +432,11 @@ def run_scenario(
     """
     scenario, scenario_file = resolve_scenario(scenario, overrides)
     name = scenario_name(scenario_file, scenario_root)
+    if not monolithic:  # its cost and its step, before anything is written or started
+        try:
+            check_run(scenario, _name(scenario_file), force)
+        except ScenarioError as exc:
+            raise blame(exc, origins_of(overrides)) from None
     writer: results_io.ResultFolder | None = None
     if write:
         folder = Path(out_dir) if out_dir is not None else default_out_dir(scenario, scenario_file)

@@ -180,7 +180,8 @@ def run_study(
             }
             t1 = time.perf_counter()
             target = source if scenario_file is not None else scenario
-            run = run_scenario(target, run_overrides, write=False, plots=False)
+            # the study looks at every step asked for, the ones past the guards too
+            run = run_scenario(target, run_overrides, write=False, plots=False, force=True)
             wall = time.perf_counter() - t1
             frame = run.result.frame
             # compare where both exist (a standstill stop may end either a little earlier)
