@@ -222,6 +222,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         _say(f"the results this incomplete run replaced are kept in {out.previous}")
     if out.scenario is not None:
         _say(format_summary(out.summary))
+    elif not out.result.complete:  # a package of another tool: no metrics, but why it stopped
+        frame = out.result.frame
+        last = f"{frame['time'].iloc[-1]:.6g}" if len(frame) else "none"
+        _say(f"INCOMPLETE, results up to t = {last} s (the last good point): {out.error}")
     if args.json:
         write_json(Path(args.json), [out.record])
         _say(f"JSON record written to {args.json}")

@@ -106,6 +106,9 @@ class Execution:
         (complete, with :attr:`RunResult.end_reason`)."""
         self._end_reason: str | None = None
         self._signal: int | None = None  # the signal that interrupted the run, if one did
+        self.on_settle: Callable[[], None] | None = None
+        """Called once when the stepping stops, before the FMUs are closed (a watchdog's
+        :meth:`~hydrocosim.cosim.watchdog.Watchdog.settle`)."""
 
     def _step_all(self, interrupted: Pending) -> None:
         """The stepping loop; ``self._last_k`` is the last communication point recorded."""
@@ -196,6 +199,8 @@ class Execution:
             error = RunError(self.time(max(self._last_k, 0)), f"{type(exc).__name__}: {exc}")
             error.__cause__ = exc
         finally:
+            if self.on_settle is not None:
+                self.on_settle()
             if error is not None:
                 self._close_observers()
             messages = {}

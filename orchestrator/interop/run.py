@@ -32,6 +32,7 @@ from ..cosim.algorithms import ALGORITHMS, EXTRAPOLATIONS, CouplingAlgorithm, ma
 from ..cosim.connections import VariableRef
 from ..cosim.execution import Execution, ProgressCallback
 from ..cosim.fmu_simulator import FMUSimulator
+from ..cosim.isolation import run_isolated
 from ..cosim.manipulators import Manipulator, Schedule, ScheduleManipulator
 from ..cosim.observers import TimeSeriesObserver
 from ..cosim.ordering import transfer_order
@@ -339,8 +340,8 @@ def run_ssp(
         with ssp_temp_dir() as tmp:
             files = extract_fmus(path, tmp)
             execution = ssp_execution(system, files, algorithm, progress, stop, path)
-            try:
-                result = execution.run()
+            try:  # in a child process: an FMU that kills its host or hangs ends only it
+                result = run_isolated(execution, Path(tmp) / "run")
             except ModelError as exc:  # the FMU named by the package's member
                 message = str(exc)
                 for name, f in files.items():

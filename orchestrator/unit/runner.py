@@ -35,7 +35,15 @@ from ..cosim.model import ModelInfo
 from ..cosim.observers import TimeSeriesObserver
 from ..cosim.ordering import transfer_order
 from ..cosim.simulator import ParameterValue, Simulator
-from ..errors import FMUError, InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
+from ..cosim.watchdog import GRACE_S, Watchdog, abandon_files, busy_simulator
+from ..errors import (
+    FMUError,
+    InterfaceMismatch,
+    InvalidConnectionError,
+    ModelError,
+    RunInterrupted,
+    ScenarioError,
+)
 from ..signals import Pending, deferred_interrupts
 from .fmu_sets import resolve_fmu_paths
 from .guards import check_run
@@ -460,7 +468,10 @@ def run_scenario(
                 execution = build_execution(scenario, scenario_file, paths, progress, factory)
             except ScenarioError as exc:  # an override is blamed on where it came from
                 raise blame(exc, origins_of(overrides)) from None
-            result = execution.run()
+            rescue = _rescue(execution, scenario, scenario_file, name, writer)
+            with Watchdog(rescue) as watchdog:  # the run ends even inside a long FMU call
+                execution.on_settle = watchdog.settle
+                result = execution.run()
         summary = summarize(
             result.frame,
             scenario,
@@ -473,12 +484,49 @@ def run_scenario(
         if writer is not None:
             if not monolithic:
                 meta = result_metadata(scenario, name, execution, result)
+            # a run ended by a signal is to end soon: its results without the plots
+            plots = plots and not isinstance(result.error, RunInterrupted)
             pending = commit_run_files(writer, out, meta, plots)
     finally:
         if writer is not None:
             writer.close()
     pending.reraise()
     return out
+
+
+def _rescue(
+    execution: Execution,
+    scenario: Scenario,
+    scenario_file: Path | None,
+    name: str | None,
+    writer: results_io.ResultFolder | None,
+) -> Callable[[int], str]:
+    """What the watchdog does when a signal found the run inside an FMU call that did not
+    return in time: the results recorded so far written (incomplete, no plots) and put in
+    place, the lock released, the FMUs' extracted files removed; the line it prints."""
+
+    def rescue(signum: int) -> str:
+        observer = execution.observer
+        frame = observer.to_frame()
+        t = observer.last_time
+        busy = busy_simulator(execution.simulators, execution.algorithm.order, t)
+        error = RunInterrupted(t if t is not None else execution.start, signum)
+        error.args = (f"{error}: FMU {busy} did not return from its call within {GRACE_S:g} s",)
+        result = RunResult(frame, False, error, execution.n_steps, max(len(frame) - 1, 0))
+        summary = summarize(frame, scenario, False, result.message, name, None)
+        where = ""
+        if writer is not None:
+            out = RunOutput(scenario, scenario_file, result, summary, None)
+            meta = result_metadata(scenario, name, execution, result)
+            commit_run_files(writer, out, meta, plots=False)
+            writer.close()
+            last = f"{t:.6g}" if t is not None else "0"
+            where = f"; the results up to t = {last} s are in {writer.folder} (incomplete)"
+        for sim in execution.simulators.values():
+            abandon_files(sim)
+        return f"hydrocosim: error: {error}{where}"
+
+    return rescue
 
 
 def commit_run_files(
