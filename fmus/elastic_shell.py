@@ -37,7 +37,7 @@ class ElasticPenstockTurbineCore(_Core):
             params = ElasticPenstockParameters.from_mapping(
                 values, bool(self.surge_tank), float(self.moc_step)
             )
-            self._model = ElasticPenstockTurbineModel(params, self.formulation, self._start_time)
+            self._model = ElasticPenstockTurbineModel(params, self._formulation, self._start_time)
         except ValueError as exc:
             # pythonfmu drops the log queue of a call that raises: the reason goes in the error
             msg = f"{NAME}: {exc}"

@@ -1,10 +1,11 @@
-"""Units for pythonfmu 0.7: a Real variable with a ``unit`` and a slave that writes
-``UnitDefinitions`` and the outputs' direct dependencies.
+"""What pythonfmu 0.7 lacks for the interface definition: a Real with a ``unit`` and a range,
+an Integer with a range, an Enumeration variable, and a slave that writes ``UnitDefinitions``,
+the Enumerations' ``TypeDefinitions`` and the outputs' direct dependencies.
 
-pythonfmu writes neither (its ``ModelStructure/Outputs/Unknown`` elements have no
-``dependencies``, so every output would depend on every input); rather than editing the XML
-after the build, the small subclasses here add them where pythonfmu builds the model
-description.
+pythonfmu writes none of them (its ``ModelStructure/Outputs/Unknown`` elements have no
+``dependencies``, so every output would depend on every input, and it has no Enumeration);
+rather than editing the XML after the build, the small subclasses here add them where
+pythonfmu builds the model description.
 """
 
 from __future__ import annotations
@@ -16,22 +17,33 @@ from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
-from pythonfmu.variables import Real
+from pythonfmu.variables import Integer, Real
 
 from .interface import UNITS
+from .variables import Enumeration
 
-__all__ = ["UNITS", "Fmi2SlaveWithUnits", "RealWithUnit"]
+__all__ = [
+    "UNITS",
+    "EnumerationVariable",
+    "Fmi2SlaveWithUnits",
+    "IntegerWithRange",
+    "RealWithUnit",
+]
 
 
 class RealWithUnit(Real):
-    """pythonfmu ``Real`` that also writes ``unit`` on its ``<Real>`` element, and its start
-    value with 17 significant digits (pythonfmu writes 16, which does not round-trip)."""
+    """pythonfmu ``Real`` that also writes ``unit`` and the range (``bounds``: ``min``/``max``
+    texts) on its ``<Real>`` element, and its start value with 17 significant digits
+    (pythonfmu writes 16, which does not round-trip)."""
 
-    def __init__(self, name: str, unit: str, **kwargs: Any):
+    def __init__(
+        self, name: str, unit: str, bounds: Mapping[str, str] | None = None, **kwargs: Any
+    ):
         if unit not in UNITS:
             raise ValueError(f"variable {name!r}: unit {unit!r} not in fmi2_units.UNITS")
         super().__init__(name, **kwargs)
         self.unit = unit
+        self.bounds = dict(bounds or {})
 
     def to_xml(self) -> Element:
         node = super().to_xml()
@@ -40,7 +52,51 @@ class RealWithUnit(Real):
         real.set("unit", self.unit)
         if self.start is not None:
             real.set("start", repr(float(self.start)))
+        for key, text in self.bounds.items():
+            real.set(key, text)
         return node
+
+
+class IntegerWithRange(Integer):
+    """pythonfmu ``Integer`` that also writes its range (``bounds``) on ``<Integer>``."""
+
+    def __init__(self, name: str, bounds: Mapping[str, str] | None = None, **kwargs: Any):
+        super().__init__(name, **kwargs)
+        self.bounds = dict(bounds or {})
+
+    def to_xml(self) -> Element:
+        node = super().to_xml()
+        for key, text in self.bounds.items():
+            node[0].set(key, text)
+        return node
+
+
+class EnumerationVariable(Integer):
+    """An FMI 2.0 Enumeration variable, which pythonfmu lacks: an ``Integer`` to pythonfmu
+    (fmi2GetInteger/fmi2SetInteger reach it) written as ``<Enumeration declaredType=...>``
+    of the type ``enumeration`` (:class:`Fmi2SlaveWithUnits` writes its ``TypeDefinitions``)."""
+
+    def __init__(self, name: str, enumeration: Enumeration, **kwargs: Any):
+        super().__init__(name, **kwargs)
+        self.enumeration = enumeration
+
+    def to_xml(self) -> Element:
+        node = super().to_xml()
+        typed = node[0]
+        typed.tag = "Enumeration"
+        typed.set("declaredType", self.enumeration.name)
+        return node
+
+
+def type_definitions(enumerations: list[Enumeration]) -> Element:
+    """FMI 2.0 ``TypeDefinitions`` of ``enumerations``: a ``SimpleType`` with an ``Enumeration``
+    of items 1, 2, ... each."""
+    defs = Element("TypeDefinitions")
+    for e in enumerations:
+        items = SubElement(SubElement(defs, "SimpleType", {"name": e.name}), "Enumeration")
+        for k, (item, text) in enumerate(zip(e.items, e.descriptions, strict=True), start=1):
+            SubElement(items, "Item", {"name": item, "value": str(k), "description": text})
+    return defs
 
 
 class Fmi2SlaveWithUnits(Fmi2Slave):
@@ -103,6 +159,15 @@ class Fmi2SlaveWithUnits(Fmi2Slave):
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         root = super().to_xml(model_options or {})
         write_dependencies(root, [v.name for v in self.vars.values()], self.feedthrough)
+        # FMI 2.0 schema order: CoSimulation, UnitDefinitions, TypeDefinitions, ...
+        index = [child.tag for child in root].index("CoSimulation") + 1
+        enumerations = {
+            v.enumeration.name: v.enumeration
+            for v in self.vars.values()
+            if isinstance(v, EnumerationVariable)
+        }
+        if enumerations:
+            root.insert(index, type_definitions(list(enumerations.values())))
         used = sorted({v.unit for v in self.vars.values() if isinstance(v, RealWithUnit)})
         if used:
             defs = Element("UnitDefinitions")
@@ -113,8 +178,6 @@ class Fmi2SlaveWithUnits(Fmi2Slave):
                 if "factor" in UNITS[name]:
                     attrib["factor"] = f"{UNITS[name]['factor']:.17g}"
                 SubElement(unit, "BaseUnit", attrib)
-            # FMI 2.0 schema order: CoSimulation, UnitDefinitions, TypeDefinitions, ...
-            index = [child.tag for child in root].index("CoSimulation") + 1
             root.insert(index, defs)
         return root
 

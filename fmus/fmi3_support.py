@@ -14,37 +14,87 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from types import MappingProxyType
-from xml.etree.ElementTree import Element
+from typing import Any
+from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu3 import (
     Boolean,
+    Dimension,
     Float64,
     Fmi3Causality,
     Fmi3Slave,
     Fmi3Status,
     Fmi3Variability,
+    Int32,
     String,
     Unit,
 )
+from pythonfmu3 import Enumeration as Fmi3Enumeration
 
 from .interface import FEEDTHROUGH, UNITS, block_variables, checked_setter
+from .variables import Enumeration, range_attributes, value_references
 
 __all__ = ["Float64WithUnit", "Fmi3Logging", "register_interface", "register_units"]
 
 
 class Float64WithUnit(Float64):
-    """pythonfmu3 ``Float64`` with a checked unit and a 17-digit start value (pythonfmu3 writes
-    16 digits, which does not round-trip)."""
+    """pythonfmu3 ``Float64`` with a checked unit, its range (``bounds``) and a 17-digit start
+    value (pythonfmu3 writes 16 digits, which does not round-trip), an array's elements each."""
 
-    def __init__(self, name: str, unit: str, **kwargs):
+    def __init__(self, name: str, unit: str, bounds: Mapping[str, str] | None = None, **kwargs):
         if unit not in UNITS:
             raise ValueError(f"variable {name!r}: unit {unit!r} not in fmus.interface.UNITS")
         super().__init__(name, unit=unit, **kwargs)
+        self.bounds = dict(bounds or {})
 
     def to_xml(self) -> Element:
         node = super().to_xml()
         if self.start is not None:
-            node.set("start", repr(float(self.start)))
+            values = self.start if self.dimensions else [self.start]
+            node.set("start", " ".join(repr(float(x)) for x in values))
+        for key, text in self.bounds.items():
+            node.set(key, text)
+        return node
+
+
+class Int32WithRange(Int32):
+    """pythonfmu3 ``Int32`` with its range (``bounds``)."""
+
+    def __init__(self, name: str, bounds: Mapping[str, str] | None = None, **kwargs):
+        super().__init__(name, **kwargs)
+        self.bounds = dict(bounds or {})
+
+    def to_xml(self) -> Element:
+        node = super().to_xml()
+        for key, text in self.bounds.items():
+            node.set(key, text)
+        return node
+
+
+class EnumerationScalar(Fmi3Enumeration):
+    """pythonfmu3's ``Enumeration`` as its getters and setters expect a variable to be: with
+    no dimensions and a size of 1 (pythonfmu3 0.3.4's own fails fmi3GetInt64 and
+    fmi3SetInt64, which ask every variable for them)."""
+
+    dimensions: list = []  # noqa: RUF012  # read only, as pythonfmu3's Arrayable
+
+    def size(self, variables: Any) -> int:
+        return 1
+
+
+class EnumerationType:
+    """An FMI 3.0 ``EnumerationType`` for pythonfmu3's ``type_definitions`` (its own writes
+    no item descriptions)."""
+
+    def __init__(self, enumeration: Enumeration):
+        self.enumeration = enumeration
+        self.name = enumeration.name
+
+    def to_xml(self) -> Element:
+        node = Element("EnumerationType", {"name": self.name})
+        e = self.enumeration
+        for k, (item, text) in enumerate(zip(e.items, e.descriptions, strict=True), start=1):
+            SubElement(node, "Item", {"name": item, "value": str(k), "description": text})
         return node
 
 
@@ -85,50 +135,72 @@ class Fmi3Logging:
         self.log(message, Fmi3Status.warning)  # type: ignore[attr-defined]  # as above
 
 
+def _add(slave: Fmi3Slave, var: Any, vr: int, getter: Any, setter: Any = None) -> None:
+    """Register ``var`` at value reference ``vr`` (pythonfmu3's ``register_variable`` numbers
+    variables 0, 1, ...; an array takes as many as it has elements, so that the value
+    references are those of the FMI 2.0 shell, :mod:`.variables`)."""
+    var.value_reference = vr
+    var.getter, var.setter = getter, setter
+    slave.vars[vr] = var
+
+
 def register_interface(slave: Fmi3Slave, block: str) -> None:
-    """Give ``slave`` every variable of ``block`` in value-reference order (an attribute set to
-    the start value for each parameter and input); outputs are read through properties of the
-    slave class and calculated (no start value); the outputs' direct dependencies
-    (:data:`~hydrocosim.fmus.interface.FEEDTHROUGH`) go to ``slave.feedthrough``. Call
-    :func:`register_units` after it."""
+    """Give ``slave`` every variable of ``block`` at its value reference (an attribute set to
+    the start value for each parameter and input; a list for an array); outputs are read
+    through properties of the slave class and calculated (no start value); the outputs' direct
+    dependencies (:data:`~hydrocosim.fmus.interface.FEEDTHROUGH`) go to ``slave.feedthrough``,
+    the Enumerations' types to ``type_definitions``. Call :func:`register_units` after it."""
     slave.feedthrough = dict(FEEDTHROUGH[block])
-    for v in block_variables(block):
+    variables = block_variables(block)
+    vrs = value_references(variables)
+    slave.value_reference_count = vrs[-1] + variables[-1].slots
+    for v, vr in zip(variables, vrs, strict=True):
+
+        def get(name: str = v.name) -> Any:
+            return getattr(slave, name)
+
         if v.causality == "output":
-            slave.register_variable(
-                Float64WithUnit(
-                    v.name,
-                    str(v.unit),
-                    causality=Fmi3Causality.output,
-                    variability=Fmi3Variability.continuous,
-                    description=v.description,
-                )
+            var = Float64WithUnit(
+                v.name,
+                str(v.unit),
+                causality=Fmi3Causality.output,
+                variability=Fmi3Variability.continuous,
+                description=v.description,
             )
+            _add(slave, var, vr, get)
             continue
-        setattr(slave, v.name, v.start)
+        setattr(slave, v.name, list(v.start) if v.size else v.start)
         if v.causality == "input":
-            slave.register_variable(
-                Float64WithUnit(
-                    v.name,
-                    str(v.unit),
-                    causality=Fmi3Causality.input,
-                    variability=Fmi3Variability.continuous,
-                    description=v.description,
-                )
+            var = Float64WithUnit(
+                v.name,
+                str(v.unit),
+                causality=Fmi3Causality.input,
+                variability=Fmi3Variability.continuous,
+                description=v.description,
             )
+            _add(slave, var, vr, get, lambda x, name=v.name: setattr(slave, name, x))
             continue
         fixed = {
             "causality": Fmi3Causality.parameter,
             "variability": Fmi3Variability.fixed,
             "description": v.description,
-            # a value outside its range is refused (interface.checked_setter)
-            "setter": checked_setter(slave, v.name),
         }
+        bounds = range_attributes(v)
         if v.type == "Real":
-            slave.register_variable(Float64WithUnit(v.name, str(v.unit), **fixed))
+            dims = [Dimension(start=str(v.size))] if v.size else []
+            var = Float64WithUnit(v.name, str(v.unit), bounds, dimensions=dims, **fixed)
+        elif v.type == "Integer":
+            var = Int32WithRange(v.name, bounds, **fixed)
+        elif v.type == "Enumeration":
+            assert v.enumeration is not None
+            slave.type_definitions[v.enumeration.name] = EnumerationType(v.enumeration)
+            var = EnumerationScalar(v.name, declared_type=v.enumeration.name, **fixed)
         elif v.type == "String":
-            slave.register_variable(String(v.name, **fixed))
+            var = String(v.name, **fixed)
         else:
-            slave.register_variable(Boolean(v.name, **fixed))
+            var = Boolean(v.name, **fixed)
+        # a value outside its range is refused (interface.checked_setter)
+        _add(slave, var, vr, get, checked_setter(slave, v.name))
 
 
 def register_units(slave: Fmi3Slave) -> None:
@@ -136,15 +208,14 @@ def register_units(slave: Fmi3Slave) -> None:
     the other value references are those of the FMI 2.0 shell), and ``UnitDefinitions`` for
     every unit the slave's Float64 variables use. Call at the end of ``__init__``."""
     slave.time = 0.0
-    slave.register_variable(
-        Float64WithUnit(
-            "time",
-            "s",
-            causality=Fmi3Causality.independent,
-            variability=Fmi3Variability.continuous,
-            description="Simulation time",
-        )
+    time = Float64WithUnit(
+        "time",
+        "s",
+        causality=Fmi3Causality.independent,
+        variability=Fmi3Variability.continuous,
+        description="Simulation time",
     )
+    _add(slave, time, slave.value_reference_count, lambda: slave.time)
     used = sorted({v.unit for v in slave.vars.values() if isinstance(v, Float64WithUnit)})
     units = []
     for name in used:

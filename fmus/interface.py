@@ -9,17 +9,27 @@ apart. Free of pythonfmu, pythonfmu3 and the physics, so that every one of them 
 
 Value references follow this order (pythonfmu numbers variables in registration order): the
 catalogue parameters of the block (``parameters.toml``), ``formulation``, ``substep``, the
-block's own parameters, the inputs, the outputs; FMI 3.0 adds the independent ``time`` last.
+block's own parameters, the inputs, the outputs; an array takes one per element, in FMI 3.0
+too (:mod:`.variables`); FMI 3.0 adds the independent ``time`` last.
+
+No parameter is a String (the least portable FMI type: tools drop or split String start
+values): choices are Enumerations (``formulation``, ``mode``), tables are fixed-size Real
+arrays with a count (the closure law, the load schedule), with their limits stated in the model
+description (the sizes :data:`~hydrocosim.fmus.tables.LAW_POINTS` and
+:data:`~hydrocosim.fmus.tables.LOAD_CHANGES`, :mod:`.tables`).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any, Literal
+from collections.abc import Callable, Sequence
+from typing import Any
 
+from .tables import DEFAULT_LAW, LAW_POINTS, LOAD_CHANGES
+from .variables import Enumeration, Variable, VariableType, value_problem
 from .version import __version__
+
+__all__ = ["Enumeration", "Variable"]
 
 #: Default RK4 substep inside every FMU [s] (docs/model.md, Numerical properties: 5 ms is safe
 #: for every case).
@@ -50,10 +60,23 @@ UNITS: dict[str, dict[str, Any]] = {
     "J": {"kg": 1, "m": 2, "s": -2},
 }
 
-FORMULATION_DESCRIPTION = (
-    "'deviation' (relative deviations, paper sections 3-4, Eq. 8) or "
-    "'per-unit' (large-signal per-unit values, section 5, Eq. 28)"
+FORMULATION = Enumeration(
+    "Formulation",
+    ("deviation", "per_unit"),
+    (
+        "relative deviations from rated, rated = 0 (paper sections 3-4, Eq. 8)",
+        "large-signal per-unit values, rated = 1 (section 5, Eq. 28)",
+    ),
+    labels=("deviation", "per-unit"),
 )
+"""The formulation of every block: 1 deviation, 2 per-unit (``hydrocosim.fmus.physics.
+formulation``)."""
+FORMULATION_DESCRIPTION = "Formulation: 1 deviation (sections 3-4), 2 per-unit (section 5)"
+CHOICE: VariableType = "Integer"
+"""How the FMUs declare the choices ``formulation`` and ``mode``: Integers standing for the
+items of :data:`FORMULATION` and :data:`GOVERNOR_MODE` (range 1 ... number of items), not FMI
+Enumerations, which libcosim 0.0.6 and ecos 0.7.2 skip: a package of the FMUs then runs in
+every tool tried (docs/interop.md). ``"Enumeration"`` here makes them FMI Enumerations."""
 SUBSTEP_DESCRIPTION = (
     "Maximum internal RK4 substep; each communication step is split into "
     "equal substeps no larger than this"
@@ -86,23 +109,35 @@ DESCRIPTIONS: dict[str, str] = {
     ),
     "LoadSchedule": (
         "Load torque schedule for Shafting.load_torque: 'initial' until the first "
-        "change, then steps or linear ramps ('changes')"
+        "change, then steps or linear ramps (change_count changes: change_time, change_value, "
+        "change_ramp)"
     ),
 }
 """The model description's ``description`` of each model: the three blocks,
 ``ElasticPenstockTurbine``, the PenstockTurbine block with an elastic waterway, and
 ``LoadSchedule``, the load torque source of SSP packages (docs/interop.md)."""
 
-DEFAULT_LAW = "0 1; 4 0.7; 20 0"
-"""GovernorServo's default closure law: the paper's case 1.1 (fast-slow two-stage closure in
-20 s)."""
-MODE_DESCRIPTION = (
-    "'pid': governor and servo in closed loop; 'law': opening follows "
-    "closure_law (governor off, section 5)"
+GOVERNOR_MODE = Enumeration(
+    "GovernorMode",
+    ("pid", "law"),
+    (
+        "PID governor and servomotor in closed loop (Eq. 6-7)",
+        "the opening follows the closure law, governor off (section 5)",
+    ),
 )
-LAW_DESCRIPTION = (
-    "Guide-vane closure law as 'time opening' points separated by ';' "
-    "(time in s increasing, opening per unit in [0, 1]), linear between"
+"""GovernorServo's mode: 1 pid, 2 law."""
+MODE_DESCRIPTION = (
+    "Mode: 1 pid (governor and servo in closed loop), 2 law (the opening follows the closure "
+    "law, governor off, section 5)"
+)
+LAW_POINTS_DESCRIPTION = (
+    f"Number of points of the closure law (1 to {LAW_POINTS}): the first ones of "
+    "closure_law_time and closure_law_opening"
+)
+LAW_TIME_DESCRIPTION = "Closure-law point times, strictly increasing"
+LAW_OPENING_DESCRIPTION = (
+    "Closure-law point openings in [0, 1] (per unit); the opening is linear between points, "
+    "the first before the first point, the last after the last"
 )
 ORBIT_DESCRIPTION = "Start on the rated periodic orbit (true) or centred at rest laterally"
 SURGE_TANK_DESCRIPTION = (
@@ -110,10 +145,13 @@ SURGE_TANK_DESCRIPTION = (
     "k_s, z_min, z_max) or a reservoir of constant level (false)"
 )
 LOAD_INITIAL_DESCRIPTION = "Load torque until the first change [pu]"
-LOAD_CHANGES_DESCRIPTION = (
-    "Changes as 'time value ramp' separated by ';' (time in s, in order; "
-    "value in pu after the change; ramp in s, 0 = step at time)"
+LOAD_COUNT_DESCRIPTION = (
+    f"Number of load changes (0 to {LOAD_CHANGES}): the first ones of change_time, "
+    "change_value and change_ramp"
 )
+LOAD_TIME_DESCRIPTION = "Start of each change, in order, none before the previous ramp ended"
+LOAD_VALUE_DESCRIPTION = "Load torque after each change [pu]"
+LOAD_RAMP_DESCRIPTION = "Duration of each change's linear ramp; 0 is a step at its time"
 MOC_STEP_DESCRIPTION = (
     "MOC time step; 0 derives it as L_p/(N_p*a_p); a step given must make the Courant "
     "number a_p*moc_step*N_p/L_p equal to 1"
@@ -211,37 +249,8 @@ FEEDTHROUGH: dict[str, dict[str, tuple[str, ...]]] = {
     "LoadSchedule": {"load_torque": ()},
 }
 """The inputs each output depends on directly (docs/model.md, Causality): an empty tuple is an
-output of the states alone. The native FMUs declare it in their ModelStructure; the pythonfmu
-ones declare nothing (every output then depends on every input)."""
-
-VariableType = Literal["Real", "Boolean", "String"]
-Causality = Literal["parameter", "input", "output"]
-
-
-@dataclass(frozen=True)
-class Variable:
-    """One FMU variable of a block, as every kind of FMU of the block declares it."""
-
-    name: str
-    """Variable name (also the shells' attribute)."""
-    type: VariableType
-    """FMI 2.0 type (FMI 3.0: ``Float64`` for ``Real``)."""
-    causality: Causality
-    """``parameter`` (variability fixed), ``input`` or ``output`` (continuous)."""
-    description: str
-    """The model description's text."""
-    unit: str | None = None
-    """Unit of a Real (a key of :data:`UNITS`)."""
-    start: float | bool | str | None = None
-    """Start value of a parameter or input; ``None`` for outputs (computed)."""
-    min: float | None = None
-    """Smallest accepted value of a Real parameter (``parameters.toml`` ``min``)."""
-    max: float | None = None
-    """Largest accepted value of a Real parameter (``parameters.toml`` ``max``)."""
-    min_exclusive: bool = False
-    """``min`` itself is refused (a mass, a clearance, ``substep``: > 0)."""
-    max_exclusive: bool = False
-    """``max`` itself is refused."""
+output of the states alone. Every kind of FMU declares it in its ModelStructure, and the
+master orders the blocks by it (:func:`hydrocosim.cosim.transfer_order`)."""
 
 
 def parameter_names(block: str) -> list[str]:
@@ -276,21 +285,71 @@ def catalogue_variables(block: str) -> list[Variable]:
     return out
 
 
+def _padded(values: Sequence[float], size: int) -> tuple[float, ...]:
+    return tuple(float(v) for v in values) + (0.0,) * (size - len(values))
+
+
 def block_parameters(block: str) -> list[Variable]:
     """The parameters of ``block`` beyond the catalogue: ``formulation``, ``substep`` and the
-    block's own (GovernorServo: ``mode``, ``closure_law``; Shafting: ``start_on_rated_orbit``;
+    block's own (GovernorServo: ``mode`` and the closure law, ``closure_law_points``,
+    ``closure_law_time``, ``closure_law_opening``; Shafting: ``start_on_rated_orbit``;
     ElasticPenstockTurbine: ``surge_tank``, ``moc_step``); LoadSchedule has only its own,
-    ``initial`` and ``changes``."""
+    ``initial`` and the changes ``change_count``, ``change_time``, ``change_value``,
+    ``change_ramp``."""
     if block == "LoadSchedule":
+        n = LOAD_CHANGES
         return [
             Variable("initial", "Real", "parameter", LOAD_INITIAL_DESCRIPTION, "pu", 0.0),
-            Variable("changes", "String", "parameter", LOAD_CHANGES_DESCRIPTION, start=""),
+            Variable(
+                "change_count",
+                "Integer",
+                "parameter",
+                LOAD_COUNT_DESCRIPTION,
+                start=0,
+                min=0,
+                max=n,
+            ),
+            Variable(
+                "change_time",
+                "Real",
+                "parameter",
+                LOAD_TIME_DESCRIPTION,
+                "s",
+                _padded((), n),
+                size=n,
+            ),
+            Variable(
+                "change_value",
+                "Real",
+                "parameter",
+                LOAD_VALUE_DESCRIPTION,
+                "pu",
+                _padded((), n),
+                size=n,
+            ),
+            Variable(
+                "change_ramp",
+                "Real",
+                "parameter",
+                LOAD_RAMP_DESCRIPTION,
+                "s",
+                _padded((), n),
+                min=0.0,
+                size=n,
+            ),
         ]
     from .physics.parameters import fmu_parameters
 
     substep, moc = fmu_parameters()["substep"], fmu_parameters()["moc_step"]
     out = [
-        Variable("formulation", "String", "parameter", FORMULATION_DESCRIPTION, start="deviation"),
+        Variable(
+            "formulation",
+            CHOICE,
+            "parameter",
+            FORMULATION_DESCRIPTION,
+            start=1,
+            enumeration=FORMULATION,
+        ),
         Variable(
             "substep",
             "Real",
@@ -305,9 +364,46 @@ def block_parameters(block: str) -> list[Variable]:
         ),
     ]
     if block == "GovernorServo":
+        n = LAW_POINTS
+        times, openings = zip(*DEFAULT_LAW, strict=True)
         out += [
-            Variable("mode", "String", "parameter", MODE_DESCRIPTION, start="pid"),
-            Variable("closure_law", "String", "parameter", LAW_DESCRIPTION, start=DEFAULT_LAW),
+            Variable(
+                "mode",
+                CHOICE,
+                "parameter",
+                MODE_DESCRIPTION,
+                start=1,
+                enumeration=GOVERNOR_MODE,
+            ),
+            Variable(
+                "closure_law_points",
+                "Integer",
+                "parameter",
+                LAW_POINTS_DESCRIPTION,
+                start=len(DEFAULT_LAW),
+                min=1,
+                max=n,
+            ),
+            Variable(
+                "closure_law_time",
+                "Real",
+                "parameter",
+                LAW_TIME_DESCRIPTION,
+                "s",
+                _padded(times, n),
+                size=n,
+            ),
+            Variable(
+                "closure_law_opening",
+                "Real",
+                "parameter",
+                LAW_OPENING_DESCRIPTION,
+                "pu",
+                _padded(openings, n),
+                min=0.0,
+                max=1.0,
+                size=n,
+            ),
         ]
     if block == "Shafting":
         out.append(
@@ -343,47 +439,57 @@ def block_variables(block: str) -> list[Variable]:
     ]
 
 
-STRING_CHOICES: dict[str, tuple[str, ...]] = {
-    "formulation": ("deviation", "per-unit"),
-    "mode": ("pid", "law"),
-}
-"""String parameters that take one of a few values."""
+def fmu_parameter(name: str) -> Variable | None:
+    """The parameter of the FMUs named ``name`` (``closure_law_opening[3]``: the array) that
+    is not a catalogue parameter, or None."""
+    base = name.split("[", 1)[0]
+    for block in DESCRIPTIONS:
+        for v in block_parameters(block):
+            if v.name == base:
+                return v
+    return None
 
 
 def parameter_problem(name: str, value: Any) -> str | None:
     """None if an FMU parameter may take ``value``, else what was expected: the catalogue
-    range of a model parameter or ``substep``, the choices of ``formulation`` and ``mode``, a
-    parsable ``closure_law``."""
-    from .physics.parameters import check_value
+    range of a model parameter or ``substep``, the items of an Enumeration (``formulation``,
+    ``mode``), the range of a count or of an array's elements (an opening of the closure law
+    in [0, 1]). What the elements say together (times in order) is checked where the table is
+    built (:func:`~hydrocosim.fmus.tables.closure_law_of`,
+    :func:`~hydrocosim.fmus.tables.load_table_of`)."""
+    from .physics.parameters import check_value, fmu_parameters
 
-    if name in STRING_CHOICES:
-        if value not in STRING_CHOICES[name]:
-            return f"expected one of {', '.join(STRING_CHOICES[name])}, got {value!r}"
-        return None
-    if name == "closure_law":
-        from .physics.governor import ClosureLaw
-
-        try:
-            ClosureLaw.parse(str(value))
-        except ValueError as exc:
-            return f"expected 'time opening; ...' points: {exc}"
-        return None
-    return check_value(name, value)
+    v = fmu_parameter(name)
+    if v is None or name in fmu_parameters():  # the catalogue's ranges and messages
+        return check_value(name, value)
+    return value_problem(v, value)
 
 
-def checked_setter(slave: Any, name: str) -> Callable[[Any], None]:
-    """The FMI setter of parameter ``name`` of a shell: a value outside its range is refused,
-    logged with status Error and raised. pythonfmu and pythonfmu3 turn the exception into a
-    failed set call (status Fatal: the only failing status they give a Python setter), with
-    the message in the FMU log, so that another host that sets it directly gets an error,
-    never a run on nonsense and never a crash."""
+def checked_setter(slave: Any, name: str, index: int | None = None) -> Callable[[Any], None]:
+    """The FMI setter of parameter ``name`` of a shell (``index``: of that element of an
+    array; an array set whole takes a sequence): a value outside its range is refused, logged
+    with status Error and raised. pythonfmu and pythonfmu3 turn the exception into a failed set
+    call (status Fatal: the only failing status they give a Python setter), with the message in
+    the FMU log, so that another host that sets it directly gets an error, never a run on
+    nonsense and never a crash."""
+    shown = name if index is None else f"{name}[{index + 1}]"
+
+    def refuse(value: Any, problem: str) -> None:
+        message = f"{type(slave).__name__}: parameter {shown} = {value!r} refused: {problem}"
+        slave.log_error(message)
+        raise ValueError(message)
 
     def set_value(value: Any) -> None:
-        problem = parameter_problem(name, value)
-        if problem is not None:
-            message = f"{type(slave).__name__}: parameter {name} = {value!r} refused: {problem}"
-            slave.log_error(message)
-            raise ValueError(message)
-        setattr(slave, name, value)
+        values = list(value) if isinstance(value, Sequence) and not isinstance(value, str) else None
+        for x in values if values is not None else [value]:
+            problem = parameter_problem(name, x)
+            if problem is not None:
+                refuse(value, problem)
+        if values is not None:
+            setattr(slave, name, values)
+        elif index is not None:
+            getattr(slave, name)[index] = float(value)
+        else:
+            setattr(slave, name, value)
 
     return set_value

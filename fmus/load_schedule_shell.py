@@ -1,17 +1,19 @@
 """Shell core of the LoadSchedule FMU (the load torque source of SSP packages,
 docs/interop.md), a sibling of :mod:`.shells`: the variables of :mod:`.interface` (``initial``,
-``changes``, output ``load_torque``) over
-:class:`~hydrocosim.fmus.physics.load_schedule.LoadTable`.
+``change_count``, ``change_time``, ``change_value``, ``change_ramp``, output ``load_torque``)
+over :class:`~hydrocosim.fmus.physics.load_schedule.LoadTable`.
 
-The table is parsed on first use after a parameter changed (parameters may be set before or
-during initialisation mode): a malformed ``changes`` fails leaving initialisation mode, or
-reading the output while in it. The native LoadSchedule (``fmus/native/c/load_schedule.c``)
-does the same. Light on purpose: it imports neither numpy nor the block models.
+The table is built on first use after a parameter changed (parameters may be set before or
+during initialisation mode): changes that do not make a table (out of order, overlapping)
+fail leaving initialisation mode, or reading the output while in it. The native LoadSchedule
+(``fmus/native/c/load_schedule.c``) does the same. Light on purpose: it imports neither numpy
+nor the block models.
 """
 
 from __future__ import annotations
 
 from .physics.load_schedule import LoadTable
+from .tables import load_table_of
 
 NAME = "LoadSchedule"
 
@@ -22,9 +24,12 @@ class LoadScheduleCore:
     # the shell's variables (registered from :mod:`.interface`; annotations for the type
     # checker only, as in :class:`~hydrocosim.fmus.shells._Core`)
     initial: float
-    changes: str
+    change_count: int
+    change_time: list[float]
+    change_value: list[float]
+    change_ramp: list[float]
     _time = 0.0
-    _key: tuple[float, str] | None = None
+    _key: tuple | None = None
     _table = LoadTable()
 
     def setup_core(self) -> None:
@@ -34,9 +39,10 @@ class LoadScheduleCore:
         self._key = None
 
     def _current_table(self) -> LoadTable:
-        key = (self.initial, self.changes)
+        arrays = (self.change_time, self.change_value, self.change_ramp)
+        key = (self.initial, self.change_count, *(tuple(a) for a in arrays))
         if key != self._key:
-            self._table = LoadTable.parse(*key)
+            self._table = load_table_of(self.initial, self.change_count, *arrays)
             self._key = key
         return self._table
 
@@ -46,7 +52,7 @@ class LoadScheduleCore:
         self._time = float(start_time)
 
     def exit_initialization_mode(self) -> None:
-        self._current_table()  # a malformed 'changes' fails here (fmi2Error)
+        self._current_table()  # changes that make no table fail here (fmi2Error)
 
     @property
     def load_torque(self) -> float:

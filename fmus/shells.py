@@ -27,7 +27,8 @@ from typing import Any, Protocol
 from . import interface
 from .physics.blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
 from .physics.errors import ModelRangeError
-from .physics.governor import ClosureLaw
+from .physics.formulation import Formulation
+from .tables import closure_law_of
 
 _UNDEFINED = (ArithmeticError, ValueError)
 """What the models raise outside their range: ModelRangeError (an ArithmeticError) at the air
@@ -62,8 +63,8 @@ class _Core:
     # the core declares them without defining them
     log_error: Callable[[str], None]
     log_warning: Callable[[str], None]
-    formulation: Any
-    """``"deviation"`` or ``"per-unit"`` (String parameter)."""
+    formulation: int
+    """1 deviation, 2 per-unit (Enumeration parameter, :data:`.interface.FORMULATION`)."""
     substep: float
     """Maximum internal RK4 substep [s] (Real parameter)."""
     _in_init = False
@@ -71,6 +72,11 @@ class _Core:
     def _reset(self) -> None:
         """Rebuild the block model from the parameters (each core defines it)."""
         raise NotImplementedError
+
+    @property
+    def _formulation(self) -> Formulation:
+        """The formulation's name, as the physics takes it."""
+        return interface.FORMULATION.label(self.formulation)  # type: ignore[return-value]
 
     def setup_core(self) -> None:
         """Build the model from the default parameters (call at the end of ``__init__``)."""
@@ -100,7 +106,7 @@ class PenstockTurbineCore(_Core):
     def _reset(self) -> None:
         # the surface cluster integrates from the rated point (Eq. 1): the region state starts
         # there, so a start at another opening shifts D as the path through the limits requires
-        self._model = PenstockTurbineModel(self.T_w, self.formulation)
+        self._model = PenstockTurbineModel(self.T_w, self._formulation)
 
     def _undefined(self, name: str, exc: Exception) -> float:
         self.log_warning(f"PenstockTurbine: output {name} is undefined at the current state: {exc}")
@@ -147,16 +153,23 @@ class GovernorServoCore(_Core):
     k_i: float
     k_d: float
     T_y: float
-    mode: str
-    closure_law: str
+    mode: int
+    closure_law_points: int
+    closure_law_time: list[float]
+    closure_law_opening: list[float]
     speed: float
     angular_acceleration: float
     _start_time = 0.0
 
     def _reset(self) -> None:
-        law = ClosureLaw.parse(self.closure_law) if self.mode == "law" else None
+        mode = interface.GOVERNOR_MODE.label(self.mode)
+        law = None
+        if mode == "law":
+            law = closure_law_of(
+                self.closure_law_points, self.closure_law_time, self.closure_law_opening
+            )
         self._model = GovernorServoModel(
-            self.k_p, self.k_i, self.k_d, self.T_y, self.formulation, self.mode, law
+            self.k_p, self.k_i, self.k_d, self.T_y, self._formulation, mode, law
         )
         self._model.time = self._start_time
 
@@ -202,7 +215,7 @@ class ShaftingCore(_Core):
     def _reset(self) -> None:
         names = interface.parameter_names("Shafting")
         values = {name: getattr(self, name) for name in names}
-        formulation, on_orbit = self.formulation, bool(self.start_on_rated_orbit)
+        formulation, on_orbit = self._formulation, bool(self.start_on_rated_orbit)
         try:
             self._block = ShaftingBlock(values, formulation, on_orbit)
         except ModelRangeError as exc:

@@ -144,6 +144,11 @@ class Protocol:
     reals: dict[str, float] = field(default_factory=dict)
     booleans: dict[str, bool] = field(default_factory=dict)
     strings: dict[str, str] = field(default_factory=dict)
+    integers: dict[str, int] = field(default_factory=dict)
+    """Integer and Enumeration parameters (a choice by its value: ``mode`` 2 is law)."""
+    arrays: dict[str, list[float]] = field(default_factory=dict)
+    """Real array parameters: their first elements (the rest keep their start values); FMI
+    2.0 sets them element by element, FMI 3.0 whole."""
     inputs: list[tuple[str, float, float]] = field(default_factory=list)
     """(name, time [s], value): the input takes the value at the first point t >= time."""
     outputs: list[str] = field(default_factory=list)
@@ -187,6 +192,15 @@ def host_arguments(fmu: Path, unzipped: Path, p: Protocol, platform: str) -> lis
     args += [f"r:{vr[n]}={v!r}" for n, v in p.reals.items()]
     args += [f"b:{vr[n]}={int(v)}" for n, v in p.booleans.items()]
     args += [f"s:{vr[n]}={v}" for n, v in p.strings.items()]
+    types = {v.name: v.type for v in md.modelVariables}
+    args += [
+        f"{'e' if types[n] == 'Enumeration' else 'n'}:{vr[n]}={v}" for n, v in p.integers.items()
+    ]
+    for n, values in p.arrays.items():
+        if version == 2:
+            args += [f"r:{vr[f'{n}[{i}]']}={x!r}" for i, x in enumerate(values, start=1)]
+        else:
+            args.append(f"a:{vr[n]}=" + ",".join(repr(float(x)) for x in full_array(md, n, values)))
     args += [f"i:{vr[n]}@{t!r}={v!r}" for n, t, v in p.inputs]
     args += [f"o:{vr[n]}" for n in p.outputs]
     if p.save is not None:
@@ -194,6 +208,15 @@ def host_arguments(fmu: Path, unzipped: Path, p: Protocol, platform: str) -> lis
     if p.restore is not None:
         args.append(f"restore@{p.restore!r}")
     return args
+
+
+def full_array(md, name: str, values) -> list[float]:
+    """FMI 3.0 array ``name`` of model description ``md`` with ``values`` as its first
+    elements and its start values after them."""
+    start = next(v.start for v in md.modelVariables if v.name == name)
+    out = [float(x) for x in start.split()]
+    out[: len(values)] = [float(x) for x in values]
+    return out
 
 
 def parse_host_output(returncode: int, text: str) -> HostRun:
@@ -280,6 +303,17 @@ def run_fmpy(fmu: Path, p: Protocol) -> FmpyRun:
         slave.setBoolean([vr[n]], [v])
     for n, v in p.strings.items():
         slave.setString([vr[n]], [v])
+    types = {v.name: v.type for v in md.modelVariables}
+    for n, v in p.integers.items():
+        if not fmi3:
+            slave.setInteger([vr[n]], [v])
+        else:
+            (slave.setInt64 if types[n] == "Enumeration" else slave.setInt32)([vr[n]], [v])
+    for n, values in p.arrays.items():
+        if fmi3:
+            set_real([vr[n]], full_array(md, n, values))
+        else:
+            set_real([vr[f"{n}[{i}]"] for i in range(1, len(values) + 1)], list(values))
     if fmi3:
         slave.enterInitializationMode(startTime=0.0, stopTime=p.stop)
     else:

@@ -10,9 +10,9 @@ from pathlib import Path
 from hydrocosim.cosim.model import ModelInfo, VariableInfo
 from hydrocosim.cosim.simulators import ParameterValue, Simulator
 from hydrocosim.errors import FMUError
-from hydrocosim.fmus.interface import FEEDTHROUGH
-from hydrocosim.fmus.physics.governor import ClosureLaw
+from hydrocosim.fmus.interface import FEEDTHROUGH, FORMULATION, GOVERNOR_MODE
 from hydrocosim.fmus.physics.parameters import catalogue
+from hydrocosim.fmus.tables import LAW_POINTS, array_parameters, closure_law_of
 
 State = list[float]
 Inputs = Mapping[str, float]
@@ -35,7 +35,13 @@ def make_model(
     vr = 0
     for pname, value in parameters.items():
         kind = (
-            "Boolean" if isinstance(value, bool) else "String" if isinstance(value, str) else "Real"
+            "Boolean"
+            if isinstance(value, bool)
+            else "String"
+            if isinstance(value, str)
+            else "Integer"
+            if isinstance(value, int)
+            else "Real"
         )
         variables[pname] = VariableInfo(pname, vr, "parameter", kind, None, "fixed", str(value))
         vr += 1
@@ -161,12 +167,12 @@ def _catalogue_params(block: str) -> dict[str, ParameterValue]:
     out: dict[str, ParameterValue] = {
         p.name: p.value for p in catalogue().values() if p.block == block
     }
-    out.update(formulation="deviation", substep=0.005)
+    out.update(formulation=FORMULATION.value("deviation"), substep=0.005)
     return out
 
 
 def _rated(p: Params) -> float:
-    return 1.0 if p.get("formulation") == "per-unit" else 0.0
+    return 1.0 if p.get("formulation") == FORMULATION.value("per-unit") else 0.0
 
 
 def penstock_turbine(**kw) -> MockSimulator:
@@ -204,11 +210,16 @@ def penstock_turbine(**kw) -> MockSimulator:
 
 def governor_servo(**kw) -> MockSimulator:
     """PID + servo (explicit Euler substeps), or the closure law in ``law`` mode."""
-    params = _catalogue_params("GovernorServo") | {"mode": "pid", "closure_law": "0 1; 20 0"}
+    params = _catalogue_params("GovernorServo") | {"mode": 1, "closure_law_points": 2}
+    params |= array_parameters("closure_law_time", [0.0, 20.0] + [0.0] * (LAW_POINTS - 2))
+    params |= array_parameters("closure_law_opening", [1.0] + [0.0] * (LAW_POINTS - 1))
 
     def opening(t: float, s: State, p: Params) -> float:
-        if p["mode"] == "law":
-            return ClosureLaw.parse(str(p["closure_law"])).opening(t)
+        if p["mode"] == GOVERNOR_MODE.value("law"):
+            n = int(p["closure_law_points"])
+            times = [float(p[f"closure_law_time[{i}]"]) for i in range(1, n + 1)]
+            openings = [float(p[f"closure_law_opening[{i}]"]) for i in range(1, n + 1)]
+            return closure_law_of(n, times, openings).opening(t)
         return _rated(p) + s[1]
 
     def step(t: float, dt: float, s: State, u: Inputs, p: Params) -> State:

@@ -16,6 +16,7 @@ from fmpy.validation import validate_fmu
 from hydrocosim.cosim.connections import check_interface
 from hydrocosim.cosim.model import read_model_info
 from hydrocosim.errors import ModelError, ScenarioError
+from hydrocosim.fmus.interface import FORMULATION
 from hydrocosim.fmus.physics.parameters import catalogue
 from hydrocosim.unit.interface import UNIT_INTERFACE
 from hydrocosim.unit.runner import block_parameters, run_scenario
@@ -103,7 +104,7 @@ def test_rated_steady_state_is_steady_in_the_fmu_alone(built_fmus, formulation, 
         step_size=0.01,
         output_interval=0.01,
         start_values={
-            "formulation": formulation,
+            "formulation": FORMULATION.value(formulation),
             "speed": rated,
             "opening": rated,
             "surge_tank": surge_tank,

@@ -11,10 +11,13 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
+from hydrocosim.fmus.interface import FORMULATION, GOVERNOR_MODE
 from hydrocosim.fmus.physics import penstock, turbine
+from hydrocosim.fmus.physics.governor import ClosureLaw
 from hydrocosim.fmus.physics.initial_state import rated_shaft_state
 from hydrocosim.fmus.physics.parameters import catalogue, parameter_values
 from hydrocosim.fmus.physics.shafting import ShaftingModel, ShaftingParameters
+from hydrocosim.fmus.tables import closure_law_parameters
 
 CONTRACT = {
     "PenstockTurbine": {
@@ -67,7 +70,10 @@ def test_fmu_validates_and_declares_the_contract(built_fmus, block):
             assert variables[p.name].causality == "parameter"
             assert variables[p.name].unit == p.unit
             assert float(variables[p.name].start) == p.value
-    assert variables["formulation"].type == "String"
+    formulation = variables["formulation"]  # a choice: an Integer every tool sets
+    assert (formulation.type, formulation.min, formulation.max) == ("Integer", "1", "2")
+    assert formulation.description.startswith("Formulation: 1 deviation")
+    assert not [v.name for v in md.modelVariables if v.type == "String"]  # no String at all
     assert variables["substep"].unit == "s"
 
 
@@ -125,7 +131,7 @@ def test_penstock_turbine_region_switch_keeps_torque_continuous(built_fmus):
         step_size=0.001,
         output_interval=0.001,
         input=signal,
-        start_values={"formulation": "per-unit", "T_w": 2.0},
+        start_values={"formulation": FORMULATION.value("per-unit"), "T_w": 2.0},
         output=["torque"],
     )
     jumps = np.abs(np.diff(res["torque"]))
@@ -156,7 +162,11 @@ def test_governor_law_alone_follows_the_closure_law(built_fmus):
         stop_time=25.0,
         step_size=0.5,
         output_interval=0.5,
-        start_values={"mode": "law", "formulation": "per-unit", "closure_law": "0 1; 4 0.6; 20 0"},
+        start_values={
+            "mode": GOVERNOR_MODE.value("law"),
+            "formulation": FORMULATION.value("per-unit"),
+            **closure_law_parameters(ClosureLaw.from_points([(0, 1), (4, 0.6), (20, 0)])),
+        },
         output=["opening"],
     )
     expected = np.interp(res["time"], [0, 4, 20, 25], [1, 0.6, 0, 0])

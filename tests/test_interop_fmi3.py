@@ -30,14 +30,22 @@ def test_fmi3_fmu_declares_the_fmi2_interface(fmi3_fmus, built_fmus, block):
     assert md3.fmiVersion == "3.0" and md3.modelName == block
     assert md3.coSimulation.canHandleVariableCommunicationStepSize
     v3 = {v.name: v for v in md3.modelVariables if v.causality != "independent"}
-    v2 = {v.name: v for v in md2.modelVariables}
-    assert list(v3) == list(v2)
-    for name, v in v2.items():
-        w = v3[name]
+    # FMI 2.0 has no arrays: an FMI 3.0 array is its indexed scalars name[1] ... name[n]
+    v2 = {v.name: v for v in md2.modelVariables if "[" not in v.name}
+    elements = {v.name: v for v in md2.modelVariables if "[" in v.name}
+    assert list(v3) == list(dict.fromkeys(v.name.split("[")[0] for v in md2.modelVariables))
+    for name, w in v3.items():
+        if w.shape:
+            v = elements[f"{name}[1]"]
+            starts = [elements[f"{name}[{i}]"].start for i in range(1, w.shape[0] + 1)]
+            assert [float(x) for x in w.start.split()] == [float(x) for x in starts], name
+        else:
+            v = v2[name]
+            if v.causality in ("parameter", "input"):
+                assert w.start == v.start or float(w.start) == float(v.start), name
         assert (w.causality, w.unit, w.description) == (v.causality, v.unit, v.description)
-        assert w.valueReference == v.valueReference
-        if v.causality in ("parameter", "input"):
-            assert w.start == v.start or float(w.start) == float(v.start), name
+        assert w.valueReference == v.valueReference  # an array's: its first element's
+        assert (w.min, w.max) == (v.min, v.max), name
     assert {u.name for u in md3.unitDefinitions} == {u.name for u in md2.unitDefinitions}
 
 

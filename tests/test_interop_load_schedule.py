@@ -7,6 +7,7 @@ import pytest
 from fmpy import simulate_fmu
 
 from hydrocosim.fmus.physics.load_schedule import LoadChange, LoadTable
+from hydrocosim.fmus.tables import load_table_parameters
 from hydrocosim.unit.loads import LoadChange as MasterChange
 from hydrocosim.unit.loads import LoadSchedule
 
@@ -40,7 +41,7 @@ def test_load_schedule_fmu(tmp_path):
         str(fmu),
         stop_time=2.0,
         output_interval=0.01,
-        start_values={"initial": 0.0, "changes": "1 -0.05 0"},
+        start_values=load_table_parameters(LoadTable(0.0, (LoadChange(1.0, -0.05),))),
         output=["load_torque"],
     )
     values = dict(zip((round(t, 6) for t in result["time"]), result["load_torque"], strict=True))

@@ -89,12 +89,19 @@ def test_package_validates_against_the_ssp_schema_and_round_trips(packages):
     system = read_ssp(ssp)
     assert (system.start, system.stop, system.step) == (0.0, 2.0, 0.01)
     assert len(system.connections) == 8
+    # no String: the changes as a count and arrays' elements (SSP 1.0 has no arrays)
     assert system.components["LoadSchedule"].parameters == {
         "initial": 0.0,
-        "changes": "1.0 -0.05 0.0",
+        "change_count": 1,
+        "change_time[1]": 1.0,
+        "change_value[1]": -0.05,
+        "change_ramp[1]": 0.0,
     }
     gov = system.components["GovernorServo"].parameters
-    assert gov["formulation"] == "deviation" and gov["mode"] == "pid" and gov["k_d"] == 3.0
+    assert (gov["formulation"], gov["mode"], gov["k_d"]) == (1, 1, 3.0)  # deviation, pid
+    assert not any(
+        isinstance(v, str) for c in system.components.values() for v in c.parameters.values()
+    )
     assert system.scenario["scenario"]["case"] == "load-5"
     assert system.order()[0] == "LoadSchedule"
 
@@ -106,8 +113,10 @@ def test_constant_load_is_a_start_value_of_the_unconnected_input(packages):
     assert shafting.parameters["load_torque"] == 0.0
     assert "load_torque" not in [name for name, _, _ in shafting.connectors]
     gov = system.components["GovernorServo"].parameters
-    assert (gov["mode"], gov["formulation"]) == ("law", "per-unit")
-    assert gov["closure_law"].startswith("0 1; 4 0.69999999999999996")
+    assert (gov["mode"], gov["formulation"]) == (2, 2)  # law, per-unit
+    assert gov["closure_law_points"] == 3
+    assert [gov[f"closure_law_time[{i}]"] for i in (1, 2, 3)] == [0.0, 4.0, 20.0]
+    assert [gov[f"closure_law_opening[{i}]"] for i in (1, 2, 3)] == [1.0, 0.7, 0.0]
 
 
 @pytest.mark.parametrize("kind", ["steady", "load", "closure"])

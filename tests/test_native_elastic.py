@@ -29,6 +29,7 @@ from native_support import (
 )
 
 from hydrocosim.fmus import interface
+from hydrocosim.fmus.interface import FORMULATION
 from hydrocosim.fmus.physics import moc, surge_tank
 from hydrocosim.fmus.physics.elastic import (
     PARAMETER_NAMES,
@@ -68,7 +69,7 @@ def c_init(k, values, tank=False, moc_step=0.0, formulation="deviation", start=0
         arr(*(float(values[n]) for n in NAMES)),
         int(tank),
         D(moc_step),
-        formulation.encode(),
+        FORMULATION.value(formulation),
         D(start),
         ctypes.byref(err),
     )
@@ -109,8 +110,6 @@ BAD = [
     ({"k_s": -1.0}, True, 0.0, "deviation"),
     ({"z_max": 55.0}, True, 0.0, "deviation"),  # the rated level lies above it
     ({"z_min": 65.0}, True, 0.0, "deviation"),
-    ({}, False, 0.0, "pu"),
-    ({"T_w": -1.0}, False, 0.0, "pu"),  # the parameters are checked first
 ]
 
 
@@ -336,7 +335,7 @@ def test_closure_with_a_throttled_tank_matches_pythonfmu(native_host, kinds, fmi
         0.004,
         reals={"T_w": 2.0, "L_p": 300.0, "N_p": 25.0, "k_s": 1.7e-3},
         booleans={"surge_tank": True},
-        strings={"formulation": "per-unit"},
+        integers={"formulation": FORMULATION.value("per-unit")},
         inputs=[("speed", 0.0, 1.0), ("opening", 0.0, 1.0), ("speed", 1.0, 1.02), *closure],
         outputs=OUTPUTS,
     )
@@ -356,7 +355,7 @@ def test_surge_tank_overflow_is_a_discard_with_the_message(native_host, kinds, f
         0.01,
         reals={"T_w": 2.0, "L_p": 300.0, "N_p": 25.0, "A_s": 20.0, "z_max": 63.0},
         booleans={"surge_tank": True},
-        strings={"formulation": "per-unit"},
+        integers={"formulation": FORMULATION.value("per-unit")},
         inputs=[("speed", 0.0, 1.0), *closure],
         outputs=OUTPUTS,
     )

@@ -17,6 +17,7 @@ from hydrocosim.fmus import interface
 from hydrocosim.fmus.native import NATIVE_MODELS, NativeBuildError, build_native_fmus
 from hydrocosim.fmus.native import build as native_build
 from hydrocosim.fmus.physics.parameters import catalogue
+from hydrocosim.fmus.variables import scalars
 
 MODELS = list(NATIVE_MODELS)
 
@@ -58,7 +59,14 @@ def _variables(path: Path) -> list[tuple]:
             v.unit,
             v.start,
             v.description,
-            v.declaredType,
+            v.declaredType
+            and (
+                v.declaredType.name,
+                [(i.name, i.value, i.description) for i in v.declaredType.items],
+            ),
+            v.min,
+            v.max,
+            v.shape,
         )
         for v in md.modelVariables
     ]
@@ -103,30 +111,37 @@ def test_native_interface_is_the_pythonfmu_interface(fmus, pythonfmu, fmi, model
 
 def test_native_fmi3_load_schedule_has_the_fmi2_interface(fmus, pythonfmu):
     """No pythonfmu3 LoadSchedule exists: the FMI 3.0 native one declares the FMI 2.0
-    pythonfmu one's variables (name, value reference, causality, unit, start, description),
-    and the independent ``time`` after them."""
+    pythonfmu one's variables (name, value reference, causality, unit, description; the
+    arrays whole, at their first element's value reference), and the independent ``time``
+    after them; no String."""
     three = read_model_description(str(fmus[3]["LoadSchedule"])).modelVariables
     two = read_model_description(str(pythonfmu[2]["LoadSchedule"])).modelVariables
-    key = [(v.name, v.valueReference, v.causality, v.unit, v.description) for v in two]
+    key = [
+        (v.name, v.valueReference, v.causality, v.unit, v.description)
+        for v in two
+        if "[" not in v.name or v.name.endswith("[1]")
+    ]
+    key = [(n.removesuffix("[1]"), *rest) for n, *rest in key]
+    n = interface.LOAD_CHANGES
     assert [(v.name, v.valueReference, v.causality, v.unit, v.description) for v in three] == [
         *key,
-        ("time", 3, "independent", "s", "Simulation time"),
+        ("time", 3 + 3 * n, "independent", "s", "Simulation time"),
     ]
-    assert [v.start for v in three[:2]] == ["0.0", ""] == [v.start for v in two[:2]]
-    assert [v.type for v in three] == ["Float64", "String", "Float64", "Float64"]
+    assert [v.type for v in three] == ["Float64", "Int32", *["Float64"] * 5]
+    assert [v.shape for v in three] == [(), (), (n,), (n,), (n,), (), ()]
 
 
 @pytest.mark.parametrize("model", MODELS)
 def test_native_interface_is_generated_from_the_one_definition(fmus, model):
     md = read_model_description(str(fmus[2][model]))
     variables = interface.block_variables(model)
-    assert [v.name for v in md.modelVariables] == [v.name for v in variables]
+    assert [v.name for v in md.modelVariables] == [name for name, *_ in scalars(variables)]
     cat = catalogue()
     for v in md.modelVariables:
         if v.name in cat:
             assert float(v.start) == cat[v.name].value and v.unit == cat[v.name].unit
     feed = interface.FEEDTHROUGH[model]
-    index = {v.name: i + 1 for i, v in enumerate(variables)}
+    index = {name: vr + 1 for name, vr, *_ in scalars(variables)}
     for unknown in md.outputs:  # ModelStructure states the direct feedthrough
         expected = sorted(index[d] - 1 for d in feed[unknown.variable.name])
         got = sorted(md.modelVariables.index(d) for d in unknown.dependencies)
@@ -282,21 +297,26 @@ def test_catalogue_ranges_are_declared_and_enforced(monkeypatch, tmp_path, nativ
     ]
 
 
-def _probe_values(v: interface.Variable) -> list[float]:
-    """Each bound of ``v``, the neighbouring doubles on either side, and non-finite values."""
+def _probe_values(v: interface.Variable) -> list:
+    """Each bound of ``v``, the neighbouring values on either side (doubles, or integers for
+    an Integer or Enumeration), and non-finite values for a Real."""
     import math
 
+    lo, hi = v.bounds
+    if v.type != "Real":
+        return [x + d for x in (lo, hi) if x is not None for d in (-1, 0, 1)]
     out = [math.nan, math.inf, -math.inf]
-    for bound in (v.min, v.max):
+    for bound in (lo, hi):
         if bound is not None:
             out += [bound, math.nextafter(bound, -math.inf), math.nextafter(bound, math.inf)]
     return out
 
 
-@pytest.mark.parametrize("model", [m for m in MODELS if m != "LoadSchedule"])
+@pytest.mark.parametrize("model", MODELS)
 def test_native_ranges_are_the_python_ranges_at_every_bound(native_fmus, model):
-    """At every bound of every ranged Real parameter (exclusive bounds and ``substep`` too),
-    the native FMU accepts exactly the values the Python shells accept
+    """At every bound of every ranged Real, Integer and Enumeration parameter (exclusive
+    bounds, ``substep``, the counts and every element of the closure law's and the load
+    schedule's arrays too), the native FMU accepts exactly the values the Python shells accept
     (:func:`~hydrocosim.fmus.interface.parameter_problem`)."""
     from fmpy import extract
     from fmpy.fmi1 import FMICallException
@@ -304,7 +324,6 @@ def test_native_ranges_are_the_python_ranges_at_every_bound(native_fmus, model):
 
     path = native_fmus[model]
     md = read_model_description(str(path))
-    refs = {v.name: v.valueReference for v in md.modelVariables}
     unzipped = extract(str(path))
     fmu = FMU2Slave(
         guid=md.guid,
@@ -315,19 +334,20 @@ def test_native_ranges_are_the_python_ranges_at_every_bound(native_fmus, model):
     fmu.instantiate(loggingOn=False)
     checked = 0
     try:
-        for v in interface.block_variables(model):
-            if v.type != "Real" or v.causality != "parameter":
+        for name, vr, v, k in scalars(interface.block_variables(model)):
+            if v.type not in ("Real", "Integer", "Enumeration") or v.causality != "parameter":
                 continue
+            setter = fmu.setReal if v.type == "Real" else fmu.setInteger
             for value in _probe_values(v):
-                python_accepts = interface.parameter_problem(v.name, value) is None
+                python_accepts = interface.parameter_problem(name, value) is None
                 try:
-                    fmu.setReal([refs[v.name]], [value])
+                    setter([vr], [value])
                     native_accepts = True
                 except FMICallException:
                     native_accepts = False
-                assert native_accepts == python_accepts, (v.name, value)
+                assert native_accepts == python_accepts, (name, value)
                 checked += 1
-            fmu.setReal([refs[v.name]], [float(v.start)])  # type: ignore[arg-type]
+            setter([vr], [v.start[k] if v.size else v.start])
     finally:
         fmu.freeInstance()
-    assert checked >= 18  # T_w (or more) and substep, each at both bounds
+    assert checked >= 6  # substep (or more) at both bounds

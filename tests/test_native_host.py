@@ -25,6 +25,7 @@ from hydrocosim.fmus.native import build as native_build
 from hydrocosim.fmus.physics.blocks import ShaftingBlock
 from hydrocosim.fmus.physics.errors import ModelRangeError
 from hydrocosim.fmus.physics.parameters import parameter_values
+from hydrocosim.fmus.tables import LAW_POINTS
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +69,7 @@ def test_shafting_with_a_torque_step_and_per_unit_inputs(native_host, kinds, fmi
         1.0,
         0.01,
         reals={"T_ab": 8.0, "substep": 0.0025},
-        strings={"formulation": "per-unit"},
+        integers={"formulation": 2},  # per-unit
         inputs=[
             ("torque", 0.0, 1.0),
             ("flow", 0.0, 1.0),
@@ -99,7 +100,8 @@ def test_governor_with_a_closure_law_matches_pythonfmu(native_host, kinds, fmi, 
     p = Protocol(
         6.0,
         0.05,
-        strings={"mode": "law", "formulation": "per-unit", "closure_law": "0 1; 3 0.7; 5,0.8;6 0"},
+        integers={"mode": 2, "formulation": 2, "closure_law_points": 4},  # law, per-unit
+        arrays={"closure_law_time": [0, 3, 5, 6], "closure_law_opening": [1, 0.7, 0.8, 0]},
         outputs=["opening", "opening_rate"],
     )
     rows = compare(native_host, kinds, fmi, "GovernorServo", p, tmp_path)
@@ -114,7 +116,7 @@ def test_penstock_turbine_with_an_opening_step_matches_pythonfmu(native_host, ki
         2.0,
         0.01,
         reals={"T_w": 2.0},
-        strings={"formulation": "per-unit"},
+        integers={"formulation": 2},  # per-unit
         inputs=[
             ("speed", 0.0, 1.0),
             ("opening", 0.0, 1.0),
@@ -132,46 +134,68 @@ def test_penstock_turbine_with_an_opening_step_matches_pythonfmu(native_host, ki
 
 
 def test_out_of_range_parameters_are_an_error_with_the_reason(native_host, native_fmus, tmp_path):
+    """Refused when set where a value alone is wrong (a range, an Enumeration's items, a count
+    beyond the arrays), when the model is built where the values together are (times out of
+    order); Error and the reason logged either way."""
+    law = {"mode": 2, "closure_law_points": 2}  # mode 2: law
     cases = [
-        (  # refused when set: the catalogue's range (parameters.toml min/max)
+        (  # the catalogue's range (parameters.toml min/max)
             "PenstockTurbine",
             Protocol(0.1, 0.01, reals={"T_w": -1.0}),
+            "fmi2SetReal",
             "T_w = -1.0 is outside its range",
         ),
         (  # an excluded bound (parameters.toml min_exclusive): a mass is > 0
             "Shafting",
             Protocol(0.1, 0.01, reals={"m1": 0.0}),
+            "fmi2SetReal",
             "m1 = 0.0 is outside its range (0.0, ",
         ),
         (  # substep's range ([fmu_parameters] of parameters.toml): (0, 1] s
             "GovernorServo",
             Protocol(0.1, 0.01, reals={"substep": 0.0}),
+            "fmi2SetReal",
             "substep = 0.0 is outside its range (0.0, 1.0]",
         ),
         (
             "PenstockTurbine",
             Protocol(0.1, 0.01, reals={"substep": 2.0}),
+            "fmi2SetReal",
             "substep = 2.0 is outside its range (0.0, 1.0]",
         ),
-        (
+        (  # an Enumeration's items: 1 pid, 2 law
             "GovernorServo",
-            Protocol(0.1, 0.01, strings={"mode": "pi"}),
-            "unknown governor mode 'pi'",
-        ),
-        (
-            "GovernorServo",
-            Protocol(0.1, 0.01, strings={"mode": "law", "closure_law": "0 1; 0 0.5"}),
-            "closure law times must increase strictly, got [0.0, 0.0]",
+            Protocol(0.1, 0.01, integers={"mode": 3}),
+            "fmi2SetInteger",
+            "mode = 3 is outside its range [1, 2]",
         ),
         (
             "Shafting",
-            Protocol(0.1, 0.01, strings={"formulation": "pu"}),
-            "unknown formulation 'pu'; expected 'deviation' or 'per-unit'",
+            Protocol(0.1, 0.01, integers={"formulation": 0}),
+            "fmi2SetInteger",
+            "formulation = 0 is outside its range [1, 2]",
+        ),
+        (  # more points than the arrays hold: the count's maximum
+            "GovernorServo",
+            Protocol(0.1, 0.01, integers={"closure_law_points": LAW_POINTS + 1}),
+            "fmi2SetInteger",
+            f"closure_law_points = {LAW_POINTS + 1} is outside its range [1, {LAW_POINTS}]",
+        ),
+        (  # an opening outside [0, 1]
+            "GovernorServo",
+            Protocol(0.1, 0.01, arrays={"closure_law_opening": [1.0, 1.5]}),
+            "fmi2SetReal",
+            "closure_law_opening[2] = 1.5 is outside its range [0.0, 1.0]",
+        ),
+        (  # times out of order: when the law is built, entering initialisation
+            "GovernorServo",
+            Protocol(0.1, 0.01, integers=law, arrays={"closure_law_time": [0.0, 0.0]}),
+            "fmi2EnterInitializationMode",
+            "closure law times must increase strictly, got [0.0, 0.0]",
         ),
     ]
-    for block, p, message in cases:
+    for block, p, call, message in cases:
         run = run_host(native_host, native_fmus[block], p, tmp_path)
-        call = "fmi2SetReal" if p.reals else "fmi2EnterInitializationMode"
         assert run.returncode == 3 and run.fails == [f"{call} 3"], block
         assert any(message in log and log.startswith("3 logStatusError") for log in run.logs), (
             run.logs
@@ -278,8 +302,9 @@ def test_serialized_fmu_state_round_trips_through_fmpy(native_fmus):
         fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="GovernorServo")
         fmu.instantiate()
         fmu.setupExperiment(startTime=0.0)
-        fmu.setString([vr["mode"]], ["law"])
-        fmu.setString([vr["closure_law"]], ["0 1; 2 0.5"])
+        fmu.setInteger([vr["mode"], vr["closure_law_points"]], [2, 2])  # law, two points
+        points = [vr[f"closure_law_{a}[{i}]"] for a in ("time", "opening") for i in (1, 2)]
+        fmu.setReal(points, [0.0, 2.0, 1.0, 0.5])
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
         return fmu
@@ -296,7 +321,8 @@ def test_serialized_fmu_state_round_trips_through_fmpy(native_fmus):
     assert b.getReal([vr["opening"]]) == opening == [pytest.approx(-0.125)]
     b.doStep(0.5, 0.01)
     assert b.getReal([vr["opening"]]) == [pytest.approx(-0.1275)]
-    assert b.getString([vr["closure_law"]]) == [b"0 1; 2 0.5"]
+    assert b.getInteger([vr["mode"], vr["closure_law_points"]]) == [2, 2]
+    assert b.getReal([vr["closure_law_time[2]"], vr["closure_law_opening[2]"]]) == [2.0, 0.5]
     b.terminate()
     b.freeInstance()
 
@@ -318,7 +344,7 @@ def test_parameters_set_in_initialisation_mode_rebuild_the_model(native_fmus):
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     assert fmu.getReal([vr["speed"], vr["omega"]]) == [0.0, 20.0]
-    fmu.setString([vr["formulation"]], ["per-unit"])
+    fmu.setInteger([vr["formulation"]], [2])  # per-unit
     fmu.setReal([vr["torque"], vr["flow"], vr["head"], vr["T_ab"]], [1.0, 1.0, 1.0, 8.0])
     speed, omega, acc = fmu.getReal([vr["speed"], vr["omega"], vr["angular_acceleration"]])
     assert (speed, omega) == (1.0, 20.0) and acc == pytest.approx(0.125, abs=1e-5)

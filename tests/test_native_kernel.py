@@ -14,12 +14,13 @@ from __future__ import annotations
 import ctypes
 import math
 from dataclasses import fields
+from pathlib import Path
 
 import numpy as np
 import pytest
 from native_support import HcError, HcTurbine, compile_kernel
 
-from hydrocosim.fmus import interface
+from hydrocosim.fmus import interface, native
 from hydrocosim.fmus.physics import governor as gov
 from hydrocosim.fmus.physics import initial_state, turbine
 from hydrocosim.fmus.physics import shaft_forces as sf
@@ -27,6 +28,7 @@ from hydrocosim.fmus.physics.blocks import ORBIT_SUBSTEP, PenstockTurbineModel, 
 from hydrocosim.fmus.physics.errors import ModelRangeError
 from hydrocosim.fmus.physics.parameters import parameter_values
 from hydrocosim.fmus.physics.shafting import ShaftingModel, ShaftingParameters
+from hydrocosim.fmus.tables import LAW_POINTS, LOAD_CHANGES, closure_law_of
 
 D = ctypes.c_double
 P = ctypes.POINTER(ctypes.c_double)
@@ -34,7 +36,7 @@ ULPS = 8 * np.finfo(float).eps  # a few ulps: results that go through hypot
 
 
 class HcLaw(ctypes.Structure):
-    _fields_ = (("n", ctypes.c_int), ("times", D * 256), ("openings", D * 256))
+    _fields_ = (("n", ctypes.c_int), ("times", D * LAW_POINTS), ("openings", D * LAW_POINTS))
 
 
 def arr(*values: float):
@@ -321,34 +323,62 @@ def test_governor_exact_step_and_pid_are_bit_identical(k):
         assert call(k.hc_pid_output, *pid) == gov.pid_output(*pid)
 
 
-LAWS = ["0 1; 4 0.7; 20 0", "0 1, ; 3 0.7; 5,0.8;15 0;", "2.5 0.3", "0 1;1 0.5;2 0.25;30 0"]
+LAWS = [
+    ((0, 1), (4, 0.7), (20, 0)),
+    ((0, 1), (3, 0.7), (5, 0.8), (15, 0)),
+    ((2.5, 0.3),),
+    ((0, 1), (1, 0.5), (2, 0.25), (30, 0)),
+]
 BAD_LAWS = [
-    "0 1; 0 0.5",
-    "0 1; 4 1.5",
-    "0 1; 4",
-    "0 1; x 0.5",
-    "; ;",
-    " , ",
-    "0 1 2; 3 0",
+    ((0, 1), (0, 0.5)),
+    ((0, 1), (4, 1.5)),
+    ((0, -0.1),),
+    ((0, 1), (4, 0.5), (3, 0)),
+    ((0, 1), (4, math.nan)),
+    (),
 ]
 
 
-def test_closure_laws_parse_and_evaluate_as_in_python(k):
+def _points(points):
+    times = (D * LAW_POINTS)(*(float(t) for t, _ in points))
+    openings = (D * LAW_POINTS)(*(float(y) for _, y in points))
+    return times, openings
+
+
+def test_closure_laws_from_points_evaluate_as_in_python(k):
+    """The law of GovernorServo's arrays: the same points, the same openings and slopes at
+    every time; refused with ClosureLaw's own messages."""
     law, err = HcLaw(), HcError()
-    for text in LAWS:
-        ref = gov.ClosureLaw.parse(text)
-        assert k.hc_law_parse(text.encode(), ctypes.byref(law), ctypes.byref(err)) == 0
+    for points in LAWS:
+        ref = closure_law_of(len(points), *(list(c) for c in zip(*points, strict=True)))
+        times, openings = _points(points)
+        code = k.hc_law_from_points(
+            times, openings, len(points), ctypes.byref(law), ctypes.byref(err)
+        )
+        assert code == 0
         assert list(law.times[: law.n]) == list(ref.times)
         assert list(law.openings[: law.n]) == list(ref.openings)
         for t in np.concatenate([np.linspace(-1, 32, 331), ref.times]):
             t = float(t)
             assert call(k.hc_law_opening, ctypes.byref(law), t) == ref.opening(t)
             assert call(k.hc_law_slope, ctypes.byref(law), t) == ref.slope(t)
-    for text in BAD_LAWS:
+    for points in BAD_LAWS:
         with pytest.raises(ValueError) as info:
-            gov.ClosureLaw.parse(text)
-        assert k.hc_law_parse(text.encode(), ctypes.byref(law), ctypes.byref(err)) == 2
-        assert err.message.decode() == str(info.value), text
+            gov.ClosureLaw.from_points(points)
+        times, openings = _points(points)
+        code = k.hc_law_from_points(
+            times, openings, len(points), ctypes.byref(law), ctypes.byref(err)
+        )
+        assert code == 2
+        assert err.message.decode() == str(info.value), points
+
+
+def test_the_kernel_holds_the_fmus_array_sizes(k):
+    """HC_LAW_MAX_POINTS and HC_LOAD_MAX_CHANGES are the interface's array sizes."""
+    assert len(HcLaw().times) == LAW_POINTS
+    header = (Path(native.__file__).parent / "c" / "hc_kernel.h").read_text()
+    assert f"#define HC_LAW_MAX_POINTS {LAW_POINTS}\n" in header
+    assert f"#define HC_LOAD_MAX_CHANGES {LOAD_CHANGES}\n" in header
 
 
 # -- rated orbit ------------------------------------------------------------------------------

@@ -358,7 +358,7 @@ def test_oil_film_singularity_of_a_numerical_blow_up(slave):
     physical ranges, which the master refuses, so set on the shell itself) it reaches the oil
     film's limit x1^2 + y1^2 = 1 (Eq. 14-15), which the step detects and discards."""
     slave.c_s = slave.delta0 = 1.0e4
-    slave.substep, slave.formulation, slave.T_ab = 0.25, "per-unit", 8.0
+    slave.substep, slave.formulation, slave.T_ab = 0.25, 2, 8.0  # per-unit
     slave.enter_initialization_mode()
     slave.torque, slave.load_torque, slave.flow, slave.head = 1.0, 0.0, 1.0, 1.0
     slave.exit_initialization_mode()

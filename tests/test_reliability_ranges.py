@@ -161,10 +161,13 @@ def test_an_unknown_set_parameter_names_the_command_line(tmp_path, monkeypatch, 
 def test_the_shells_refuse_values_outside_the_ranges():
     from hydrocosim.fmus.interface import parameter_problem
 
-    assert parameter_problem("mode", "bogus") == "expected one of pid, law, got 'bogus'"
-    assert parameter_problem("formulation", "per-unit") is None
-    assert parameter_problem("closure_law", "0 1; 20 0") is None
-    assert "expected 'time opening; ...' points" in parameter_problem("closure_law", "0 1; x")
+    assert parameter_problem("mode", 3) == "expected one of 1 (pid), 2 (law), got 3"
+    assert parameter_problem("formulation", 2) is None
+    assert parameter_problem("closure_law_points", 65) == "expected a number in [1, 64], got 65"
+    assert parameter_problem("closure_law_opening[3]", 1.5) == (
+        "expected a number in [0, 1], got 1.5"
+    )
+    assert parameter_problem("closure_law_time", 4.0) is None
     assert parameter_problem("m1", -1.0).startswith("expected a number in (0, 1e+08] kg")
     assert parameter_problem("start_on_rated_orbit", True) is None
 
@@ -176,7 +179,10 @@ def test_the_shells_refuse_values_outside_the_ranges():
         ("Shafting", "delta0", 0.0, "setReal"),
         ("PenstockTurbine", "T_w", 1e308, "setReal"),
         ("GovernorServo", "substep", -1.0, "setReal"),
-        ("GovernorServo", "mode", "bogus", "setString"),
+        ("GovernorServo", "mode", 3, "setInteger"),
+        ("GovernorServo", "closure_law_points", 0, "setInteger"),
+        ("GovernorServo", "closure_law_points", 65, "setInteger"),  # beyond the arrays
+        ("GovernorServo", "closure_law_opening[2]", -0.5, "setReal"),
     ],
 )
 def test_an_fmu_refuses_an_out_of_range_value_from_another_host(

@@ -232,8 +232,12 @@ CASES = {
         "resources/Shafting.ssv: parameter m1: expected a Real value, got bool",
     ),
     "bad mode": (
-        ssv_edit("GovernorServo", "mode", '<ssv:String value="autopilot" />'),
-        "resources/GovernorServo.ssv: parameter mode: expected one of pid, law",
+        ssv_edit("GovernorServo", "mode", '<ssv:Integer value="3" />'),
+        "resources/GovernorServo.ssv: parameter mode: expected one of 1 (pid), 2 (law), got 3",
+    ),
+    "a String for a choice": (
+        ssv_edit("GovernorServo", "mode", '<ssv:String value="law" />'),
+        "resources/GovernorServo.ssv: parameter mode: expected an Integer value, got str",
     ),
     "unknown component in a connection": (
         ssd_edit(r'startElement="PenstockTurbine"', 'startElement="Nobody"'),

@@ -30,6 +30,7 @@ from ..interface import (
     Variable,
     block_variables,
 )
+from ..variables import range_attributes, scalars, start_text, value_references
 from ..version import __version__
 
 TOKEN_PLACEHOLDER = "{00000000-0000-0000-0000-000000000000}"
@@ -102,14 +103,6 @@ def _float(value: float) -> str:
     return repr(float(value))
 
 
-def _text(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return _float(value)
-    return str(value)
-
-
 def _units(variables: list[Variable], extra: tuple[str, ...] = ()) -> ET.Element:
     """The units of the Real variables and ``extra`` (FMI 3.0: ``s`` of ``time``)."""
     defs = ET.Element("UnitDefinitions")
@@ -130,13 +123,25 @@ def _log_categories(fmi_version: int) -> ET.Element:
     return node
 
 
-def _range(v: Variable) -> dict[str, str]:
-    out = {}
-    if v.min is not None:
-        out["min"] = _float(v.min)
-    if v.max is not None:
-        out["max"] = _float(v.max)
-    return out
+def _type_definitions(variables: list[Variable], fmi_version: int) -> ET.Element | None:
+    """``TypeDefinitions`` of the Enumerations the variables use (FMI 2.0 ``SimpleType``,
+    FMI 3.0 ``EnumerationType``), or None."""
+    used = {
+        v.enumeration.name: v.enumeration
+        for v in variables
+        if v.type == "Enumeration" and v.enumeration is not None
+    }
+    if not used:
+        return None
+    defs = ET.Element("TypeDefinitions")
+    for e in used.values():
+        if fmi_version == 2:
+            node = ET.SubElement(ET.SubElement(defs, "SimpleType", {"name": e.name}), "Enumeration")
+        else:
+            node = ET.SubElement(defs, "EnumerationType", {"name": e.name})
+        for k, (item, text) in enumerate(zip(e.items, e.descriptions, strict=True), start=1):
+            ET.SubElement(node, "Item", {"name": item, "value": str(k), "description": text})
+    return defs
 
 
 def model_description(
@@ -180,6 +185,9 @@ def model_description(
             for name in source_files:
                 ET.SubElement(files, "File", {"name": name})
         root.append(_units(variables))
+        types = _type_definitions(variables, 2)
+        if types is not None:
+            root.append(types)
         root.append(_log_categories(2))
         _fmi2_variables(root, block, variables)
     else:
@@ -197,6 +205,9 @@ def model_description(
             },
         )
         root.append(_units(variables, ("s",)))
+        types = _type_definitions(variables, 3)
+        if types is not None:
+            root.append(types)
         root.append(_log_categories(3))
         _fmi3_variables(root, block, variables)
     ET.indent(root, space="\t")
@@ -206,21 +217,23 @@ def model_description(
 def _fmi2_variables(root: ET.Element, block: str, variables: list[Variable]) -> None:
     starts = output_start_values(block)
     node = ET.SubElement(root, "ModelVariables")
-    for vr, v in enumerate(variables):
-        attrib = {"name": v.name, "valueReference": str(vr), "description": v.description}
+    for name, vr, v, k in scalars(variables):
+        attrib = {"name": name, "valueReference": str(vr), "description": v.description}
         attrib["causality"] = v.causality
         if v.causality == "parameter":
             attrib["variability"] = "fixed"
         if v.causality == "output":
             attrib["initial"] = "exact"
         sv = ET.SubElement(node, "ScalarVariable", attrib)
-        start = starts[v.name] if v.causality == "output" else v.start
-        typed = {"start": _text(start)}
+        start: Any = starts[v.name] if v.causality == "output" else v.start
+        typed = {"start": start_text(v, start[k] if v.size else start)}
         if v.type == "Real":
             typed["unit"] = str(v.unit)
-            typed.update(_range(v))
+        if v.type == "Enumeration" and v.enumeration is not None:
+            typed["declaredType"] = v.enumeration.name
+        typed.update(range_attributes(v))
         ET.SubElement(sv, v.type, typed)
-    index = {v.name: i + 1 for i, v in enumerate(variables)}  # 1-based ScalarVariable index
+    index = {name: vr + 1 for name, vr, _, _ in scalars(variables)}  # 1-based, = vr + 1
     structure = ET.SubElement(root, "ModelStructure")
     outputs = ET.SubElement(structure, "Outputs")
     for v in variables:
@@ -232,29 +245,39 @@ def _fmi2_variables(root: ET.Element, block: str, variables: list[Variable]) -> 
             ET.SubElement(outputs, "Unknown", attrib)
 
 
+FMI3_TYPES = {"Real": "Float64", "Integer": "Int32"}
+"""FMI 3.0 element of each interface type (the others keep their names)."""
+
+
 def _fmi3_variables(root: ET.Element, block: str, variables: list[Variable]) -> None:
     node = ET.SubElement(root, "ModelVariables")
-    vrs = {v.name: vr for vr, v in enumerate(variables)}
-    for vr, v in enumerate(variables):
+    refs = value_references(variables)
+    vrs = {v.name: vr for v, vr in zip(variables, refs, strict=True)}
+    time_vr = refs[-1] + variables[-1].slots
+    for v, vr in zip(variables, refs, strict=True):
         attrib = {"name": v.name, "valueReference": str(vr), "description": v.description}
         attrib["causality"] = v.causality
         attrib["variability"] = "fixed" if v.causality == "parameter" else "continuous"
-        tag = "Float64" if v.type == "Real" else v.type
+        tag = FMI3_TYPES.get(v.type, v.type)
         if v.type == "String":
             ET.SubElement(ET.SubElement(node, tag, attrib), "Start", {"value": str(v.start)})
             continue
+        if v.type == "Enumeration" and v.enumeration is not None:
+            attrib["declaredType"] = v.enumeration.name
         if v.causality != "output":
-            attrib["start"] = _text(v.start)
+            attrib["start"] = start_text(v, v.start)
         if v.type == "Real":
             attrib["unit"] = str(v.unit)
-            attrib.update(_range(v))
-        ET.SubElement(node, tag, attrib)
+        attrib.update(range_attributes(v))
+        element = ET.SubElement(node, tag, attrib)
+        if v.size:
+            ET.SubElement(element, "Dimension", {"start": str(v.size)})
     ET.SubElement(
         node,
         "Float64",
         {
             "name": "time",
-            "valueReference": str(len(variables)),
+            "valueReference": str(time_vr),
             "description": TIME_DESCRIPTION,
             "causality": "independent",
             "variability": "continuous",
@@ -263,7 +286,7 @@ def _fmi3_variables(root: ET.Element, block: str, variables: list[Variable]) -> 
     )
     structure = ET.SubElement(root, "ModelStructure")
     outputs = [v for v in variables if v.causality == "output"]
-    knowns = initial_knowns(variables, len(variables))
+    knowns = initial_knowns(variables, time_vr)
     for kind in ("Output", "InitialUnknown"):
         for v in outputs:
             attrib = {"valueReference": str(vrs[v.name])}
@@ -278,7 +301,10 @@ def initial_knowns(variables: list[Variable], time_vr: int) -> list[int]:
     """The value references an FMI 3.0 ``InitialUnknown`` depends on besides its direct
     inputs: every parameter (an output in initialisation mode is computed from the model
     built from them) and the independent ``time`` (the start time)."""
-    return [vr for vr, v in enumerate(variables) if v.causality == "parameter"] + [time_vr]
+    refs = value_references(variables)
+    return [vr for vr, v in zip(refs, variables, strict=True) if v.causality == "parameter"] + [
+        time_vr
+    ]
 
 
 def _c_double(value: float) -> str:
@@ -292,39 +318,56 @@ def _c_string(text: str) -> str:
     return f'"{escaped}"'
 
 
+C_TYPES = {
+    "Real": "TYPE_REAL",
+    "Integer": "TYPE_INTEGER",
+    "Enumeration": "TYPE_ENUMERATION",
+    "Boolean": "TYPE_BOOLEAN",
+    "String": "TYPE_STRING",
+}
+"""``VariableType`` of ``fmu.h`` for each interface type."""
+
+
 def config_header(block: str, fmi_version: int, token: str) -> str:
-    """``config.h``: the model's name and token, ``VR_<name>`` of every variable and the
-    variable table of ``fmu_instance.c`` (types, causality, start values, ranges)."""
+    """``config.h``: the model's name and token, ``VR_<name>`` of every variable (an array's:
+    its first element's) and the variable table of ``fmu_instance.c``, one row per value
+    reference of FMI 2.0's view (types, causality, start values, ranges, and the number of
+    values the FMI 3.0 functions take at it: an array's size at its first element, 0 at the
+    others)."""
     variables = block_variables(block)
     rows = []
-    for v in variables:
-        start = float(v.start) if v.type == "Real" and v.start is not None else 0.0
+    for name, _vr, v, k in scalars(variables):
+        start = v.start[k] if v.size else v.start
+        numeric = v.type in ("Real", "Integer", "Enumeration") and start is not None
+        lo, hi = v.bounds
+        values = 1 if fmi_version == 2 or not v.size else v.size if k == 0 else 0
         rows.append(
             "    {"
             + ", ".join(
                 [
-                    _c_string(v.name),
-                    {"Real": "TYPE_REAL", "Boolean": "TYPE_BOOLEAN", "String": "TYPE_STRING"}[
-                        v.type
-                    ],
+                    _c_string(name),
+                    C_TYPES[v.type],
                     v.causality.upper(),
-                    _c_double(start),
-                    "1" if v.type == "Boolean" and v.start else "0",
-                    _c_string(str(v.start)) if v.type == "String" else "NULL",
-                    "1" if v.min is not None else "0",
-                    "1" if v.max is not None else "0",
-                    _c_double(v.min if v.min is not None else 0.0),
-                    _c_double(v.max if v.max is not None else 0.0),
+                    _c_double(float(start) if numeric else 0.0),
+                    "1" if v.type == "Boolean" and start else "0",
+                    _c_string(str(start)) if v.type == "String" else "NULL",
+                    "1" if lo is not None else "0",
+                    "1" if hi is not None else "0",
+                    _c_double(lo if lo is not None else 0.0),
+                    _c_double(hi if hi is not None else 0.0),
                     "1" if v.min_exclusive else "0",
                     "1" if v.max_exclusive else "0",
+                    str(values),
                 ]
             )
             + "},"
         )
-    names = [v.name for v in variables]
+    refs = value_references(variables)
+    names = [(v.name, vr) for v, vr in zip(variables, refs, strict=True)]
+    n_slots = len(rows)
     if fmi_version == 3:
-        rows.append('    {"time", TYPE_REAL, INDEPENDENT, 0.0, 0, NULL, 0, 0, 0.0, 0.0, 0, 0},')
-        names.append("time")
+        rows.append('    {"time", TYPE_REAL, INDEPENDENT, 0.0, 0, NULL, 0, 0, 0.0, 0.0, 0, 0, 1},')
+        names.append(("time", n_slots))
     lines = [
         f"/* config.h of the native {block} FMU (FMI {fmi_version}.0): generated by",
         " * hydrocosim.fmus.native.generate from fmus/physics/parameters.toml and",
@@ -338,9 +381,9 @@ def config_header(block: str, fmi_version: int, token: str) -> str:
         f'#define MODEL_NAME "{block}"',
         f"#define MODEL_IDENTIFIER {block}",
         f'#define INSTANTIATION_TOKEN "{token}"',
-        f"#define N_VARIABLES {len(names)}",
+        f"#define N_VARIABLES {len(rows)}",
         "",
-        *(f"#define VR_{name} {vr}" for vr, name in enumerate(names)),
+        *(f"#define VR_{name} {vr}" for name, vr in names),
         "",
         "#endif /* HC_CONFIG_H */",
         "",
@@ -348,7 +391,7 @@ def config_header(block: str, fmi_version: int, token: str) -> str:
         "#define HC_VARIABLES_DEFINED",
         "#include <math.h>",
         "/* name, type, causality, start, Boolean start, String start,",
-        "   has min, has max, min, max, min excluded, max excluded */",
+        "   has min, has max, min, max, min excluded, max excluded, values at this VR */",
         "const VariableInfo VARIABLES[N_VARIABLES] = {",
         *rows,
         "};",

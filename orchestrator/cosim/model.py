@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import stat
 import zipfile
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from fmpy import read_model_description
 
@@ -41,6 +43,8 @@ class VariableInfo:
     """``fixed``, ``tunable``, ``continuous``, ..."""
     start: str | None = None
     """Start value as written in the model description (text), if any."""
+    shape: tuple[int, ...] = ()
+    """Dimensions of an FMI 3.0 array variable; ``()`` for a scalar."""
 
     @property
     def is_real(self) -> bool:
@@ -85,6 +89,73 @@ class ModelInfo:
                 f"block {block} has no variable {name!r}; it has {', '.join(self.variables)}"
             ) from None
 
+    def element(self, name: str) -> tuple[VariableInfo, int] | None:
+        """``a[i]`` of an FMI 3.0 array ``a`` (one dimension): the array and the 0-based index
+        of the element, as the structured naming convention (and an FMI 2.0 FMU's indexed
+        scalars) name it; ``None`` if ``name`` is no such element."""
+        base, sep, rest = name.partition("[")
+        array = self.variables.get(base)
+        if not sep or array is None or len(array.shape) != 1 or not rest.endswith("]"):
+            return None
+        try:
+            index = int(rest[:-1]) - 1
+        except ValueError:
+            return None
+        return (array, index) if 0 <= index < array.shape[0] else None
+
+    def has(self, name: str) -> bool:
+        """True if ``name`` is a variable or an element of an array variable."""
+        return name in self.variables or self.element(name) is not None
+
+
+FMI2_SETTERS = {"Real": "setReal", "Integer": "setInteger", "Enumeration": "setInteger"}
+"""fmpy's FMI 2.0 setter of each type (``set<Type>`` for the others)."""
+FMI3_SETTERS = {"Enumeration": "setInt64"}
+"""fmpy's FMI 3.0 setter of each type where it is not ``set<Type>`` (an Enumeration is an
+Int64 to the FMI 3.0 functions)."""
+
+
+def parameter_calls(
+    model: ModelInfo, parameters: Mapping[str, Any], block: str
+) -> list[tuple[str, list[int], list[Any], list[str]]]:
+    """The set calls that give ``parameters`` (name -> value) to an FMU of ``model``: (fmpy
+    setter, value references, values, parameter names) per type. An FMI 3.0 array takes a
+    sequence, or its elements by name (``a[2]``: the others keep their start values); it is
+    set whole. :class:`ModelError` for a name the FMU does not have."""
+    fmi3 = model.fmi_version.startswith("3.")
+    calls: dict[str, tuple[str, list[int], list[Any], list[str]]] = {}
+    arrays: dict[str, list[float]] = {}
+
+    def add(var: VariableInfo, value: Any, name: str) -> None:
+        setter = (
+            FMI3_SETTERS.get(var.type, f"set{var.type}")
+            if fmi3
+            else FMI2_SETTERS.get(var.type, f"set{var.type}")
+        )
+        call = calls.setdefault(setter, (setter, [], [], []))
+        call[1].append(var.value_reference)
+        call[2].append(value)
+        call[3].append(name)
+
+    for name, value in parameters.items():
+        found = model.element(name) if name not in model.variables else None
+        var = found[0] if found else model.require(name, block)
+        if not var.shape:
+            add(var, value, name)
+            continue
+        if var.name not in arrays:
+            arrays[var.name] = [float(x) for x in (var.start or "").split()] or [0.0] * var.shape[0]
+        if found:
+            arrays[var.name][found[1]] = float(value)
+        else:
+            arrays[var.name][:] = [float(x) for x in value]
+    for name, values in arrays.items():
+        var = model.variables[name]
+        setter = FMI3_SETTERS.get(var.type, f"set{var.type}")
+        call = calls.setdefault(f"{setter} {name}", (setter, [var.value_reference], [], [name]))
+        call[2].extend(values)
+    return list(calls.values())
+
 
 def _unit_of(variable) -> str | None:
     if variable.unit:
@@ -123,6 +194,7 @@ def read_model_info(path: Path) -> ModelInfo:
             unit=_unit_of(v),
             variability=v.variability,
             start=v.start,
+            shape=tuple(getattr(v, "shape", ()) or ()),
         )
         for v in md.modelVariables
     }

@@ -35,10 +35,25 @@ from fmpy import extract
 from fmpy.fmi1 import FMICallException
 
 from ..errors import FMUError, ModelError
-from .model import ModelInfo, binary_member, check_fmu_archive, read_model_info
+from .model import (
+    ModelInfo,
+    binary_member,
+    check_fmu_archive,
+    parameter_calls,
+    read_model_info,
+)
 
-ParameterValue = float | int | bool | str
+ParameterValue = float | int | bool | str | tuple[float, ...]
 """Value of an FMU parameter set before initialisation."""
+
+CONVERSIONS: dict[str, Callable[[Any], Any]] = {
+    "real": float,
+    "float64": float,
+    "float32": float,
+    "boolean": bool,
+    "string": str,
+}
+"""Python type of the values of each fmpy setter (``set<Type>``); ``int`` for the others."""
 
 STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
 
@@ -287,28 +302,15 @@ class FMUSimulator(Simulator):
             raise self._fail("initialisation", exc) from exc
 
     def _set_parameters(self, parameters: Mapping[str, ParameterValue]) -> None:
-        groups: dict[str, tuple[list[int], list]] = {}
-        for name, value in parameters.items():
-            var = self.model.require(name, self.name)
-            kind = "real" if var.is_real else var.type.lower()
-            vrs, values = groups.setdefault(kind, ([], []))
-            vrs.append(var.value_reference)
-            values.append(value)
         fmu = self._fmu
-        for kind, (vrs, values) in groups.items():
+        for setter, vrs, values, names in parameter_calls(self.model, parameters, self.name):
+            kind = setter[3:].lower()
+            convert: Callable[[Any], Any] = CONVERSIONS.get(kind, int)
+            if not hasattr(fmu, setter):
+                raise ModelError(f"{self.name}: cannot set a parameter of type {kind}")
             try:
-                if kind == "real":
-                    (fmu.setFloat64 if self._fmi3 else fmu.setReal)(vrs, [float(v) for v in values])
-                elif kind == "boolean":
-                    fmu.setBoolean(vrs, [bool(v) for v in values])
-                elif kind == "string":
-                    fmu.setString(vrs, [str(v) for v in values])
-                elif kind in ("integer", "int32", "enumeration"):
-                    (fmu.setInt32 if self._fmi3 else fmu.setInteger)(vrs, [int(v) for v in values])
-                else:
-                    raise ModelError(f"{self.name}: cannot set a parameter of type {kind}")
+                getattr(fmu, setter)(vrs, [convert(v) for v in values])
             except FMICallException as exc:
-                names = [n for n in parameters if self.model.variables[n].value_reference in vrs]
                 raise FMUError(
                     self.name, self._time, f"setting parameters {', '.join(names)} failed ({exc})"
                 ) from exc

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from hydrocosim.fmus.physics.load_schedule import LoadTable
+from hydrocosim.fmus.tables import load_table_of
 
 from .. import results as results_io
 from ..cosim.algorithms import ALGORITHMS, EXTRAPOLATIONS, CouplingAlgorithm, make_algorithm
@@ -200,9 +201,7 @@ def _master_input(system: SspSystem, component: str, target: str, path: Path) ->
         raise ScenarioError(str(path), field, f"expected a component, got {component!r}")
     try:
         ref = VariableRef.parse(target)
-        table = LoadTable.parse(
-            float(comp.parameters.get("initial", 0.0)), str(comp.parameters.get("changes", ""))
-        )
+        table = _load_table(comp.parameters)
     except (ValueError, TypeError) as exc:
         raise ScenarioError(
             str(path), field, f"expected a load schedule and a Block.input target: {exc}"
@@ -210,8 +209,29 @@ def _master_input(system: SspSystem, component: str, target: str, path: Path) ->
     return ScheduleManipulator(ref, table)
 
 
-HYDROCOSIM_MODELS = ("PenstockTurbine", "GovernorServo", "Shafting", "ElasticPenstockTurbine")
-"""Models whose parameters the catalogue's ranges describe."""
+def _load_table(parameters: Mapping[str, Any]) -> LoadTable:
+    """The load table of a LoadSchedule component's parameters: ``change_count`` and the
+    elements ``change_time[i]``, ``change_value[i]``, ``change_ramp[i]`` (the String
+    ``changes`` of a package of hydrocosim 0.2)."""
+    initial = float(parameters.get("initial", 0.0))
+    if "changes" in parameters:
+        return LoadTable.parse(initial, str(parameters["changes"]))
+    count = int(parameters.get("change_count", 0))
+    arrays = [
+        [float(parameters.get(f"{name}[{i}]", 0.0)) for i in range(1, count + 1)]
+        for name in ("change_time", "change_value", "change_ramp")
+    ]
+    return load_table_of(initial, count, *arrays)
+
+
+HYDROCOSIM_MODELS = (
+    "PenstockTurbine",
+    "GovernorServo",
+    "Shafting",
+    "ElasticPenstockTurbine",
+    "LoadSchedule",
+)
+"""Models whose parameters the interface's and the catalogue's ranges describe."""
 
 
 def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: Path) -> None:
@@ -226,19 +246,20 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
         ours = model.model_name in HYDROCOSIM_MODELS
         for pname, value in comp.parameters.items():
             field = f"{comp.origins.get(pname, f'component {name}')}: parameter {pname}"
-            var = model.variables.get(pname)
+            found = model.element(pname) if pname not in model.variables else None
+            var = found[0] if found else model.variables.get(pname)
             if var is None or var.causality not in ("parameter", "input"):
                 raise ScenarioError(
                     str(path), field, f"expected a parameter of the FMU {model.model_name}"
                 )
             kind = "Real" if var.is_real else var.type
-            if (kind == "Real") != isinstance(value, float) or (
-                kind == "Boolean" and not isinstance(value, bool)
-            ):
+            typed = {"Real": float, "Boolean": bool, "String": str}.get(kind, int)
+            if not isinstance(value, typed) or (typed is int and isinstance(value, bool)):
+                article = "an" if kind[0] in "AEIOU" else "a"
                 raise ScenarioError(
-                    str(path), field, f"expected a {kind} value, got {type(value).__name__}"
+                    str(path), field, f"expected {article} {kind} value, got {type(value).__name__}"
                 )
-            if ours:
+            if ours and var.type != "String":  # a String of hydrocosim 0.2: the FMU parses it
                 problem = parameter_problem(pname, value)
                 step = system.step
                 too_long = (

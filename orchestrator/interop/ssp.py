@@ -36,6 +36,7 @@ from typing import Any
 from xml.etree import ElementTree as ET
 
 from hydrocosim.fmus.interface import UNITS
+from hydrocosim.fmus.tables import load_size_problem, load_table_parameters
 
 from ..cosim.connections import Connection
 from ..cosim.model import read_model_info
@@ -146,7 +147,11 @@ def system_from_scenario(
         table = LoadTable(
             load.initial, tuple(LoadChange(c.time, c.value, c.ramp) for c in load.changes)
         )
-        params[LOAD_SCHEDULE] = {"initial": table.initial, "changes": table.to_text()}
+        problem = load_size_problem(len(table.changes))
+        if problem:
+            where = "<scenario>" if scenario_file is None else str(scenario_file)
+            raise ScenarioError(where, "load.changes", problem)
+        params[LOAD_SCHEDULE] = load_table_parameters(table)
         connections.append(
             Connection.parse(f"{LOAD_SCHEDULE}.load_torque", f"{SHAFTING}.load_torque")
         )
@@ -168,7 +173,7 @@ def system_from_scenario(
         ]
         components[name] = SspComponent(name, f"resources/{name}.fmu", params[name], connectors)
     return SspSystem(
-        f"hydrocosim-{scenario.scenario.case}",
+        package_name(scenario.scenario.case),
         components,
         connections,
         0.0,
@@ -187,11 +192,27 @@ def system_from_scenario(
     )
 
 
+def package_name(case: str) -> str:
+    """The package's (``SystemStructureDescription``) name: ``hydrocosim_`` and the case made
+    an identifier (``1.1`` -> ``hydrocosim_1_1``, ``load+7.5`` -> ``hydrocosim_load_plus7_5``):
+    SSP allows any name, but tools such as OMSimulator refuse a package whose name is not an
+    identifier."""
+    text = case.replace("+", "_plus").replace("-", "_")
+    name = "".join(c if c.isascii() and c.isalnum() else "_" for c in text)
+    return "hydrocosim_" + "_".join(part for part in name.split("_") if part)
+
+
 # -- writing ---------------------------------------------------------------------------------
 def _parameter_set_xml(parameters: Mapping[str, ParameterValue]) -> ET.Element:
     root = ET.Element(_q("ssv", "ParameterSet"), {"version": "1.0", "name": PARAMETER_SET})
     holder = ET.SubElement(root, _q("ssv", "Parameters"))
-    for name, value in parameters.items():
+    scalars: list[tuple[str, Any]] = []
+    for name, value in parameters.items():  # SSP 1.0 has no arrays: an array's elements
+        if isinstance(value, tuple):
+            scalars += [(f"{name}[{i}]", x) for i, x in enumerate(value, start=1)]
+        else:
+            scalars.append((name, value))
+    for name, value in scalars:
         p = ET.SubElement(holder, _q("ssv", "Parameter"), {"name": name})
         if isinstance(value, bool):
             ET.SubElement(p, _q("ssv", "Boolean"), {"value": "true" if value else "false"})

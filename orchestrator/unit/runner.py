@@ -16,12 +16,15 @@ from typing import Any
 
 import pandas as pd
 
+from hydrocosim.fmus.interface import FORMULATION, GOVERNOR_MODE
+from hydrocosim.fmus.physics.governor import ClosureLaw
 from hydrocosim.fmus.physics.parameters import (
     BLOCK_VARIANTS,
     ParameterError,
     catalogue,
     parameter_values,
 )
+from hydrocosim.fmus.tables import closure_law_parameters
 
 from .. import results as results_io
 from ..cosim.algorithms import make_algorithm
@@ -53,9 +56,15 @@ SimulatorFactory = Callable[[str, Path], Simulator]
 MANAGED_PARAMETERS = {
     "formulation": "[scenario] formulation",
     "mode": "[governor] mode",
+    "closure_law_points": "[governor] law",
+    "closure_law_time": "[governor] law",
+    "closure_law_opening": "[governor] law",
     "closure_law": "[governor] law",
 }
-"""FMU parameters the scenario sets from its own fields, not from ``[parameters]``."""
+"""FMU parameters the scenario sets from its own fields, not from ``[parameters]``
+(``closure_law``: the String form of FMUs of hydrocosim 0.2)."""
+CHOICES = {"formulation": FORMULATION, "mode": GOVERNOR_MODE}
+"""The Enumerations of the choices the scenario makes."""
 
 
 @dataclass
@@ -149,22 +158,41 @@ def block_parameters(
         params: dict[str, ParameterValue] = dict(values)
         params.update({n: v for n, v in extra.items() if n in fmu_params[block]})
         if "formulation" in fmu_params[block]:
-            params["formulation"] = scenario.scenario.formulation
+            params["formulation"] = _choice(model, "formulation", scenario.scenario.formulation)
         if block == GOVERNOR_SERVO:
             if "mode" in fmu_params[block]:
-                params["mode"] = scenario.governor.mode
+                params["mode"] = _choice(model, "mode", scenario.governor.mode)
             if scenario.is_closure_law:
-                if "closure_law" not in fmu_params[block]:
-                    raise ModelError("FMU of block GovernorServo has no closure_law parameter")
-                params["closure_law"] = scenario.governor.closure_law().to_text()
+                params.update(_closure_law(model, scenario.governor.closure_law()))
         for name, given in params.items():
-            var = model.variables[name]
+            var = model.variables.get(name)
+            if var is None:  # an element of an FMI 3.0 array (the law's points: numbers)
+                continue
             if var.type == "Boolean" and not isinstance(given, bool):
                 raise ScenarioError(file, f"parameters.{name}", "expected true or false")
             if var.is_real and isinstance(given, bool):
                 raise ScenarioError(file, f"parameters.{name}", "expected a number")
         out[block] = params
     return out
+
+
+def _choice(model: ModelInfo, name: str, label: str) -> ParameterValue:
+    """The value of choice ``label`` (``per-unit``) for the FMU's parameter ``name``: the
+    Enumeration's value (:mod:`hydrocosim.fmus.interface`), or the label itself where the FMU
+    takes it as a String (hydrocosim 0.2)."""
+    if model.variables[name].type == "String":
+        return label
+    return CHOICES[name].value(label)
+
+
+def _closure_law(model: ModelInfo, law: ClosureLaw) -> dict[str, ParameterValue]:
+    """The GovernorServo parameters of ``law``: the point count and the points' arrays, or the
+    String ``closure_law`` of an FMU of hydrocosim 0.2."""
+    if "closure_law_points" in model.variables:
+        return closure_law_parameters(law)
+    if "closure_law" in model.variables:
+        return {"closure_law": law.to_text()}
+    raise ModelError("FMU of block GovernorServo has no closure_law_points parameter")
 
 
 def catalogue_blocks(block: str, fmu_parameters: set[str], waterway: str = "rigid") -> list[str]:

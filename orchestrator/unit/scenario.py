@@ -27,6 +27,7 @@ from pydantic import (
 
 from hydrocosim.fmus.physics.governor import ClosureLaw
 from hydrocosim.fmus.physics.parameters import catalogue, fmu_parameters, parameter_set_names
+from hydrocosim.fmus.tables import law_size_problem
 
 from ..cosim.connections import VariableRef
 from ..errors import ScenarioError
@@ -175,6 +176,9 @@ class GovernorConfig(_Section):
                 self.closure_law()
             except ValueError as exc:
                 raise ValueError(f"law::{exc}") from None
+            problem = law_size_problem(len(self.law))
+            if problem:
+                raise ValueError(f"law::{problem}")
         elif self.law is not None:
             raise ValueError("law::law is only used with mode = 'law'")
         return self

@@ -8,6 +8,9 @@
  *     LIBRARY   path of binaries/<platform>/<model>.so|.dll of an extracted FMU
  *     ITEM      r:VR=VALUE   set a Real (parameter or input) before initialisation
  *               b:VR=0|1     set a Boolean parameter      s:VR=TEXT  set a String parameter
+ *               n:VR=INT     set an Integer parameter (FMI 3.0: Int32)
+ *               e:VR=INT     set an Enumeration parameter (FMI 2.0: as Integer, 3.0: Int64)
+ *               a:VR=V,V,... set a Float64 array parameter whole (FMI 3.0)
  *               i:VR@T=VALUE set the Real input VR to VALUE at the first point t >= T
  *               o:VR         print this Real output
  *               save@T, restore@T  save the FMU state at t = T; restore it once at t = T
@@ -38,14 +41,20 @@ static void *symbol(Library lib, const char *name) { return dlsym(lib, name); }
 #endif
 
 #define MAX_ITEMS 256
+#define MAX_ARRAY_VALUES 4096
 
 typedef struct {
-    char kind; /* r b s i o */
+    char kind; /* r b s n e a i o */
     unsigned vr;
     double time, value;
     const char *text;
+    double *array; /* kind a: its values */
+    size_t n_array;
     int done;
 } Item;
+
+static double array_values[MAX_ARRAY_VALUES];
+static size_t n_array_values;
 
 static char resources2[4200], resources3[4200]; /* the FMU's resources/ as URI and path */
 static Item items[MAX_ITEMS];
@@ -117,6 +126,15 @@ static int parse_items(int argc, char **argv)
             if (at == NULL || eq == NULL) return 0;
             it->time = atof(at + 1);
             it->value = atof(eq + 1);
+        } else if (it->kind == 'a') {
+            const char *p = strchr(a, '=');
+            if (p == NULL) return 0;
+            it->array = &array_values[n_array_values];
+            do {
+                if (n_array_values == MAX_ARRAY_VALUES) return 0;
+                array_values[n_array_values++] = atof(p + 1);
+                ++it->n_array;
+            } while ((p = strchr(p + 1, ',')) != NULL);
         } else if (it->kind != 'o') {
             const char *eq = strchr(a, '=');
             if (eq == NULL) return 0;
@@ -147,6 +165,7 @@ static int run2(Library lib, const char *token, double stop, double step)
     LOAD(fmi2GetRealTYPE *, fmi2GetReal)
     LOAD(fmi2SetBooleanTYPE *, fmi2SetBoolean)
     LOAD(fmi2SetStringTYPE *, fmi2SetString)
+    LOAD(fmi2SetIntegerTYPE *, fmi2SetInteger)
     LOAD(fmi2DoStepTYPE *, fmi2DoStep)
     LOAD(fmi2GetFMUstateTYPE *, fmi2GetFMUstate)
     LOAD(fmi2SetFMUstateTYPE *, fmi2SetFMUstate)
@@ -171,6 +190,8 @@ static int run2(Library lib, const char *token, double stop, double step)
     for (i = 0; i < n_items; ++i) {
         Item *it = &items[i];
         fmi2Boolean b = it->value != 0.0;
+        fmi2Integer integer = (fmi2Integer)it->value;
+        if (it->kind == 'n' || it->kind == 'e') CALL(fmi2SetInteger, c, &it->vr, 1, &integer)
         if (it->kind == 'r') CALL(fmi2SetReal, c, &it->vr, 1, &it->value)
         if (it->kind == 'b') CALL(fmi2SetBoolean, c, &it->vr, 1, &b)
         if (it->kind == 's') CALL(fmi2SetString, c, &it->vr, 1, &it->text)
@@ -221,6 +242,8 @@ static int run3(Library lib, const char *token, double stop, double step)
     LOAD(fmi3GetFloat64TYPE *, fmi3GetFloat64)
     LOAD(fmi3SetBooleanTYPE *, fmi3SetBoolean)
     LOAD(fmi3SetStringTYPE *, fmi3SetString)
+    LOAD(fmi3SetInt32TYPE *, fmi3SetInt32)
+    LOAD(fmi3SetInt64TYPE *, fmi3SetInt64)
     LOAD(fmi3DoStepTYPE *, fmi3DoStep)
     LOAD(fmi3GetFMUStateTYPE *, fmi3GetFMUState)
     LOAD(fmi3SetFMUStateTYPE *, fmi3SetFMUState)
@@ -244,6 +267,11 @@ static int run3(Library lib, const char *token, double stop, double step)
     for (i = 0; i < n_items; ++i) {
         Item *it = &items[i];
         fmi3Boolean b = it->value != 0.0;
+        fmi3Int32 int32 = (fmi3Int32)it->value;
+        fmi3Int64 int64 = (fmi3Int64)it->value;
+        if (it->kind == 'n') CALL(fmi3SetInt32, c, &it->vr, 1, &int32, 1)
+        if (it->kind == 'e') CALL(fmi3SetInt64, c, &it->vr, 1, &int64, 1)
+        if (it->kind == 'a') CALL(fmi3SetFloat64, c, &it->vr, 1, it->array, it->n_array)
         if (it->kind == 'r') CALL(fmi3SetFloat64, c, &it->vr, 1, &it->value, 1)
         if (it->kind == 'b') CALL(fmi3SetBoolean, c, &it->vr, 1, &b, 1)
         if (it->kind == 's') CALL(fmi3SetString, c, &it->vr, 1, &it->text, 1)

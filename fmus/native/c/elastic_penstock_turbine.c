@@ -32,7 +32,7 @@ Status model_reset(Instance *S)
     int i;
     for (i = 0; i < HC_ELASTIC_N_PARAMETERS; ++i) values[i] = S->reals[PARAMETERS[i]];
     if (hc_elastic_init(&m->elastic, values, S->booleans[VR_surge_tank], S->reals[VR_moc_step],
-                        S->strings[VR_formulation], S->start_time, &err)) {
+                        S->integers[VR_formulation], S->start_time, &err)) {
         hc_log(S, Error, "ElasticPenstockTurbine: %s", err.message);
         return Error;
     }

@@ -201,28 +201,36 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     return (fmi2Status)status;
 }
 
-static fmi2Status no_integers(fmi2Component c, size_t nvr)
-{
-    INSTANCE;
-    if (nvr == 0) return fmi2OK;
-    hc_log(S, Error, "%s has no Integer variables", MODEL_NAME);
-    return fmi2Error;
-}
-
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[])
 {
-    (void)vr;
-    (void)value;
-    return no_integers(c, nvr);
+    INSTANCE;
+    Status status = OK;
+    size_t i;
+    if (S == NULL) return fmi2Error;
+    CHECK_ARRAY(value);
+    for (i = 0; i < nvr && status <= Warning; ++i) {
+        int v = 0;
+        Status s = hc_get_integer(S, vr[i], &v);
+        value[i] = (fmi2Integer)v;
+        status = WORST(status, s);
+    }
+    return (fmi2Status)status;
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[])
 {
-    (void)vr;
-    (void)value;
-    return no_integers(c, nvr);
+    INSTANCE;
+    Status status = OK;
+    size_t i;
+    if (S == NULL) return fmi2Error;
+    CHECK_ARRAY(value);
+    for (i = 0; i < nvr && status <= Warning; ++i) {
+        Status s = hc_set_integer(S, vr[i], (int)value[i]);
+        status = WORST(status, s);
+    }
+    return (fmi2Status)status;
 }
 
 /* ---- FMU state ------------------------------------------------------------------------ */

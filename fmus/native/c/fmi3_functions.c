@@ -153,16 +153,55 @@ fmi3Status fmi3Terminate(fmi3Instance instance)
 
 fmi3Status fmi3Reset(fmi3Instance instance) { return (fmi3Status)hc_reset((Instance *)instance); }
 
+/* the loop over the variables of a get or set: each takes hc_values_at() values (an array's
+   elements are its value reference and the ones after it), nValues must be their sum */
+#define VALUES_LOOP(TYPES, FUNCTION, BODY)                                                    \
+    do {                                                                                      \
+        size_t i, j, k = 0;                                                                   \
+        for (i = 0; i < nvr && status <= Warning; ++i) {                                      \
+            size_t n = hc_values_at(S, vr[i], TYPES, FUNCTION);                               \
+            if (n == 0 || k + n > nValues) {                                                  \
+                if (n != 0) values_mismatch(S, FUNCTION, nValues);                            \
+                return fmi3Error;                                                             \
+            }                                                                                 \
+            for (j = 0; j < n && status <= Warning; ++j, ++k) {                               \
+                const unsigned at = vr[i] + (unsigned)j;                                      \
+                Status s = BODY;                                                              \
+                status = WORST(status, s);                                                    \
+            }                                                                                 \
+        }                                                                                     \
+        if (status <= Warning && k != nValues) {                                              \
+            values_mismatch(S, FUNCTION, nValues);                                            \
+            return fmi3Error;                                                                 \
+        }                                                                                     \
+    } while (0)
+
+static void values_mismatch(Instance *S, const char *function, size_t nValues)
+{
+    hc_log(S, Error, "%s: %s: nValues = %lu is not the number of values of the variables", MODEL_NAME,
+           function, (unsigned long)nValues);
+}
+
+static fmi3Status pointers(Instance *S, const fmi3ValueReference vr[], size_t nvr,
+                           const void *values, const char *function)
+{
+    if (S == NULL) return fmi3Error;
+    if (nvr > 0 && (vr == NULL || values == NULL)) {
+        hc_log(S, Error, "%s: %s called with a NULL array", MODEL_NAME, function);
+        return fmi3Error;
+    }
+    return fmi3OK;
+}
+
+#define REAL (1u << TYPE_REAL)
+
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Float64 values[], size_t nValues)
 {
     INSTANCE;
-    Status status = (Status)arrays(S, vr, nvr, values, nValues, "fmi3GetFloat64");
-    size_t i;
-    for (i = 0; i < nvr && status <= Warning; ++i) {
-        Status s = hc_get_real(S, vr[i], &values[i]);
-        status = WORST(status, s);
-    }
+    Status status = (Status)pointers(S, vr, nvr, values, "fmi3GetFloat64");
+    if (status != OK) return fmi3Error;
+    VALUES_LOOP(REAL, "fmi3GetFloat64", hc_get_real(S, at, &values[k]));
     return (fmi3Status)status;
 }
 
@@ -170,12 +209,76 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
                           const fmi3Float64 values[], size_t nValues)
 {
     INSTANCE;
-    Status status = (Status)arrays(S, vr, nvr, values, nValues, "fmi3SetFloat64");
-    size_t i;
-    for (i = 0; i < nvr && status <= Warning; ++i) {
-        Status s = hc_set_real(S, vr[i], values[i]);
-        status = WORST(status, s);
+    Status status = (Status)pointers(S, vr, nvr, values, "fmi3SetFloat64");
+    if (status != OK) return fmi3Error;
+    VALUES_LOOP(REAL, "fmi3SetFloat64", hc_set_real(S, at, values[k]));
+    return (fmi3Status)status;
+}
+
+/* Integer variables are Int32, Enumerations Int64 (FMI 3.0) */
+static Status get_int32(Instance *S, unsigned vr, fmi3Int32 *value)
+{
+    int v = 0;
+    Status status = hc_get_integer(S, vr, &v);
+    *value = (fmi3Int32)v;
+    return status;
+}
+
+static Status get_int64(Instance *S, unsigned vr, fmi3Int64 *value)
+{
+    int v = 0;
+    Status status = hc_get_integer(S, vr, &v);
+    *value = (fmi3Int64)v;
+    return status;
+}
+
+static Status set_int(Instance *S, unsigned vr, long long value)
+{
+    if (value < -2147483647LL - 1 || value > 2147483647LL) {
+        hc_log(S, Error, "%s: %s = %lld is outside its range [%.0f, %.0f]", MODEL_NAME,
+               VARIABLES[vr].name, value, VARIABLES[vr].min, VARIABLES[vr].max);
+        return Error;
     }
+    return hc_set_integer(S, vr, (int)value);
+}
+
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        fmi3Int32 values[], size_t nValues)
+{
+    INSTANCE;
+    Status status = (Status)pointers(S, vr, nvr, values, "fmi3GetInt32");
+    if (status != OK) return fmi3Error;
+    VALUES_LOOP(1u << TYPE_INTEGER, "fmi3GetInt32", get_int32(S, at, &values[k]));
+    return (fmi3Status)status;
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        const fmi3Int32 values[], size_t nValues)
+{
+    INSTANCE;
+    Status status = (Status)pointers(S, vr, nvr, values, "fmi3SetInt32");
+    if (status != OK) return fmi3Error;
+    VALUES_LOOP(1u << TYPE_INTEGER, "fmi3SetInt32", set_int(S, at, values[k]));
+    return (fmi3Status)status;
+}
+
+fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        fmi3Int64 values[], size_t nValues)
+{
+    INSTANCE;
+    Status status = (Status)pointers(S, vr, nvr, values, "fmi3GetInt64");
+    if (status != OK) return fmi3Error;
+    VALUES_LOOP(1u << TYPE_ENUMERATION, "fmi3GetInt64", get_int64(S, at, &values[k]));
+    return (fmi3Status)status;
+}
+
+fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        const fmi3Int64 values[], size_t nValues)
+{
+    INSTANCE;
+    Status status = (Status)pointers(S, vr, nvr, values, "fmi3SetInt64");
+    if (status != OK) return fmi3Error;
+    VALUES_LOOP(1u << TYPE_ENUMERATION, "fmi3SetInt64", set_int(S, at, values[k]));
     return (fmi3Status)status;
 }
 
@@ -252,9 +355,7 @@ GET_SET(Int8, fmi3Int8)
 GET_SET(UInt8, fmi3UInt8)
 GET_SET(Int16, fmi3Int16)
 GET_SET(UInt16, fmi3UInt16)
-GET_SET(Int32, fmi3Int32)
 GET_SET(UInt32, fmi3UInt32)
-GET_SET(Int64, fmi3Int64)
 GET_SET(UInt64, fmi3UInt64)
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,

@@ -15,19 +15,25 @@
 
 typedef enum { OK = 0, Warning = 1, Discard = 2, Error = 3, Fatal = 4 } Status; /* = fmi2/3Status */
 
-typedef enum { TYPE_REAL, TYPE_BOOLEAN, TYPE_STRING } VariableType;
+/* TYPE_INTEGER: FMI 2.0 Integer, FMI 3.0 Int32; TYPE_ENUMERATION: FMI 2.0 Enumeration (set as
+   Integer), FMI 3.0 Enumeration (set as Int64) */
+typedef enum { TYPE_REAL, TYPE_BOOLEAN, TYPE_STRING, TYPE_INTEGER, TYPE_ENUMERATION } VariableType;
 typedef enum { PARAMETER, INPUT, OUTPUT, INDEPENDENT } Causality;
 
+/* One row per value reference of FMI 2.0's view: an array's elements are rows of their own
+   (name[1], name[2], ...); FMI 3.0 gives the array the value reference of its first element,
+   where `values` is the array's size (0 at its other elements, 1 for a scalar). */
 typedef struct {
     const char *name;
     VariableType type;
     Causality causality;
-    double start; /* Real parameters and inputs */
+    double start; /* Real, Integer and Enumeration parameters and inputs */
     int boolean_start;
     const char *string_start;
     int has_min, has_max;
-    double min, max;
+    double min, max;                  /* Integer and Enumeration: whole numbers */
     int min_exclusive, max_exclusive; /* the bound itself refused (a mass: > 0) */
+    int values;                       /* values at this value reference (FMI 3.0 arrays) */
 } VariableInfo;
 
 typedef enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, FAILED } Phase;
@@ -49,6 +55,7 @@ struct Instance {
     Phase phase;
     double start_time, time;
     double reals[N_VARIABLES]; /* by value reference: parameters and inputs */
+    int integers[N_VARIABLES]; /* Integer and Enumeration parameters */
     int booleans[N_VARIABLES];
     char *strings[N_VARIABLES];
     unsigned long inputs_version; /* changes with every input set (output caches) */
@@ -78,6 +85,11 @@ Status hc_terminate(Instance *S);
 Status hc_reset(Instance *S);
 Status hc_get_real(Instance *S, unsigned vr, double *value);
 Status hc_set_real(Instance *S, unsigned vr, double value);
+Status hc_get_integer(Instance *S, unsigned vr, int *value);
+Status hc_set_integer(Instance *S, unsigned vr, int value);
+/* the number of values the FMI functions take at value reference vr of a variable of one of
+   the types in `types` (a mask of 1 << VariableType): 0, with an error logged, if none */
+size_t hc_values_at(Instance *S, unsigned vr, unsigned types, const char *function);
 Status hc_get_boolean(Instance *S, unsigned vr, int *value);
 Status hc_set_boolean(Instance *S, unsigned vr, int value);
 Status hc_get_string(Instance *S, unsigned vr, const char **value);

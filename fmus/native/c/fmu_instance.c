@@ -51,6 +51,7 @@ static int set_defaults(Instance *S)
     for (vr = 0; vr < N_VARIABLES; ++vr) {
         const VariableInfo *v = &VARIABLES[vr];
         S->reals[vr] = v->type == TYPE_REAL ? v->start : 0.0;
+        S->integers[vr] = v->type == TYPE_INTEGER || v->type == TYPE_ENUMERATION ? (int)v->start : 0;
         S->booleans[vr] = v->boolean_start;
         free(S->strings[vr]);
         S->strings[vr] = NULL;
@@ -167,15 +168,43 @@ Status hc_reset(Instance *S)
     return status;
 }
 
-static const VariableInfo *lookup(Instance *S, unsigned vr, VariableType type)
+#define TYPES(t) (1u << (t))
+#define INTEGERS (TYPES(TYPE_INTEGER) | TYPES(TYPE_ENUMERATION))
+
+static const char *type_names(unsigned types)
 {
-    static const char *names[3] = {"Real", "Boolean", "String"};
-    if (vr >= N_VARIABLES || VARIABLES[vr].type != type) {
-        hc_log(S, Error, "%s: %u is not the value reference of a %s variable", MODEL_NAME, vr,
-               names[type]);
+    if (types == TYPES(TYPE_REAL)) return "Real";
+    if (types == TYPES(TYPE_BOOLEAN)) return "Boolean";
+    if (types == TYPES(TYPE_STRING)) return "String";
+    if (types == TYPES(TYPE_INTEGER)) return "Integer";
+    if (types == TYPES(TYPE_ENUMERATION)) return "Enumeration";
+    return "Integer or Enumeration";
+}
+
+static const char *article(unsigned types)
+{
+    return strchr("AEIOU", type_names(types)[0]) != NULL ? "an" : "a";
+}
+
+/* the variable at vr if it is of one of `types` (a mask of TYPES(t)), else NULL and an error */
+static const VariableInfo *lookup(Instance *S, unsigned vr, unsigned types)
+{
+    if (vr >= N_VARIABLES || !(types & TYPES(VARIABLES[vr].type))) {
+        hc_log(S, Error, "%s: %u is not the value reference of %s %s variable", MODEL_NAME, vr,
+               article(types), type_names(types));
         return NULL;
     }
     return &VARIABLES[vr];
+}
+
+size_t hc_values_at(Instance *S, unsigned vr, unsigned types, const char *function)
+{
+    if (vr >= N_VARIABLES || !(types & TYPES(VARIABLES[vr].type)) || VARIABLES[vr].values == 0) {
+        hc_log(S, Error, "%s: %s: %u is not the value reference of %s %s variable", MODEL_NAME,
+               function, vr, article(types), type_names(types));
+        return 0;
+    }
+    return (size_t)VARIABLES[vr].values;
 }
 
 /* May this variable be set now? Parameters before and during initialisation, inputs always. */
@@ -197,7 +226,7 @@ static Status settable(Instance *S, const VariableInfo *v)
 
 Status hc_get_real(Instance *S, unsigned vr, double *value)
 {
-    const VariableInfo *v = lookup(S, vr, TYPE_REAL);
+    const VariableInfo *v = lookup(S, vr, TYPES(TYPE_REAL));
     if (v == NULL) return Error;
     if (v->causality == INDEPENDENT) {
         *value = S->time;
@@ -233,7 +262,7 @@ static Status in_range(const VariableInfo *v, double value)
 
 Status hc_set_real(Instance *S, unsigned vr, double value)
 {
-    const VariableInfo *v = lookup(S, vr, TYPE_REAL);
+    const VariableInfo *v = lookup(S, vr, TYPES(TYPE_REAL));
     Status status;
     char buf[32], lo[32], hi[32];
     if (v == NULL) return Error;
@@ -252,9 +281,32 @@ Status hc_set_real(Instance *S, unsigned vr, double value)
     return OK;
 }
 
+Status hc_get_integer(Instance *S, unsigned vr, int *value)
+{
+    const VariableInfo *v = lookup(S, vr, INTEGERS);
+    if (v == NULL) return Error;
+    *value = S->integers[vr];
+    return OK;
+}
+
+Status hc_set_integer(Instance *S, unsigned vr, int value)
+{
+    const VariableInfo *v = lookup(S, vr, INTEGERS);
+    Status status;
+    if (v == NULL) return Error;
+    if ((status = settable(S, v)) != OK) return status;
+    if ((v->has_min && value < v->min) || (v->has_max && value > v->max)) {
+        hc_log(S, Error, "%s: %s = %d is outside its range [%.0f, %.0f]", MODEL_NAME, v->name,
+               value, v->min, v->max);
+        return Error;
+    }
+    S->integers[vr] = value;
+    return OK;
+}
+
 Status hc_get_boolean(Instance *S, unsigned vr, int *value)
 {
-    const VariableInfo *v = lookup(S, vr, TYPE_BOOLEAN);
+    const VariableInfo *v = lookup(S, vr, TYPES(TYPE_BOOLEAN));
     if (v == NULL) return Error;
     *value = S->booleans[vr];
     return OK;
@@ -262,7 +314,7 @@ Status hc_get_boolean(Instance *S, unsigned vr, int *value)
 
 Status hc_set_boolean(Instance *S, unsigned vr, int value)
 {
-    const VariableInfo *v = lookup(S, vr, TYPE_BOOLEAN);
+    const VariableInfo *v = lookup(S, vr, TYPES(TYPE_BOOLEAN));
     Status status;
     if (v == NULL) return Error;
     if ((status = settable(S, v)) != OK) return status;
@@ -272,7 +324,7 @@ Status hc_set_boolean(Instance *S, unsigned vr, int value)
 
 Status hc_get_string(Instance *S, unsigned vr, const char **value)
 {
-    const VariableInfo *v = lookup(S, vr, TYPE_STRING);
+    const VariableInfo *v = lookup(S, vr, TYPES(TYPE_STRING));
     if (v == NULL) return Error;
     *value = S->strings[vr];
     return OK;
@@ -280,7 +332,7 @@ Status hc_get_string(Instance *S, unsigned vr, const char **value)
 
 Status hc_set_string(Instance *S, unsigned vr, const char *value)
 {
-    const VariableInfo *v = lookup(S, vr, TYPE_STRING);
+    const VariableInfo *v = lookup(S, vr, TYPES(TYPE_STRING));
     Status status;
     char *copy;
     if (v == NULL) return Error;
@@ -316,6 +368,7 @@ typedef struct {
     Phase phase;
     double start_time, time;
     double reals[N_VARIABLES];
+    int integers[N_VARIABLES];
     int booleans[N_VARIABLES];
     unsigned long inputs_version;
     size_t string_size[N_VARIABLES]; /* strlen + 1, 0 for a non-String variable */
@@ -356,6 +409,7 @@ void *hc_get_state(Instance *S, void *reuse)
     s->start_time = S->start_time;
     s->time = S->time;
     memcpy(s->reals, S->reals, sizeof s->reals);
+    memcpy(s->integers, S->integers, sizeof s->integers);
     memcpy(s->booleans, S->booleans, sizeof s->booleans);
     s->inputs_version = S->inputs_version;
     for (vr = 0; vr < N_VARIABLES; ++vr) {
@@ -400,6 +454,7 @@ Status hc_set_state(Instance *S, const void *state)
     S->start_time = s->start_time;
     S->time = s->time;
     memcpy(S->reals, s->reals, sizeof S->reals);
+    memcpy(S->integers, s->integers, sizeof S->integers);
     memcpy(S->booleans, s->booleans, sizeof S->booleans);
     S->inputs_version = s->inputs_version + 1; /* output caches computed since are stale */
     memcpy(S->model, model_part(s), model_data_size());

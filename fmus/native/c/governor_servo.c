@@ -16,10 +16,15 @@ size_t model_data_size(void) { return sizeof(Model); }
 Status model_reset(Instance *S)
 {
     Model *m = (Model *)S->model;
+    HcLaw law;
     HcError err;
-    if (hc_governor_init(&m->governor, S->reals[VR_k_p], S->reals[VR_k_i], S->reals[VR_k_d],
-                         S->reals[VR_T_y], S->strings[VR_formulation], S->strings[VR_mode],
-                         S->strings[VR_closure_law], &err)) {
+    int mode = S->integers[VR_mode];
+    /* the shell builds the law from its arrays in mode law only (2), then the model */
+    if ((mode == 2 && hc_law_from_points(&S->reals[VR_closure_law_time],
+                                         &S->reals[VR_closure_law_opening],
+                                         S->integers[VR_closure_law_points], &law, &err)) ||
+        hc_governor_init(&m->governor, S->reals[VR_k_p], S->reals[VR_k_i], S->reals[VR_k_d],
+                         S->reals[VR_T_y], S->integers[VR_formulation], mode, &law, &err)) {
         hc_log(S, Error, "GovernorServo: %s", err.message);
         return Error;
     }

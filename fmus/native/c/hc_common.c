@@ -2,7 +2,6 @@
  * Kernel basics: error messages, the formulation switch and the fixed-step RK4 integrator
  * (fmus/physics/formulation.py, integrators.py).
  */
-#include <locale.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -77,63 +76,15 @@ static double (*volatile libm_pow)(double, double) = pow; /* opaque to the optim
 
 double hc_pow(double x, double y) { return libm_pow(x, y); }
 
-int hc_parse_double(const char *text, double *value)
+/* the formulation Enumeration (fmus/interface.py FORMULATION): 1 deviation, 2 per-unit */
+int hc_formulation(int value, int *per_unit, HcError *err)
 {
-    /* strtod follows the host's LC_NUMERIC (a host may run in a locale with ',' as decimal
-       point): write the locale's point in place of '.' before converting */
-    char copy[64], point = localeconv()->decimal_point[0], *stop;
-    size_t i, n = strlen(text);
-    if (n == 0 || n >= sizeof copy) return 1;
-    for (i = 0; i <= n; ++i) {
-        char c = text[i];
-        if (c == 'x' || c == 'X' || (c == point && point != '.')) return 1;
-        copy[i] = c == '.' ? point : c;
-    }
-    *value = strtod(copy, &stop);
-    return stop == copy || *stop != '\0';
-}
-
-int hc_is_space(char c)
-{
-    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
-}
-
-void hc_strip(const char **a, const char **b)
-{
-    while (*a < *b && hc_is_space(**a)) ++*a;
-    while (*b > *a && hc_is_space((*b)[-1])) --*b;
-}
-
-int hc_split_fields(const char *a, const char *b, char tokens[][HC_TOKEN_SIZE], int max)
-{
-    int count = 0;
-    while (a < b) {
-        size_t n = 0;
-        while (a < b && (hc_is_space(*a) || *a == ',')) ++a;
-        if (a >= b) break;
-        while (a < b && !hc_is_space(*a) && *a != ',') {
-            if (count < max && n + 1 < HC_TOKEN_SIZE) tokens[count][n++] = *a;
-            ++a;
-        }
-        if (count < max) tokens[count][n] = '\0';
-        ++count;
-    }
-    return count;
-}
-
-/* formulation.check_formulation */
-int hc_formulation(const char *name, int *per_unit, HcError *err)
-{
-    if (name != NULL && strcmp(name, "deviation") == 0) {
-        *per_unit = HC_DEVIATION;
+    if (value == 1 || value == 2) {
+        *per_unit = value == 2 ? HC_PER_UNIT : HC_DEVIATION;
         return HC_OK;
     }
-    if (name != NULL && strcmp(name, "per-unit") == 0) {
-        *per_unit = HC_PER_UNIT;
-        return HC_OK;
-    }
-    return hc_invalid(err, "unknown formulation '%s'; expected 'deviation' or 'per-unit'",
-                   name == NULL ? "" : name);
+    return hc_invalid(err, "unknown formulation %d; expected 1 (deviation) or 2 (per-unit)",
+                      value);
 }
 
 /* integrators.substeps: n = max(1, ceil(step/max_substep - 1e-9)), h = step/n */

@@ -153,7 +153,7 @@ static int non_negative(const char *name, double value, const char *unit, HcErro
 /* ElasticPenstockParameters.from_mapping and .check, the derived values, then the model:
    formulation, region state, the rated steady state */
 int hc_elastic_init(HcElastic *m, const double v[HC_ELASTIC_N_PARAMETERS], int surge_tank,
-                    double moc_step, const char *formulation, double start_time, HcError *err)
+                    double moc_step, int formulation, double start_time, HcError *err)
 {
     double n = v[4], area, diameter, tunnel_area, penstock_loss, inlet;
     char buf[32];

@@ -48,55 +48,35 @@ static void list_repr(const double *v, int n, char *buf, size_t size)
     snprintf(buf + used, size - used, "]");
 }
 
-/* ClosureLaw.parse + __post_init__: "t0 y0; t1 y1; ..." (',' also separates a pair) */
-int hc_law_parse(const char *text, HcLaw *law, HcError *err)
+/* ClosureLaw(times, openings).__post_init__: n points of the FMU's arrays */
+int hc_law_from_points(const double *times, const double *openings, int n, HcLaw *law,
+                       HcError *err)
 {
-    char item[HC_MESSAGE_SIZE / 2], list[HC_MESSAGE_SIZE / 2];
-    const char *p = text == NULL ? "" : text;
+    char list[HC_MESSAGE_SIZE / 2];
     int i;
     law->n = 0;
-    for (;;) {
-        const char *end = strchr(p, ';');
-        size_t len = end == NULL ? strlen(p) : (size_t)(end - p);
-        const char *a = p, *b = p + len;
-        hc_strip(&a, &b); /* item.strip() */
-        if (b > a) {
-            char tokens[2][HC_TOKEN_SIZE];
-            double values[2];
-            int count, k;
-            len = (size_t)(b - a) < sizeof item ? (size_t)(b - a) : sizeof item - 1;
-            memcpy(item, a, len);
-            item[len] = '\0';
-            count = hc_split_fields(a, b, tokens, 2); /* item.replace(",", " ").split() */
-            if (count != 2)
-                return hc_invalid(err, "closure law point '%s' is not 'time opening'", item);
-            for (k = 0; k < 2; ++k) /* float(part) */
-                if (hc_parse_double(tokens[k], &values[k]))
-                    return hc_invalid(err, "could not convert string to float: '%s'", tokens[k]);
-            if (law->n == HC_LAW_MAX_POINTS)
-                return hc_invalid(err, "closure law has more than %d points", HC_LAW_MAX_POINTS);
-            law->times[law->n] = values[0];
-            law->openings[law->n] = values[1];
-            ++law->n;
-        }
-        if (end == NULL) break;
-        p = end + 1;
-    }
-    if (law->n < 1)
+    if (n < 1)
         return hc_invalid(err,
                           "closure law needs as many times as openings, at least one point");
-    for (i = 1; i < law->n; ++i) {
-        if (law->times[i] <= law->times[i - 1]) {
-            list_repr(law->times, law->n, list, sizeof list);
+    if (n > HC_LAW_MAX_POINTS)
+        return hc_invalid(err, "closure law has more than %d points", HC_LAW_MAX_POINTS);
+    for (i = 1; i < n; ++i) {
+        if (times[i] <= times[i - 1]) {
+            list_repr(times, n, list, sizeof list);
             return hc_invalid(err, "closure law times must increase strictly, got %s", list);
         }
     }
-    for (i = 0; i < law->n; ++i) {
-        if (!(0.0 <= law->openings[i] && law->openings[i] <= 1.0)) {
-            list_repr(law->openings, law->n, list, sizeof list);
+    for (i = 0; i < n; ++i) {
+        if (!(0.0 <= openings[i] && openings[i] <= 1.0)) {
+            list_repr(openings, n, list, sizeof list);
             return hc_invalid(err, "closure law openings must lie in [0, 1], got %s", list);
         }
     }
+    for (i = 0; i < n; ++i) {
+        law->times[i] = times[i];
+        law->openings[i] = openings[i];
+    }
+    law->n = n;
     return HC_OK;
 }
 
@@ -141,20 +121,19 @@ double hc_law_slope(const HcLaw *law, double t)
 /* ---- blocks.GovernorServoModel -------------------------------------------------------- */
 
 int hc_governor_init(HcGovernor *m, double k_p, double k_i, double k_d, double T_y,
-                     const char *formulation, const char *mode, const char *law_text,
-                     HcError *err)
+                     int formulation, int mode, const HcLaw *law, HcError *err)
 {
     char buf[32];
-    int law_mode = mode != NULL && strcmp(mode, "law") == 0;
+    int law_mode = mode == 2;
     int per_unit;
-    /* the shell parses the law first, then the model checks mode, T_y and the formulation */
-    if (law_mode && hc_law_parse(law_text, &m->law, err)) return HC_INVALID;
-    if (!law_mode && (mode == NULL || strcmp(mode, "pid") != 0))
-        return hc_invalid(err, "unknown governor mode '%s'; expected 'pid' or 'law'",
-                          mode == NULL ? "" : mode);
+    /* the shell builds the law first (hc_law_from_points), then the model checks the mode,
+       T_y and the formulation */
+    if (!law_mode && mode != 1)
+        return hc_invalid(err, "unknown governor mode %d; expected 1 (pid) or 2 (law)", mode);
     if (!(T_y > 0.0)) return hc_invalid(err, "T_y must be > 0 s, got %s", hc_repr(T_y, buf, 32));
     if (hc_formulation(formulation, &per_unit, err)) return HC_INVALID;
-    if (!law_mode) m->law.n = 0;
+    if (law_mode) m->law = *law;
+    else m->law.n = 0;
     m->k_p = k_p;
     m->k_i = k_i;
     m->k_d = k_d;

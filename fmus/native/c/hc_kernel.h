@@ -42,24 +42,14 @@ HC_API void hc_error_clear(HcError *err);
 /* x ** y as Python computes it: the C library's pow, called so that no compiler replaces
    pow(x, 2.0) by x * x (which differs from glibc's pow in the last bit now and then) */
 HC_API double hc_pow(double x, double y);
-/* float(text) of Python: the whole token, '.' as decimal point whatever the C locale, no hex;
-   0 on success */
-HC_API int hc_parse_double(const char *text, double *value);
 /* Shortest round-tripping decimal form of v, as Python's repr(float) [buf >= 32 chars]. */
 HC_API const char *hc_repr(double v, char *buf, size_t size);
-/* The text fields of the closure-law and load-schedule strings, as Python reads them: a
-   white-space test of str.split(), item.strip() of [*a, *b) (moves a and b inwards), and
-   item.replace(",", " ").split() of [a, b): the first max fields copied into tokens (each cut
-   to HC_TOKEN_SIZE - 1 characters), the number of fields returned (it may exceed max). */
-#define HC_TOKEN_SIZE 64
-HC_API int hc_is_space(char c);
-HC_API void hc_strip(const char **a, const char **b);
-HC_API int hc_split_fields(const char *a, const char *b, char tokens[][HC_TOKEN_SIZE], int max);
 
 /* ---- formulation.py ------------------------------------------------------------------- */
 #define HC_DEVIATION 0
 #define HC_PER_UNIT 1
-HC_API int hc_formulation(const char *name, int *per_unit, HcError *err);
+/* the formulation Enumeration's value (1 deviation, 2 per-unit) into HC_DEVIATION/HC_PER_UNIT */
+HC_API int hc_formulation(int value, int *per_unit, HcError *err);
 
 /* ---- integrators.py ------------------------------------------------------------------- */
 /* Right-hand side y' = f(t, y) of dimension n <= HC_MAX_DIM. */
@@ -110,13 +100,17 @@ HC_API void hc_governor_exact_step(double z, double y, double x, double accelera
                                    double k_p, double k_i, double k_d, double T_y, double dt,
                                    double out[2]);
 
-#define HC_LAW_MAX_POINTS 256
+/* the size of GovernorServo's closure-law arrays (fmus/tables.py LAW_POINTS, held equal by a
+   test) */
+#define HC_LAW_MAX_POINTS 64
 typedef struct { /* ClosureLaw, fixed capacity so that an FMU state is a plain copy */
     int n;
     double times[HC_LAW_MAX_POINTS];
     double openings[HC_LAW_MAX_POINTS];
 } HcLaw;
-HC_API int hc_law_parse(const char *text, HcLaw *law, HcError *err);
+/* ClosureLaw(times[:n], openings[:n]) with its checks and messages */
+HC_API int hc_law_from_points(const double *times, const double *openings, int n, HcLaw *law,
+                              HcError *err);
 HC_API double hc_law_opening(const HcLaw *law, double t);
 HC_API double hc_law_slope(const HcLaw *law, double t);
 
@@ -127,10 +121,10 @@ typedef struct {
     HcLaw law;
     double z, y, time;
 } HcGovernor;
-/* mode "pid" or "law"; law_text is parsed only in mode "law" (as the shell does) */
+/* formulation and mode are the Enumerations' values (mode 1 pid, 2 law); law (built by
+   hc_law_from_points) is read only in mode law */
 HC_API int hc_governor_init(HcGovernor *m, double k_p, double k_i, double k_d, double T_y,
-                            const char *formulation, const char *mode, const char *law_text,
-                            HcError *err);
+                            int formulation, int mode, const HcLaw *law, HcError *err);
 HC_API double hc_governor_opening(const HcGovernor *m);
 HC_API double hc_governor_opening_rate(const HcGovernor *m, double speed, double acceleration);
 HC_API void hc_governor_step(HcGovernor *m, double speed, double acceleration, double dt,
@@ -277,7 +271,7 @@ HC_API size_t hc_elastic_size(void);
 /* ElasticPenstockParameters.from_mapping + the model: every check of the Python reference in
    its order (HC_INVALID with its message), the formulation after them; the rated steady state */
 HC_API int hc_elastic_init(HcElastic *m, const double values[HC_ELASTIC_N_PARAMETERS],
-                           int surge_tank, double moc_step, const char *formulation,
+                           int surge_tank, double moc_step, int formulation,
                            double start_time, HcError *err);
 /* outputs(): torque, flow, head at m->time (the region brought up to date first) */
 HC_API int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3],
@@ -291,14 +285,17 @@ HC_API int hc_elastic_advance_level(HcElastic *m, double speed, double opening, 
 HC_API int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, HcError *err);
 
 /* ---- load_schedule.LoadTable ---------------------------------------------------------- */
-#define HC_LOAD_MAX_CHANGES 1024 /* fixed capacity: an FMU state is a plain copy */
+/* the size of LoadSchedule's arrays (fmus/tables.py LOAD_CHANGES; fixed capacity: an FMU state
+   is a plain copy) */
+#define HC_LOAD_MAX_CHANGES 64
 typedef struct {
     double initial;
     int n;
     double times[HC_LOAD_MAX_CHANGES], values[HC_LOAD_MAX_CHANGES], ramps[HC_LOAD_MAX_CHANGES];
 } HcLoadTable;
-/* LoadTable.parse + __post_init__: "time value [ramp]; ..." (',' also separates) */
-HC_API int hc_load_parse(double initial, const char *text, HcLoadTable *table, HcError *err);
+/* LoadTable(initial, changes[:n]).__post_init__ with its checks and messages */
+HC_API int hc_load_from_arrays(double initial, const double *times, const double *values,
+                               const double *ramps, int n, HcLoadTable *table, HcError *err);
 HC_API double hc_load_value(const HcLoadTable *table, double time);
 
 #endif

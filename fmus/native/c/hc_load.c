@@ -4,19 +4,10 @@
  */
 #include <math.h>
 #include <stdio.h>
-#include <string.h>
 
 #include "hc_kernel.h"
 
 #define TIME_TOLERANCE 1e-9 /* load_schedule.TIME_TOLERANCE */
-
-/* repr(text) of a Python str without escapes to make: '...', or "..." if it holds a ' */
-static const char *quoted(const char *text, char *buf, size_t size)
-{
-    char q = strchr(text, '\'') != NULL && strchr(text, '"') == NULL ? '"' : '\'';
-    snprintf(buf, size, "%c%s%c", q, text, q);
-    return buf;
-}
 
 /* repr(LoadChange(time, value, ramp)) */
 static const char *change_repr(double t, double v, double r, char *buf, size_t size)
@@ -27,47 +18,19 @@ static const char *change_repr(double t, double v, double r, char *buf, size_t s
     return buf;
 }
 
-int hc_load_parse(double initial, const char *text, HcLoadTable *table, HcError *err)
+/* LoadTable(initial, changes).__post_init__: n changes of the FMU's arrays */
+int hc_load_from_arrays(double initial, const double *times, const double *values,
+                        const double *ramps, int n, HcLoadTable *table, HcError *err)
 {
-    char item[HC_MESSAGE_SIZE / 2], shown[HC_MESSAGE_SIZE / 2 + 8]; /* item and quotes */
-    const char *p = text == NULL ? "" : text;
+    char shown[HC_MESSAGE_SIZE / 2];
     double end = -HUGE_VAL;
     int i;
     table->initial = initial;
     table->n = 0;
-    for (;;) { /* for item in text.split(";") */
-        const char *stop = strchr(p, ';');
-        size_t len = stop == NULL ? strlen(p) : (size_t)(stop - p);
-        const char *a = p, *b = p + len;
-        char tokens[3][HC_TOKEN_SIZE];
-        double values[3] = {0.0, 0.0, 0.0};
-        int count, k;
-        hc_strip(&a, &b); /* item.strip(), for the message */
-        len = (size_t)(b - a) < sizeof item ? (size_t)(b - a) : sizeof item - 1;
-        memcpy(item, a, len);
-        item[len] = '\0';
-        count = hc_split_fields(a, b, tokens, 3); /* item.replace(",", " ").split() */
-        if (count != 0) {
-            if (count != 2 && count != 3)
-                return hc_invalid(err, "load change %s is not 'time value [ramp]'",
-                                  quoted(item, shown, sizeof shown));
-            for (k = 0; k < count; ++k) /* float(part) */
-                if (hc_parse_double(tokens[k], &values[k]))
-                    return hc_invalid(err, "could not convert string to float: %s",
-                                      quoted(tokens[k], shown, sizeof shown));
-            if (table->n == HC_LOAD_MAX_CHANGES)
-                return hc_invalid(err, "the load schedule has more than %d changes",
-                                  HC_LOAD_MAX_CHANGES);
-            table->times[table->n] = values[0];
-            table->values[table->n] = values[1];
-            table->ramps[table->n] = values[2];
-            ++table->n;
-        }
-        if (stop == NULL) break;
-        p = stop + 1;
-    }
-    for (i = 0; i < table->n; ++i) { /* __post_init__ */
-        double t = table->times[i], v = table->values[i], r = table->ramps[i];
+    if (n < 0 || n > HC_LOAD_MAX_CHANGES)
+        return hc_invalid(err, "the load schedule has more than %d changes", HC_LOAD_MAX_CHANGES);
+    for (i = 0; i < n; ++i) {
+        double t = times[i], v = values[i], r = ramps[i];
         char a[32], b[32];
         if (!(isfinite(t) && isfinite(v) && r >= 0.0))
             return hc_invalid(err, "load change %s needs a finite time and value and ramp >= 0",
@@ -78,7 +41,11 @@ int hc_load_parse(double initial, const char *text, HcLoadTable *table, HcError 
                               "ended (t = %s s)",
                               hc_repr(t, a, 32), hc_repr(end, b, 32));
         end = t + r;
+        table->times[i] = t;
+        table->values[i] = v;
+        table->ramps[i] = r;
     }
+    table->n = n;
     return HC_OK;
 }
 

@@ -2,8 +2,9 @@
  * Native LoadSchedule: the load torque source of SSP packages (docs/interop.md) over the
  * kernel's HcLoadTable, with the behaviour of fmus/load_schedule_shell.py LoadScheduleCore:
  * the output is the table's value at the FMU's time (the start time, then the end of the
- * last step); a malformed 'changes' fails leaving initialisation mode (and reading the output
- * while in it) with the reason logged, as the Python shell parses it there.
+ * last step); changes that make no table (out of order, overlapping) fail leaving
+ * initialisation mode (and reading the output while in it) with the reason logged, as the
+ * Python shell builds the table there.
  */
 #include <math.h>
 #include <string.h>
@@ -13,7 +14,7 @@
 
 typedef struct {
     HcLoadTable table;
-    int invalid;                   /* 'changes' did not parse (reported when it is used) */
+    int invalid;                   /* the changes make no table (reported when it is used) */
     char message[HC_MESSAGE_SIZE]; /* why */
 } Model;
 
@@ -24,12 +25,14 @@ Status model_reset(Instance *S)
     Model *m = (Model *)S->model;
     HcError err;
     m->invalid = 0;
-    if (hc_load_parse(S->reals[VR_initial], S->strings[VR_changes], &m->table, &err) == HC_OK)
+    if (hc_load_from_arrays(S->reals[VR_initial], &S->reals[VR_change_time],
+                            &S->reals[VR_change_value], &S->reals[VR_change_ramp],
+                            S->integers[VR_change_count], &m->table, &err) == HC_OK)
         return OK;
     m->invalid = 1;
     strncpy(m->message, err.message, sizeof m->message - 1);
     m->message[sizeof m->message - 1] = '\0';
-    if (S->phase == INITIALIZATION) return OK; /* the Python shell parses on use, not here */
+    if (S->phase == INITIALIZATION) return OK; /* the Python shell builds it on use, not here */
     hc_log(S, Error, "LoadSchedule: %s", m->message);
     return Error;
 }

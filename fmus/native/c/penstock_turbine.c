@@ -20,7 +20,7 @@ Status model_reset(Instance *S)
     int per_unit = HC_DEVIATION;
     /* PenstockTurbineModel checks T_w before the formulation */
     if (hc_turbine_init(&m->turbine, S->reals[VR_T_w], HC_DEVIATION, &err) ||
-        hc_formulation(S->strings[VR_formulation], &per_unit, &err) ||
+        hc_formulation(S->integers[VR_formulation], &per_unit, &err) ||
         hc_turbine_init(&m->turbine, S->reals[VR_T_w], per_unit, &err)) {
         hc_log(S, Error, "PenstockTurbine: %s", err.message);
         return Error;

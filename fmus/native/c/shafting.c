@@ -38,7 +38,7 @@ Status model_reset(Instance *S)
     int per_unit, on_orbit = S->booleans[VR_start_on_rated_orbit], i, code;
     HcError err;
     for (i = 0; i < HC_SHAFT_N_PARAMETERS; ++i) values[i] = S->reals[PARAMETERS[i]];
-    if (hc_formulation(S->strings[VR_formulation], &per_unit, &err)) {
+    if (hc_formulation(S->integers[VR_formulation], &per_unit, &err)) {
         hc_log(S, Error, "Shafting: %s", err.message);
         return Error;
     }
