@@ -117,6 +117,10 @@ class Fmi2SlaveWithUnits(Fmi2Slave):
         """Log ``message`` with status Error (it reaches the master's logger)."""
         self.log(message, Fmi2Status.error)
 
+    def log_discard(self, message: str) -> None:
+        """Log ``message`` with status Discard (category ``logStatusDiscard``)."""
+        self.log(message, Fmi2Status.discard)
+
     def log_warning(self, message: str) -> None:
         """Log ``message`` with status Warning."""
         self.log(message, Fmi2Status.warning)

@@ -130,6 +130,10 @@ class Fmi3Logging:
         # log() is Fmi3Slave's, the shell's other base class
         self.log(message, Fmi3Status.error)  # type: ignore[attr-defined]
 
+    def log_discard(self, message: str) -> None:
+        """Log ``message`` with status Discard (category ``logStatusDiscard``)."""
+        self.log(message, Fmi3Status.discard)  # type: ignore[attr-defined]  # as below
+
     def log_warning(self, message: str) -> None:
         """Log ``message`` with status Warning."""
         self.log(message, Fmi3Status.warning)  # type: ignore[attr-defined]  # as above

@@ -237,7 +237,7 @@ def test_seal_clearance_blow_up_is_a_discard_at_the_same_step(native_host, kinds
     np.testing.assert_allclose(run.rows, ref.rows, rtol=0, atol=1e-12)
     t_end = ref.failure[0] + p.step
     assert run.logs == [
-        f"3 logStatusError: Shafting: seal eccentricity e = r1/c_s = {_e(run)} reaches 1 "
+        f"2 logStatusDiscard: Shafting: seal eccentricity e = r1/c_s = {_e(run)} reaches 1 "
         f"(r1 = {_r1(run)} m, c_s = 0.00015 m) in the step to t = {t_end:.6g} s"
     ]
 

@@ -79,6 +79,9 @@ def output_start_values(block: str) -> dict[str, float]:
         def log_warning(self, message: str) -> None:
             raise RuntimeError(f"{block} at its defaults: {message}")
 
+        def log_discard(self, message: str) -> None:
+            raise RuntimeError(f"{block} at its defaults: {message}")
+
     probe = Probe()
     variables = block_variables(block)
     for v in variables:

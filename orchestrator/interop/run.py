@@ -24,16 +24,18 @@ from pathlib import Path
 from typing import Any
 
 from hydrocosim.fmus.physics.load_schedule import LoadTable
+from hydrocosim.fmus.physics.parameters import parameter_set_label
 from hydrocosim.fmus.tables import load_table_of
 
 from .. import results as results_io
 from ..cosim.algorithms import ALGORITHMS, EXTRAPOLATIONS, CouplingAlgorithm, make_algorithm
 from ..cosim.connections import VariableRef
 from ..cosim.execution import Execution, ProgressCallback
+from ..cosim.fmu_simulator import FMUSimulator
 from ..cosim.manipulators import Manipulator, Schedule, ScheduleManipulator
 from ..cosim.observers import TimeSeriesObserver
 from ..cosim.ordering import transfer_order
-from ..cosim.simulators import FMUSimulator, Simulator
+from ..cosim.simulator import Simulator
 from ..cosim.stopping import StopCondition
 from ..errors import HydrocosimError, ScenarioError
 from ..signals import Pending
@@ -285,7 +287,7 @@ def default_ssp_out_dir(path: Path | str, scenario: dict[str, Any] | None = None
     if isinstance(scenario, dict):
         info = scenario.get("scenario")
         if isinstance(info, dict) and isinstance(info.get("parameter_set"), str):
-            parameter_set = info["parameter_set"]
+            parameter_set = parameter_set_label(info["parameter_set"])
     return Path("results") / parameter_set / path.stem
 
 

@@ -41,7 +41,7 @@ from hydrocosim.fmus.tables import load_size_problem, load_table_parameters
 from ..cosim.connections import Connection
 from ..cosim.model import read_model_info
 from ..cosim.ordering import transfer_order
-from ..cosim.simulators import ParameterValue
+from ..cosim.simulator import ParameterValue
 from ..errors import ModelError, ScenarioError
 from ..unit.interface import BLOCKS, SHAFTING, unit_connections
 from ..unit.scenario import Scenario, ScenarioLike, resolve_scenario

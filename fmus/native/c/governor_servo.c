@@ -57,7 +57,7 @@ Status model_do_step(Instance *S, double t, double h)
     hc_governor_step(&m->governor, S->reals[VR_speed], S->reals[VR_angular_acceleration], h,
                      t + h);
     if (!(isfinite(m->governor.z) && isfinite(m->governor.y))) {
-        hc_log(S, Error, "GovernorServo: servo state [%s, %s] at t = %.6g s",
+        hc_log(S, Discard, "GovernorServo: servo state [%s, %s] at t = %.6g s",
                hc_repr(m->governor.z, z, sizeof z), hc_repr(m->governor.y, y, sizeof y), t + h);
         return Discard;
     }

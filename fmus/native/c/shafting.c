@@ -134,7 +134,7 @@ Status model_do_step(Instance *S, double t, double h)
     /* RK4 never evaluates the end of its step: it may end past a singularity */
     if (code == HC_OK) code = hc_shaft_check_state(&m->shaft, state, &err);
     if (code) { /* the state stays that of the last good communication point */
-        hc_log(S, Error, "Shafting: %s in the step to t = %.6g s", err.message, t + h);
+        hc_log(S, Discard, "Shafting: %s in the step to t = %.6g s", err.message, t + h);
         return Discard;
     }
     memcpy(m->state, state, sizeof state);
