@@ -87,6 +87,13 @@ def test_package_validates_against_the_ssp_schema_and_round_trips(packages):
         "resources/LoadSchedule.ssv",
     } <= names
     system = read_ssp(ssp)
+    # names that are identifiers (OMSimulator refuses a package named hydrocosim-load-5)
+    assert (ssd.name, system.name, system.system_name) == (
+        "hydrocosim_load_5",
+        "hydrocosim_load_5",
+        "HydropowerUnit",
+    )
+    assert all(name.isidentifier() for name in system.components)
     assert (system.start, system.stop, system.step) == (0.0, 2.0, 0.01)
     assert len(system.connections) == 8
     # no String: the changes as a count and arrays' elements (SSP 1.0 has no arrays)

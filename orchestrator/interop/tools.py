@@ -2,12 +2,15 @@
 
 * :func:`run_libcosim` — the Open Simulation Platform's libcosim (PyPI ``libcosimpy``),
 * :func:`run_ecos` — ecos (PyPI ``ecospy``; needs Intel TBB loaded first, :func:`load_ecospy`),
-* :func:`run_fmpy_ssp` — ``fmpy.ssp.simulate_ssp``.
+* :func:`run_fmpy_ssp` — ``fmpy.ssp.simulate_ssp``,
+* :func:`run_fmu_container` — the FMU Container of fmu-manipulation-toolbox (PyPI
+  ``fmu-manipulation-toolbox``): the package's FMUs, connections and parameter sets made one
+  FMU, which fmpy runs as any other (:func:`fmu_container`).
 
 Each returns a DataFrame like the master's: ``time`` [s] and ``<Component>.<variable>`` columns
 on the grid t_k = start + k·Δt. They are thin adapters: the package runs unchanged.
 
-All three tools use a Jacobi scheme in which every FMU's outputs are read right after its
+All four tools use a Jacobi scheme in which every FMU's outputs are read right after its
 ``doStep`` — before the new inputs are set. Direct-feedthrough outputs (the turbine's torque and
 head, the shafting's angular acceleration) are therefore transferred as computed from the
 inputs of the step before, one step old. The master's Jacobi scheme instead re-reads them after
@@ -22,6 +25,7 @@ from __future__ import annotations
 import ctypes
 import glob
 import os
+import shutil
 import sys
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -33,11 +37,12 @@ from ..cosim.algorithms import CouplingAlgorithm, check_outputs_finite
 from ..cosim.connections import Connection
 from ..cosim.manipulators import Manipulator
 from ..cosim.simulator import Simulator
-from .ssp import PARAMETER_SET, SspSystem, read_ssp
+from .ssp import PARAMETER_SET, SspSystem, extract_fmus, read_ssp, ssp_temp_dir
 
 
 class LaggedJacobiAlgorithm(CouplingAlgorithm):
-    """Jacobi coupling with outputs read right after each ``doStep`` (libcosim, ecos, fmpy.ssp).
+    """Jacobi coupling with outputs read right after each ``doStep`` (libcosim, ecos, fmpy.ssp,
+    the FMU Container).
 
     Call order as for :class:`~hydrocosim.cosim.algorithms.JacobiAlgorithm`. ``initialize`` runs
     ``init_passes`` passes of (set inputs, get outputs) on every block, then copies outputs to
@@ -45,17 +50,27 @@ class LaggedJacobiAlgorithm(CouplingAlgorithm):
     at 0.0). ``do_step`` sets inputs, steps, gets outputs, then copies outputs to inputs for the
     next step. ``refresh`` (ecos) also sets the inputs and re-reads the outputs at each
     communication point, which changes what is observed (fresh feedthrough outputs) but not
-    what is transferred.
+    what is transferred. ``first_pass`` (the FMU Container) replaces the initialisation passes:
+    the inputs stay at their start values through initialisation, every output is read once
+    it is over, then one pass in ``first_pass`` order sets each block's inputs from the outputs
+    read so far and reads its outputs, before the first step.
     """
 
     def __init__(
-        self, order: Sequence[str], init_passes: int | None = None, refresh: bool = False
+        self,
+        order: Sequence[str],
+        init_passes: int | None = None,
+        refresh: bool = False,
+        first_pass: Sequence[str] | None = None,
     ) -> None:
         super().__init__(order)
         self.init_passes = init_passes
         """Initialisation passes; ``None`` is one per block."""
         self.refresh = refresh
         """Re-read outputs after setting inputs at each communication point."""
+        self.first_pass = list(first_pass) if first_pass is not None else None
+        """The order of the pass after initialisation (FMU Container), or ``None``."""
+        self._pending_first = False
 
     def setup(
         self,
@@ -75,15 +90,39 @@ class LaggedJacobiAlgorithm(CouplingAlgorithm):
 
     def initialize(self, time: float, passes: int | None = None) -> None:
         self._apply_manipulators(time)
+        if self.first_pass is not None:  # the inputs' start values; the pass comes after
+            for sim in self._sims:
+                sim.write_inputs()
+            self._pending_first = True
+            return
         n = self.init_passes if self.init_passes is not None else len(self._sims)
+        if n == 0:  # nothing transferred; the outputs read for the record and stop conditions
+            for sim in self._sims:
+                sim.read_outputs()
         for _ in range(n):
             for sim in self._sims:
                 sim.write_inputs()
                 sim.read_outputs()
             self._copy()
 
+    def _run_first_pass(self) -> None:
+        """Every output at the start inputs, then the ordered pass (FMU Container)."""
+        self._pending_first = False
+        for sim in self._sims:
+            sim.read_outputs()
+        sims = {sim.name: sim for sim in self._sims}
+        for name in self.first_pass or ():
+            sim = sims[name]
+            for link in self._links[name]:
+                sim.inputs[link.target_index] = link.source.outputs[link.source_index]
+            sim.write_inputs()
+            sim.read_outputs()
+        self._copy()
+
     def transfer(self, time: float) -> None:
         self._apply_manipulators(time)
+        if self._pending_first:
+            self._run_first_pass()
         if self.refresh:
             for sim in self._sims:
                 sim.write_inputs()
@@ -97,6 +136,30 @@ class LaggedJacobiAlgorithm(CouplingAlgorithm):
             sim.do_step(time, self.step)
             sim.read_outputs()
         self._copy()
+
+
+def container_first_pass(system: SspSystem) -> list[str]:
+    """The order in which the FMU Container of ``system`` (:func:`fmu_container`) passes the
+    values of its links once its FMUs are initialised, as fmu-manipulation-toolbox 2.0 orders
+    them: a topological sort of the links (an FMU after the FMUs whose outputs it takes, the
+    FMUs' declared dependencies unread), ties in the order of the components, a loop cut before
+    its first component (the container logs a warning)."""
+    names = list(system.components)
+    feeds: dict[str, set[str]] = {n: set() for n in names}
+    for c in system.connections:
+        if c.source.block != c.target.block:
+            feeds[c.source.block].add(c.target.block)
+    waiting = {n: sum(n in targets for targets in feeds.values()) for n in names}
+    order: list[str] = []
+    remaining = list(names)
+    while remaining:
+        ready = [n for n in remaining if waiting[n] == 0]
+        name = ready[0] if ready else remaining[0]
+        order.append(name)
+        remaining.remove(name)
+        for target in feeds[name]:
+            waiting[target] -= 1
+    return order
 
 
 def _grid(start: float, step: float, n: int) -> np.ndarray:
@@ -204,18 +267,112 @@ def run_ecos(
     )
 
 
-def run_fmpy_ssp(ssp: Path | str, stop: float | None = None) -> pd.DataFrame:
-    """Run the package with ``fmpy.ssp.simulate_ssp`` as it stands (no parameter set: fmpy
-    0.3 ignores the SSD's parameter bindings and cannot set String parameters).
+def run_fmpy_ssp(
+    ssp: Path | str, stop: float | None = None, parameters: bool = True
+) -> pd.DataFrame:
+    """Run the package with ``fmpy.ssp.simulate_ssp``, with the package's parameter sets
+    (fmpy 0.3 ignores the SSD's parameter bindings: they are handed over as its
+    ``parameter_set``, every value under ``<Component>.<name>``) unless ``parameters`` is
+    False. No parameter of the package is a String (fmpy.ssp cannot set one).
 
     fmpy labels each row with the time at the start of the step but records the values after
     it, and starts every connector at 0.0; the rows here are re-labelled to t_1..t_N.
     """
     from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
 
     system, end, step, n = _plan(ssp, stop)
-    result = simulate_ssp(str(ssp), start_time=system.start, stop_time=end, step_size=step)
+    values = [
+        Parameter(name=f"{c.name}.{name}", value=value)
+        for c in system.components.values()
+        for name, value in c.parameters.items()
+    ]
+    result = simulate_ssp(
+        str(ssp),
+        start_time=system.start,
+        stop_time=end,
+        step_size=step,
+        parameter_set=ParameterSet(name=PARAMETER_SET, parameters=values) if parameters else None,
+    )
     frame = pd.DataFrame({name: result[name] for name in result.dtype.names})
     frame = frame.iloc[:n].copy()
     frame["time"] = system.start + step * np.arange(1, len(frame) + 1)
+    return frame.reset_index(drop=True)
+
+
+def fmu_container(
+    ssp: Path | str,
+    folder: Path | str,
+    variables: Iterable[str] | None = None,
+    fmi_version: int = 2,
+) -> Path:
+    """The package as one FMU Container (fmu-manipulation-toolbox's ``Assembly``, from a JSON
+    description written into ``folder``): the package's FMUs, its connections as the
+    container's links, every value of its parameter sets as a start value, and ``variables``
+    (``Component.variable``; default every output connector) as the container's outputs of
+    the same names. The container's own SSP reader takes no parameter set, hence the JSON.
+    Returns the container FMU (``folder/system.fmu``)."""
+    import json
+
+    from fmu_manipulation_toolbox.assembly import Assembly
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    system = read_ssp(ssp)
+    with ssp_temp_dir() as tmp:
+        for name, path in extract_fmus(ssp, tmp).items():
+            shutil.copyfile(path, folder / f"{name}.fmu")
+    description = {
+        "name": "system.fmu",
+        "step_size": system.step,
+        "auto_link": False,
+        "auto_input": False,
+        "auto_output": False,
+        "fmu": [f"{name}.fmu" for name in system.components],
+        "link": [
+            [f"{c.source.block}.fmu", c.source.variable, f"{c.target.block}.fmu", c.target.variable]
+            for c in system.connections
+        ],
+        "output": [[f"{c}.fmu", v, f"{c}.{v}"] for c, v in _outputs(system, variables)],
+        "start": [
+            [f"{c.name}.fmu", name, value if isinstance(value, bool) else repr(value)]
+            for c in system.components.values()
+            for name, value in c.parameters.items()
+        ],
+    }
+    (folder / "system.json").write_text(json.dumps(description, indent=1))
+    Assembly("system.json", fmu_directory=folder).make_fmu(fmi_version=fmi_version)
+    return folder / "system.fmu"
+
+
+def run_fmu_container(
+    ssp: Path | str,
+    folder: Path | str,
+    stop: float | None = None,
+    variables: Iterable[str] | None = None,
+    fmi_version: int = 2,
+) -> pd.DataFrame:
+    """Run the package as an FMU Container (:func:`fmu_container`) in fmpy
+    (``simulate_fmu`` on the package's step): rows at t_0..t_N.
+
+    The container initialises its FMUs, reads every output once they are initialised (in the
+    order of their links, without a pass of the inputs inside a loop of links), and then
+    steps them in parallel, their outputs read after ``doStep`` and set as the next step's
+    inputs: the master's :class:`LaggedJacobiAlgorithm` with one initialisation pass per block
+    gives the same numbers, to the bit (docs/interop.md)."""
+    from fmpy import simulate_fmu
+
+    system, end, step, n = _plan(ssp, stop)
+    fmu = fmu_container(ssp, folder, variables, fmi_version)
+    result = simulate_fmu(
+        str(fmu),
+        start_time=system.start,
+        stop_time=end,
+        step_size=step,
+        output_interval=step,
+        output=[f"{c}.{v}" for c, v in _outputs(system, variables)],
+    )
+    frame = pd.DataFrame({name: result[name] for name in result.dtype.names})
+    frame = frame.iloc[: n + 1].copy()
+    frame["time"] = _grid(system.start, step, n)[: len(frame)]
     return frame.reset_index(drop=True)
