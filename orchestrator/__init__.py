@@ -1,7 +1,8 @@
 """hydrocosim: transient co-simulation of a hydropower unit.
 
 The Python API is what the command line does, as functions (:mod:`hydrocosim.api`):
-:func:`run`, :func:`suite`, :func:`steps`, :func:`export` and :func:`build`; scenarios come from
+:func:`run`, :func:`suite`, :func:`steps`, :func:`export`, :func:`build` and :func:`turbine_fit`
+(the surface-cluster turbine of a runner's characteristic); scenarios come from
 files or are built in code (:class:`Scenario`); :func:`rotor_analysis` is the shaft's Campbell
 diagram, critical speeds and stability (``hydrocosim rotor``). Subpackages:
 
@@ -14,7 +15,7 @@ diagram, critical speeds and stability (``hydrocosim rotor``). Subpackages:
   "hydrocosim[studies]"``).
 """
 
-from .api import StepStudy, SuiteResult, build, export, run, steps, suite
+from .api import StepStudy, SuiteResult, build, export, run, steps, suite, turbine_fit
 from .errors import (
     FMUError,
     HydrocosimError,
@@ -65,4 +66,5 @@ __all__ = [
     "run",
     "steps",
     "suite",
+    "turbine_fit",
 ]

@@ -1,4 +1,5 @@
-"""The Python API: what the ``hydrocosim`` command line does, as functions.
+"""The Python API: what the ``hydrocosim`` command line does, as functions (:func:`run`,
+:func:`suite`, :func:`steps`, :func:`export`, :func:`build`, :func:`turbine_fit`).
 
 Each function takes a scenario file or a :class:`~hydrocosim.unit.scenario.Scenario` built in
 code, applies overrides given as keywords, and returns a result object. Nothing is written to
@@ -22,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
@@ -30,6 +31,9 @@ from .cosim.execution import ProgressCallback
 from .errors import ModelError, ScenarioError
 from .unit.runner import RunOutput, run_scenario
 from .unit.scenario import ScenarioLike
+
+if TYPE_CHECKING:
+    from .unit.turbine_report import FitOutput
 
 SHORT_OVERRIDES: dict[str, str] = {
     "step": "coupling.step",
@@ -358,3 +362,39 @@ def build(
         except NativeBuildError as exc:
             raise ModelError(f"cannot build the native FMUs: {exc}") from None
     raise ScenarioError("build", "kind", f"expected 'pythonfmu' or 'native', got {kind!r}")
+
+
+def turbine_fit(
+    characteristic: Path | str | pd.DataFrame,
+    output: Path | str | None = None,
+    *,
+    regions: tuple[float, float] | str = "auto:3",
+    rated: Path | str | None = None,
+    base: str = "table1",
+    description: str | None = None,
+    report: Path | str | None = None,
+    plots: bool = True,
+) -> FitOutput:
+    """Fit the surface-cluster turbine (the coefficients of Eq. 2) to a runner's
+    characteristic, the paper's method (docs/turbine.md): ``hydrocosim turbine fit``.
+
+    ``characteristic`` is a CSV file, per unit of the rated point (``opening, speed, head,
+    flow, torque``) or unit quantities (``opening, n11, Q11, M11`` with ``D``, ``n_r``, ``H_r``
+    in ``rated``, default the ``.toml`` of the same name beside it), or a per-unit DataFrame.
+    ``regions`` is ``(y_b1, y_b2)``, ``"0.6,0.85"`` or ``"auto:3"`` (chosen by the fit). With
+    ``output`` (``*.toml``) the parameter set file is written (on top of the bundled set
+    ``base``) and the report into ``report`` (default the folder ``<output stem>-fit`` beside
+    it); nothing is written otherwise. Bad input is a :class:`ScenarioError` (exit 2) naming
+    the file, the row and the column, or the keyword."""
+    from .unit.turbine_report import fit_characteristic
+
+    return fit_characteristic(
+        characteristic,
+        output,
+        regions=regions,
+        rated=rated,
+        base=base,
+        description=description,
+        report=report,
+        plots=plots,
+    )

@@ -1,5 +1,5 @@
-"""Command line ``hydrocosim`` (argparse): ``run``, ``suite``, ``build`` and the study verbs
-(``sweep``, ``optimize``, ``calibrate``: :mod:`hydrocosim.studies.commands`).
+"""Command line ``hydrocosim`` (argparse): ``run``, ``suite``, ``build``, ``turbine fit`` and the
+study verbs (``sweep``, ``optimize``, ``calibrate``: :mod:`hydrocosim.studies.commands`).
 
 Exit status: 0 success, 1 a run stopped early (FMU failure, NaN/Inf, Ctrl-C, SIGTERM, SIGHUP),
 2 bad input (scenario file, override, FMU file, connection, output path). Errors are one line
@@ -625,6 +625,7 @@ def add_calibrate_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> No
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hydrocosim``."""
+    from .turbine_cli import add_turbine_parser
 
     debug = argparse.ArgumentParser(add_help=False)
     debug.add_argument(
@@ -730,6 +731,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_fmu_options(p_export)
     p_export.set_defaults(func=cmd_export, scheme=None, extrapolation=None)
     _add_rotor_parser(sub, debug)
+    add_turbine_parser(sub, debug)
     add_sweep_parser(sub, [debug])
     add_optimize_parser(sub, [debug])
     add_calibrate_parser(sub, [debug])

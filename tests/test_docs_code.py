@@ -72,6 +72,9 @@ def test_api_page_runs_as_one_session(reader_folder, capsys):
     assert written == [
         "load-step.ssp",
         "my-fmus",
+        "paper-runner-fit",
+        "paper-runner.csv",
+        "paper-runner.toml",
         "results-case-1.1",
         "scenarios",
         "tests",
