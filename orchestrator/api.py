@@ -386,15 +386,38 @@ def turbine_fit(
     ``base``) and the report into ``report`` (default the folder ``<output stem>-fit`` beside
     it); nothing is written otherwise. Bad input is a :class:`ScenarioError` (exit 2) naming
     the file, the row and the column, or the keyword."""
-    from .unit.turbine_report import fit_characteristic
+    from hydrocosim.fmus.physics.parameters import parameter_set_names
 
-    return fit_characteristic(
-        characteristic,
-        output,
-        regions=regions,
-        rated=rated,
-        base=base,
-        description=description,
-        report=report,
-        plots=plots,
-    )
+    from .results import OutputError, check_output_file, check_output_folder
+    from .unit.runner_table import per_unit_table, read_runner_table
+    from .unit.turbine_fit import fit_surface_cluster, parse_regions
+    from .unit.turbine_report import FitOutput, write_report, write_text
+
+    if isinstance(regions, str):
+        try:
+            regions = parse_regions(regions)
+        except ValueError as exc:
+            raise ScenarioError("keyword argument", "regions", str(exc)) from None
+    if base not in parameter_set_names():
+        raise ScenarioError(
+            "keyword argument", "base", f"expected one of {', '.join(parameter_set_names())}"
+        )
+    inputs = [] if isinstance(characteristic, pd.DataFrame) else [Path(characteristic)]
+    out = None if output is None else Path(output)
+    folder = None if report is None else Path(report)
+    if out is not None:
+        if out.suffix.lower() != ".toml":
+            raise OutputError(str(out), "output", "expected a parameter set file name *.toml")
+        check_output_file(out, "output", inputs=inputs)
+        folder = folder or out.with_name(out.stem + "-fit")
+    if folder is not None:
+        check_output_folder(folder, "report", inputs=inputs if out is None else [*inputs, out])
+    if isinstance(characteristic, pd.DataFrame):
+        table = per_unit_table(characteristic)
+    else:
+        table = read_runner_table(characteristic, rated)
+    fit = fit_surface_cluster(table, regions)
+    if out is not None:
+        write_text(out, fit.parameter_set_text(base, description))
+    files = write_report(fit, folder, plots) if folder is not None else {}
+    return FitOutput(fit, out, files)

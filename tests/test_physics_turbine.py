@@ -88,8 +88,6 @@ def test_algebraic_torque_matches_paper_ode_form_eq28():
     """Integrating Eq. 28 (dX, dQ, dH, dM as ODEs) equals the algebraic form with offset D."""
     law = ClosureLaw.from_points([(0, 1), (4, 0.5), (20, 0)])
     T_w, T_ab = 2.0, 8.0
-    crossings = sorted(law.crossing_times(0.85) + law.crossing_times(0.6))
-    state = {"region": 2, "D": 0.0}
 
     def slope(t):
         return (law.opening(t + 1e-7) - law.opening(t - 1e-7)) / 2e-7
@@ -114,27 +112,7 @@ def test_algebraic_torque_matches_paper_ode_form_eq28():
         )
         return [Xd, Qd, Hd, Md]
 
-    def algebraic(t, s):
-        X, Q = s
-        Y = law.opening(t)
-        H = turbine.turbine_head(PAPER, Q, X, Y, "per-unit")
-        M = turbine.turbine_torque(PAPER, X, Y, H, state["D"], "per-unit", state["region"])
-        return [M / T_ab, penstock.flow_derivative(H, T_w, "per-unit")]
-
-    edges = [0.0, *sorted({*crossings, 4.0}), 10.0]
-    s_ode, s_alg = [1.0, 1.0, 1.0, 1.0], [1.0, 1.0]
-    for t0, t1 in itertools.pairwise(edges):
-        kw = {"rtol": 1e-11, "atol": 1e-12, "method": "DOP853"}
-        s_ode = solve_ivp(ode, (t0, t1), s_ode, **kw).y[:, -1]
-        s_alg = solve_ivp(algebraic, (t0, t1), s_alg, **kw).y[:, -1]
-        if t1 in crossings:
-            new = turbine.opening_region(PAPER, law.opening(t1 + 1e-6))
-            state["D"] = turbine.region_change_offset(
-                PAPER, state["D"], s_alg[0], state["region"], new, "per-unit"
-            )
-            state["region"] = new
-        np.testing.assert_allclose(s_alg, s_ode[:2], atol=1e-7)
-    assert state["region"] == 0  # both limits were crossed
+    assert_algebraic_form_integrates(PAPER, law, ode, T_w, T_ab, 10.0)
 
 
 @pytest.mark.parametrize("name", ["paper", "other"])
@@ -145,8 +123,6 @@ def test_algebraic_torque_of_any_runner_integrates_its_rates(name):
     r = PAPER if name == "paper" else OTHER_RUNNER
     law = ClosureLaw.from_points([(0, 1), (3, 0.45), (12, 0.1)])
     T_w, T_ab = 1.5, 6.0
-    crossings = sorted(law.crossing_times(r.y_b2) + law.crossing_times(r.y_b1))
-    state = {"region": 2, "D": 0.0}
 
     def slope(t):
         return (law.opening(t + 1e-7) - law.opening(t - 1e-7)) / 2e-7
@@ -169,23 +145,32 @@ def test_algebraic_torque_of_any_runner_integrates_its_rates(name):
         )
         return [Xd, Qd, Hd, Md]
 
+    assert_algebraic_form_integrates(r, law, ode, T_w, T_ab, 8.0)
+
+
+def assert_algebraic_form_integrates(runner, law, ode, T_w, T_ab, t_end):
+    """Integrate the torque-rate ODE (X, Q, H, M) and the algebraic form with the offset D
+    (X, Q) through the closure law: the same speed and flow at every crossing and the end."""
+    crossings = sorted(law.crossing_times(runner.y_b2) + law.crossing_times(runner.y_b1))
+    state = {"region": 2, "D": 0.0}
+
     def algebraic(t, s):
         X, Q = s
         Y = law.opening(t)
-        H = turbine.turbine_head(r, Q, X, Y, "per-unit")
-        M = turbine.turbine_torque(r, X, Y, H, state["D"], "per-unit", state["region"])
+        H = turbine.turbine_head(runner, Q, X, Y, "per-unit")
+        M = turbine.turbine_torque(runner, X, Y, H, state["D"], "per-unit", state["region"])
         return [M / T_ab, penstock.flow_derivative(H, T_w, "per-unit")]
 
-    edges = [0.0, *sorted({*crossings, 3.0}), 8.0]
+    edges = [0.0, *sorted({*crossings, *law.times[1:-1]}), t_end]
     s_ode, s_alg = [1.0, 1.0, 1.0, 1.0], [1.0, 1.0]
     for t0, t1 in itertools.pairwise(edges):
         kw = {"rtol": 1e-11, "atol": 1e-12, "method": "DOP853"}
         s_ode = solve_ivp(ode, (t0, t1), s_ode, **kw).y[:, -1]
         s_alg = solve_ivp(algebraic, (t0, t1), s_alg, **kw).y[:, -1]
         if t1 in crossings:
-            new = turbine.opening_region(r, law.opening(t1 + 1e-6))
+            new = turbine.opening_region(runner, law.opening(t1 + 1e-6))
             state["D"] = turbine.region_change_offset(
-                r, state["D"], s_alg[0], state["region"], new, "per-unit"
+                runner, state["D"], s_alg[0], state["region"], new, "per-unit"
             )
             state["region"] = new
         np.testing.assert_allclose(s_alg, s_ode[:2], atol=1e-7)

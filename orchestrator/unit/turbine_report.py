@@ -19,9 +19,8 @@ from matplotlib.figure import Figure
 
 from hydrocosim.fmus.physics.turbine import steady_characteristic
 
-from ..errors import ScenarioError
 from ..results import atomic_write, write_json
-from .turbine_fit import REGION_COUNT, Regions, TurbineFit, fit_surface_cluster, parse_regions
+from .turbine_fit import REGION_COUNT, TurbineFit
 
 
 def _rated_slice(table: pd.DataFrame) -> pd.DataFrame:
@@ -132,7 +131,7 @@ def write_report(fit: TurbineFit, folder: Path, plots: bool = True) -> dict[str,
 
 @dataclass(frozen=True)
 class FitOutput:
-    """What :func:`fit_characteristic` made: the fit and the files it wrote."""
+    """What :func:`hydrocosim.api.turbine_fit` made: the fit and the files it wrote."""
 
     fit: TurbineFit
     """The fitted runner and its residuals."""
@@ -140,51 +139,3 @@ class FitOutput:
     """The parameter set file written, if an output was given."""
     report: dict[str, Path]
     """The report's files by name (empty if none was written)."""
-
-
-def fit_characteristic(
-    characteristic: Path | str | pd.DataFrame,
-    output: Path | str | None = None,
-    *,
-    regions: Regions | str = "auto:3",
-    rated: Path | str | None = None,
-    base: str = "table1",
-    description: str | None = None,
-    report: Path | str | None = None,
-    plots: bool = True,
-) -> FitOutput:
-    """Read a characteristic, fit the surface cluster, write the parameter set file and the
-    report (``hydrocosim.turbine_fit``; the keyword names are the fields of its errors)."""
-    from hydrocosim.fmus.physics.parameters import parameter_set_names
-
-    from ..results import OutputError, check_output_file, check_output_folder
-    from .runner_table import per_unit_table, read_runner_table
-
-    if isinstance(regions, str):
-        try:
-            regions = parse_regions(regions)
-        except ValueError as exc:
-            raise ScenarioError("keyword argument", "regions", str(exc)) from None
-    if base not in parameter_set_names():
-        raise ScenarioError(
-            "keyword argument", "base", f"expected one of {', '.join(parameter_set_names())}"
-        )
-    inputs = [] if isinstance(characteristic, pd.DataFrame) else [Path(characteristic)]
-    out = None if output is None else Path(output)
-    folder = None if report is None else Path(report)
-    if out is not None:
-        if out.suffix.lower() != ".toml":
-            raise OutputError(str(out), "output", "expected a parameter set file name *.toml")
-        check_output_file(out, "output", inputs=inputs)
-        folder = folder or out.with_name(out.stem + "-fit")
-    if folder is not None:
-        check_output_folder(folder, "report", inputs=inputs if out is None else [*inputs, out])
-    if isinstance(characteristic, pd.DataFrame):
-        table = per_unit_table(characteristic)
-    else:
-        table = read_runner_table(characteristic, rated)
-    fit = fit_surface_cluster(table, regions)
-    if out is not None:
-        write_text(out, fit.parameter_set_text(base, description))
-    files = write_report(fit, folder, plots) if folder is not None else {}
-    return FitOutput(fit, out, files)
