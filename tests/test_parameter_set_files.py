@@ -212,3 +212,25 @@ def test_the_deviation_summary_warns_at_the_runners_own_limits():
     assert "(c = 1.7)" in other[0]
     paper = deviation_validity(frame, SurfaceCluster.paper())
     assert "limit 0.85" in paper[0] and "limit 0.6" in paper[1] and "(y = -0.425)" in paper[2]
+
+
+def test_an_fmu_without_the_runners_coefficients_runs_only_the_papers_runner(case, built_fmus):
+    """A PenstockTurbine FMU built before the coefficients were parameters (here: the built one
+    with them taken out of its interface) takes the paper's runner and nothing else."""
+    from dataclasses import replace
+
+    from hydrocosim.cosim.model import read_model_info
+    from hydrocosim.errors import ModelError
+    from hydrocosim.unit.runner import block_parameters
+
+    models = {b: read_model_info(built_fmus[b]) for b in ("GovernorServo", "Shafting")}
+    full = read_model_info(built_fmus["PenstockTurbine"])
+    old = {n: v for n, v in full.variables.items() if n not in turbine.PARAMETER_NAMES}
+    models["PenstockTurbine"] = replace(full, variables=old)
+    paper = load_scenario(case, {"scenario.parameter_set": "fit5"})
+    params = block_parameters(paper, models, case)["PenstockTurbine"]
+    assert params["T_w"] == 2.0 and not set(turbine.PARAMETER_NAMES) & set(params)
+    with pytest.raises(ModelError, match=r"lacks catalogue parameters e_x1, e_x0, e_h1"):
+        block_parameters(load_scenario(case), models, case)
+    models["PenstockTurbine"] = full
+    assert block_parameters(load_scenario(case), models, case)["PenstockTurbine"]["c_y1"] == 1.7

@@ -23,6 +23,7 @@ from hydrocosim.fmus.physics.parameters import (
     parameter_set_label,
     parameter_values,
 )
+from hydrocosim.fmus.physics.turbine import PARAMETER_NAMES as RUNNER_PARAMETERS
 
 from .. import results as results_io
 from ..cosim.algorithms import make_algorithm
@@ -143,6 +144,11 @@ def block_parameters(
                 )
         except ParameterError as exc:
             raise ScenarioError(file, "parameters", str(exc)) from None
+        for name in [n for n in values if n not in fmu_params[block]]:
+            # an FMU without the runner's coefficients (built before they were parameters) has
+            # the paper's runner: it may run it, never another one
+            if name in RUNNER_PARAMETERS and values[name] == cat[name].value:
+                del values[name]
         absent = [n for n in values if n not in fmu_params[block]]
         if absent:
             raise ModelError(f"FMU of block {block} lacks catalogue parameters {', '.join(absent)}")
