@@ -59,7 +59,7 @@ def dotted_overrides(
     explicit mapping of dotted names, each remembering where it came from (a bad value is
     blamed on ``keyword argument: T_w``, not on the scenario file); :class:`ScenarioError`
     for an unknown keyword."""
-    from hydrocosim.fmus.physics.parameters import catalogue
+    from hydrocosim.fmus.physics.parameters import catalogue, is_parameter_set_file
 
     from .unit.scenario import Overrides
 
@@ -68,7 +68,10 @@ def dotted_overrides(
         out.origins.setdefault(key, ("overrides", key))
     names = catalogue()
     for key, value in keywords.items():
-        if key in SHORT_OVERRIDES:
+        if key == "parameter_set" and is_parameter_set_file(str(value)):
+            # a set file relative to the current folder, as --parameter-set
+            out.set(SHORT_OVERRIDES[key], str(Path(value).absolute()), "keyword argument", key)
+        elif key in SHORT_OVERRIDES:
             out.set(SHORT_OVERRIDES[key], value, "keyword argument", key)
         elif key in names or key in FMU_PARAMETERS:
             out.set(f"parameters.{key}", value, "keyword argument", key)

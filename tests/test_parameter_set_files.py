@@ -234,3 +234,13 @@ def test_an_fmu_without_the_runners_coefficients_runs_only_the_papers_runner(cas
         block_parameters(load_scenario(case), models, case)
     models["PenstockTurbine"] = full
     assert block_parameters(load_scenario(case), models, case)["PenstockTurbine"]["c_y1"] == 1.7
+
+
+def test_a_set_file_keyword_is_relative_to_the_current_folder(case, monkeypatch):
+    from hydrocosim.api import dotted_overrides
+
+    monkeypatch.chdir(case.parent)
+    overrides = dotted_overrides({"parameter_set": "other.toml"})
+    assert overrides["scenario.parameter_set"] == str(case.parent / "other.toml")
+    assert load_scenario(case, overrides).runner() == OTHER_RUNNER
+    assert dotted_overrides({"parameter_set": "fit5"})["scenario.parameter_set"] == "fit5"
