@@ -280,6 +280,7 @@ def catalogue_variables(block: str) -> list[Variable]:
                 max=p.max,
                 min_exclusive=p.min_exclusive,
                 max_exclusive=p.max_exclusive,
+                integer=p.integer,
             )
         )
     return out

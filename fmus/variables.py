@@ -94,6 +94,9 @@ class Variable:
     """The type of an Enumeration variable, or the items an Integer stands for."""
     size: int = 0
     """Number of elements of a fixed-size Real array; 0 for a scalar."""
+    integer: bool = False
+    """A Real that is a count: only whole numbers are accepted (``parameters.toml``
+    ``integer``)."""
 
     def __post_init__(self) -> None:
         if self.type == "Enumeration" and self.enumeration is None:
@@ -193,6 +196,8 @@ def value_problem(v: Variable, value: Any) -> str | None:
             return f"expected a number in {_range_text(v)}, got {value!r}"
         if not math.isfinite(value):
             return f"{value} is not a number this parameter takes; expected a finite number"
+        if v.integer and value != math.floor(value):
+            return f"expected a whole number in {_range_text(v)}, got {value:g}"
     else:
         return None
     lo, hi = v.bounds

@@ -197,10 +197,8 @@ def test_the_scenario_reader_refuses_a_law_beyond_the_arrays(tmp_path, capsys):
     )
     assert cli.main(["run", str(path), "--no-progress", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == (
-        f"hydrocosim: error: {path}: governor.law: closure law has 65 points; the FMUs take at "
-        "most 64 (closure_law_points, the size of closure_law_time and closure_law_opening)"
-    )
+    # the law's own limit, [limits] law_points: the size of the FMUs' arrays
+    assert err == f"hydrocosim: error: {path}: governor.law: closure law has more than 64 points"
     assert not (tmp_path / "o").exists()
 
 

@@ -15,13 +15,12 @@ import ctypes
 import dataclasses
 import math
 from dataclasses import astuple, fields
-from pathlib import Path
 
 import numpy as np
 import pytest
 from native_support import OTHER_RUNNER, HcError, HcSurfaceCluster, HcTurbine, compile_kernel
 
-from hydrocosim.fmus import interface, native
+from hydrocosim.fmus import interface
 from hydrocosim.fmus.physics import governor as gov
 from hydrocosim.fmus.physics import initial_state, penstock, turbine
 from hydrocosim.fmus.physics import shaft_forces as sf
@@ -426,9 +425,12 @@ def test_closure_laws_from_points_evaluate_as_in_python(k):
 
 
 def test_the_kernel_holds_the_fmus_array_sizes(k):
-    """HC_LAW_MAX_POINTS and HC_LOAD_MAX_CHANGES are the interface's array sizes."""
-    assert len(HcLaw().times) == LAW_POINTS
-    header = (Path(native.__file__).parent / "c" / "hc_kernel.h").read_text()
+    """HC_LAW_MAX_POINTS and HC_LOAD_MAX_CHANGES (hc_limits.h, generated from [limits]) are
+    the interface's array sizes, and the kernel's law holds that many points."""
+    from hydrocosim.fmus.native.generate import limits_header
+
+    assert len(HcLaw().times) == LAW_POINTS == 64
+    header = limits_header()
     assert f"#define HC_LAW_MAX_POINTS {LAW_POINTS}\n" in header
     assert f"#define HC_LOAD_MAX_CHANGES {LOAD_CHANGES}\n" in header
 

@@ -36,7 +36,7 @@ from typing import Any
 from xml.etree import ElementTree as ET
 
 from hydrocosim.fmus.interface import UNITS
-from hydrocosim.fmus.tables import load_size_problem, load_table_parameters
+from hydrocosim.fmus.tables import load_table_parameters
 
 from ..cosim.connections import Connection
 from ..cosim.model import read_model_info
@@ -147,10 +147,6 @@ def system_from_scenario(
         table = LoadTable(
             load.initial, tuple(LoadChange(c.time, c.value, c.ramp) for c in load.changes)
         )
-        problem = load_size_problem(len(table.changes))
-        if problem:
-            where = "<scenario>" if scenario_file is None else str(scenario_file)
-            raise ScenarioError(where, "load.changes", problem)
         params[LOAD_SCHEDULE] = load_table_parameters(table)
         connections.append(
             Connection.parse(f"{LOAD_SCHEDULE}.load_torque", f"{SHAFTING}.load_torque")

@@ -31,12 +31,12 @@ from hydrocosim.fmus.physics.parameters import (
     catalogue,
     fmu_parameters,
     is_parameter_set_file,
+    number_text,
     parameter_set_names,
     parameter_values,
     read_parameter_set_file,
 )
 from hydrocosim.fmus.physics.turbine import SurfaceCluster
-from hydrocosim.fmus.tables import law_size_problem
 
 from ..cosim.connections import VariableRef
 from ..errors import ScenarioError
@@ -195,9 +195,6 @@ class GovernorConfig(_Section):
                 self.closure_law()
             except ValueError as exc:
                 raise ValueError(f"law::{exc}") from None
-            problem = law_size_problem(len(self.law))
-            if problem:
-                raise ValueError(f"law::{problem}")
         elif self.law is not None:
             raise ValueError("law::law is only used with mode = 'law'")
         return self
@@ -387,7 +384,7 @@ class Scenario(_Section):
         if isinstance(substep, float) and substep > self.coupling.step * (1.0 + 1e-12):
             raise ValueError(
                 f"parameters.substep::expected a substep no longer than coupling.step = "
-                f"{self.coupling.step:g} s, got {substep:g} s"
+                f"{number_text(self.coupling.step)} s, got {number_text(substep)} s"
             )
         return self
 

@@ -100,7 +100,7 @@ long hc_substeps(double step, double max_substep, double *h, HcError *err)
         return -1;
     }
     ratio = ceil(step / max_substep - 1e-9);
-    if (!(ratio < 1e9)) { /* also NaN: Python would loop for ever or fail to convert */
+    if (!(ratio < HC_MAX_SUBSTEPS)) { /* also NaN: integrators.substeps refuses it too */
         hc_invalid(err, "substep %.6g s gives too many substeps for a step of %.6g s", max_substep,
                 step);
         return -1;

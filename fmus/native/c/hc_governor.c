@@ -60,6 +60,12 @@ int hc_law_from_points(const double *times, const double *openings, int n, HcLaw
                           "closure law needs as many times as openings, at least one point");
     if (n > HC_LAW_MAX_POINTS)
         return hc_invalid(err, "closure law has more than %d points", HC_LAW_MAX_POINTS);
+    for (i = 0; i < n; ++i) {
+        if (!isfinite(times[i])) {
+            list_repr(times, n, list, sizeof list);
+            return hc_invalid(err, "closure law times must be finite, got %s", list);
+        }
+    }
     for (i = 1; i < n; ++i) {
         if (times[i] <= times[i - 1]) {
             list_repr(times, n, list, sizeof list);

@@ -42,6 +42,8 @@
 #define HC_API
 #endif
 
+#include "hc_limits.h" /* generated from [limits] of fmus/physics/parameters.toml */
+
 #define HC_OK 0
 #define HC_RANGE 1   /* the state is outside a model equation's range (ModelRangeError) */
 #define HC_INVALID 2 /* another error Python raises (a bad parameter, a division by zero) */
@@ -146,10 +148,9 @@ HC_API void hc_governor_exact_step(double z, double y, double x, double accelera
                                    double k_p, double k_i, double k_d, double T_y, double dt,
                                    double out[2]);
 
-/* the size of GovernorServo's closure-law arrays (fmus/tables.py LAW_POINTS, held equal by a
-   test) */
-#define HC_LAW_MAX_POINTS 64
-typedef struct { /* ClosureLaw, fixed capacity so that an FMU state is a plain copy */
+/* a closure law of GovernorServo's arrays; HC_LAW_MAX_POINTS (hc_limits.h) is their size */
+typedef struct { /* ClosureLaw, fixed capacity (limits.law_points) so that an FMU state is a
+                   plain copy */
     int n;
     double times[HC_LAW_MAX_POINTS];
     double openings[HC_LAW_MAX_POINTS];
@@ -258,9 +259,8 @@ HC_API int hc_shaft_step(const HcShaft *m, double state[6], double torque, doubl
 
 /* ---- moc.py, surge_tank.py: the elastic waterway (SI: heads in m, flows in m^3/s) ---- */
 #define HC_GRAVITY 9.81 /* moc.GRAVITY */
-/* The largest number of MOC reaches N_p of a native FMU (the catalogue's max of N_p): the
-   node arrays have a fixed size, so that an FMU state is a plain copy; more is refused. */
-#define HC_MOC_MAX_REACHES 10000
+/* HC_MOC_MAX_REACHES (limits.moc_reaches, the catalogue's max of N_p): the node arrays have
+   a fixed size, so that an FMU state is a plain copy; more is refused. */
 
 /* check_grid: the MOC step L/(N a) into *dt after checking the grid (time_step 0: derived) */
 HC_API int hc_moc_check_grid(double length, double wave_speed, double reaches, double time_step,
@@ -333,10 +333,7 @@ HC_API int hc_elastic_advance_level(HcElastic *m, double speed, double opening, 
 HC_API int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, HcError *err);
 
 /* ---- load_schedule.LoadTable ---------------------------------------------------------- */
-/* the size of LoadSchedule's arrays (fmus/tables.py LOAD_CHANGES; fixed capacity: an FMU state
-   is a plain copy) */
-#define HC_LOAD_MAX_CHANGES 64
-typedef struct {
+typedef struct { /* fixed capacity (HC_LOAD_MAX_CHANGES): an FMU state is a plain copy */
     double initial;
     int n;
     double times[HC_LOAD_MAX_CHANGES], values[HC_LOAD_MAX_CHANGES], ramps[HC_LOAD_MAX_CHANGES];

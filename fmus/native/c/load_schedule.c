@@ -7,6 +7,7 @@
  * Python shell builds the table there.
  */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "fmu.h"
@@ -19,6 +20,22 @@ typedef struct {
 } Model;
 
 size_t model_data_size(void) { return sizeof(Model); }
+
+int model_check(const void *model, char *why, size_t size)
+{
+    const Model *m = (const Model *)model;
+    if (m->table.n < 0 || m->table.n > HC_LOAD_MAX_CHANGES) {
+        snprintf(why, size, "a load schedule of %d changes (0 to %d)", m->table.n,
+                 HC_LOAD_MAX_CHANGES);
+        return 1;
+    }
+    if ((m->invalid != 0 && m->invalid != 1) ||
+        memchr(m->message, '\0', sizeof m->message) == NULL) {
+        snprintf(why, size, "a corrupt parse result");
+        return 1;
+    }
+    return 0;
+}
 
 Status model_reset(Instance *S)
 {
