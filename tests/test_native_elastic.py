@@ -31,6 +31,7 @@ from native_support import (
 )
 
 from hydrocosim.fmus import interface
+from hydrocosim.fmus.interface import FORMULATION
 from hydrocosim.fmus.physics import moc, surge_tank
 from hydrocosim.fmus.physics.elastic import (
     PARAMETER_NAMES,
@@ -74,7 +75,7 @@ def c_init(k, values, tank=False, moc_step=0.0, formulation="deviation", start=0
         ctypes.byref(HcSurfaceCluster.of(SurfaceCluster.from_mapping(values))),
         int(tank),
         D(moc_step),
-        formulation.encode(),
+        FORMULATION.value(formulation),
         D(start),
         ctypes.byref(err),
     )
@@ -123,12 +124,9 @@ BAD = [
     ({"k_s": -1.0}, True, 0.0, "deviation"),
     ({"z_max": 55.0}, True, 0.0, "deviation"),  # the rated level lies above it
     ({"z_min": 65.0}, True, 0.0, "deviation"),
-    ({}, False, 0.0, "pu"),
-    ({"T_w": -1.0}, False, 0.0, "pu"),  # the parameters are checked first
     ({"y_b2": 0.5}, False, 0.0, "deviation"),  # the runner: limits out of order
     ({"e_qh1": -0.3}, True, 0.0, "per-unit"),  # e_qh < 0 at full opening
     ({"e_qy0": 1.7}, False, 0.0, "per-unit"),  # an unsteady per-unit rated point
-    ({"y_b2": 0.5}, False, 0.0, "pu"),  # the formulation before the runner
 ]
 
 
@@ -367,7 +365,7 @@ def test_closure_with_a_throttled_tank_matches_pythonfmu(native_host, kinds, fmi
         0.004,
         reals={"T_w": 2.0, "L_p": 300.0, "N_p": 25.0, "k_s": 1.7e-3},
         booleans={"surge_tank": True},
-        strings={"formulation": "per-unit"},
+        integers={"formulation": FORMULATION.value("per-unit")},
         inputs=[("speed", 0.0, 1.0), ("opening", 0.0, 1.0), ("speed", 1.0, 1.02), *closure],
         outputs=OUTPUTS,
     )
@@ -387,7 +385,7 @@ def test_surge_tank_overflow_is_a_discard_with_the_message(native_host, kinds, f
         0.01,
         reals={"T_w": 2.0, "L_p": 300.0, "N_p": 25.0, "A_s": 20.0, "z_max": 63.0},
         booleans={"surge_tank": True},
-        strings={"formulation": "per-unit"},
+        integers={"formulation": FORMULATION.value("per-unit")},
         inputs=[("speed", 0.0, 1.0), *closure],
         outputs=OUTPUTS,
     )
@@ -398,7 +396,8 @@ def test_surge_tank_overflow_is_a_discard_with_the_message(native_host, kinds, f
     assert run.rows.shape == ref.rows.shape and np.array_equal(run.rows, ref.rows)
     t_end = ref.failure[0] + p.step
     [log] = run.logs
-    assert log.startswith("3 logStatusError: ElasticPenstockTurbine: surge tank overflows at t = ")
+    # logged as what it is: a Discard, category logStatusDiscard (hosts count Error as failure)
+    assert log.startswith("2 logStatusDiscard: ElasticPenstockTurbine: surge tank overflows at ")
     assert log.endswith(f"above the overflow level z_max = 63 m in the step to t = {t_end:.6g} s")
     level = float(log.split("level z = ")[1].split(" m")[0])
     assert 63.0 < level < 63.1 and run.rows[:, 4].max() <= 63.0  # never a level past it

@@ -88,16 +88,16 @@ def test_an_fmu_that_never_returns_ends_within_10_s_of_sigterm(tmp_path):
     took = time.monotonic() - t0
     assert took < 10.0, f"{took:.1f} s"
     assert code == 1, text
-    assert "interrupted by SIGTERM at t = 1 s: FMU Bomb did not return from doStep within 5 s" \
+    assert "interrupted by SIGTERM at t = 1 s: FMU Bomb did not return from doStep within 3 s" \
         in text  # fmt: skip
     assert len(pd.read_csv(out / "results.csv")) == 101
     assert_nothing_left(run / "tmp", out)
 
 
 def test_a_scenario_run_inside_one_long_fmu_call_ends_within_10_s_of_sigterm(tmp_path, native_fmus):
-    """``substep = 1e-9``: each doStep of 10 ms takes 1e7 RK4 substeps (a minute or more);
-    the run used to end only when the call returned (91 s after SIGTERM for 1e-8). The
-    watchdog writes the results of t = 0, removes the unpacked FMUs and the lock, exits 1."""
+    """``substep = 1e-9``: each doStep of 10 ms takes 1e7 RK4 substeps (20 s or more); the run
+    used to end only when the call returned (91 s after SIGTERM for 1e-8). The watchdog writes
+    the results of t = 0 after 3 s, removes the unpacked FMUs and the lock, exits 1."""
     run = tmp_path / "run"
     run.mkdir()
     out = run / "out"
@@ -106,7 +106,7 @@ def test_a_scenario_run_inside_one_long_fmu_call_ends_within_10_s_of_sigterm(tmp
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and len(list((run / "tmp").glob("*"))) < 3:
         time.sleep(0.1)  # until the three FMUs are unpacked, then into the first step
-    time.sleep(2.0)
+    time.sleep(5.0)  # loaded and initialised (well under a second idle), inside the first step
     assert proc.poll() is None
     proc.send_signal(signal.SIGTERM)
     t0 = time.monotonic()
@@ -115,7 +115,7 @@ def test_a_scenario_run_inside_one_long_fmu_call_ends_within_10_s_of_sigterm(tmp
     assert took < 10.0, f"{took:.1f} s"
     assert code == 1, text
     assert "hydrocosim: error: interrupted by SIGTERM at t = 0 s: FMU " in text, text
-    assert "did not return from its call within 5 s; the results up to t = 0 s are in " in text
+    assert "did not return from its call within 3 s; the results up to t = 0 s are in " in text
     frame = pd.read_csv(out / "results.csv")
     assert list(frame["time"]) == [0.0]
     assert_nothing_left(run / "tmp", out)

@@ -1,27 +1,31 @@
 """Native FMU state that cannot crash a host: every field of a deserialised or reused state is
 checked (sizes without overflow, the phase, each model's counts and switches, the parameters'
-ranges), a state of another FMU is never filled in, start times and steps must be finite, and
-the numbers of the closure-law and load-schedule strings are read the same way by both kinds
-of FMU (never cut). The hosts are the C host (tests/native_host/host.c, an empty
-environment; ``.ci/run`` runs them under ASan and UBSan) and fmpy."""
+ranges, the counts of the arrays), a state of another FMU is never filled in, start times and
+steps must be finite; the closure-law and load-schedule strings of packages of hydrocosim 0.2
+are read with one strict number grammar, a number longer than the limit refused, never cut.
+The hosts are the C host (tests/native_host/host.c, an empty environment; ``.ci/run`` runs them
+under ASan and UBSan) and fmpy."""
 
 from __future__ import annotations
 
 import ctypes
 import math
+import re
+import zipfile
 
 import pytest
 from fmpy import read_model_description
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from native_support import HcElastic, HcError, Protocol, compile_kernel, run_host
+from native_support import HcElastic, Protocol, run_host
 
 from hydrocosim.fmus.physics.governor import ClosureLaw
 from hydrocosim.fmus.physics.load_schedule import LoadTable
 from hydrocosim.fmus.physics.parameters import limits
 
 D = ctypes.c_double
-LAW = {"mode": "law", "formulation": "per-unit", "closure_law": "0 1; 2 0.5; 4 0"}
+LAW = {"mode": 2, "formulation": 2, "closure_law_points": 3}  # a law, per-unit
+LAW_ARRAYS = {"closure_law_time": [0.0, 2.0, 4.0], "closure_law_opening": [1.0, 0.5, 0.0]}
 
 
 class HcLaw(ctypes.Structure):
@@ -43,10 +47,12 @@ class HcGovernor(ctypes.Structure):
 
 
 def state_type(fmu):
-    """The ``State`` of fmus/native/c/fmu_instance.c for this FMU's variables, and the value
-    references by name."""
+    """The ``State`` of fmus/native/c/fmu_instance.c for this FMU (its N_VARIABLES from its
+    sources' config.h), and the value references by name."""
     md = read_model_description(str(fmu))
-    n = len(md.modelVariables)
+    with zipfile.ZipFile(fmu) as z:
+        config = z.read("sources/config.h").decode()
+    n = int(re.search(r"#define N_VARIABLES (\d+)", config).group(1))  # type: ignore[union-attr]
 
     class State(ctypes.Structure):
         _fields_ = (
@@ -55,6 +61,7 @@ def state_type(fmu):
             ("start_time", D),
             ("time", D),
             ("reals", D * n),
+            ("integers", ctypes.c_int * n),
             ("booleans", ctypes.c_int * n),
             ("inputs_version", ctypes.c_ulong),
             ("string_size", ctypes.c_size_t * n),
@@ -85,13 +92,10 @@ def test_an_unchanged_state_reloads_and_the_run_goes_on_bit_for_bit(
     data and the texts; reloading it changes nothing."""
     fmu = fmus_of(native_fmus, native_fmus3, fmi)["GovernorServo"]
     State, _ = state_type(fmu)
-    p = Protocol(0.3, 0.01, strings=LAW, outputs=["opening", "opening_rate"])
+    p = Protocol(0.3, 0.01, integers=LAW, arrays=LAW_ARRAYS, outputs=["opening", "opening_rate"])
     plain = run_host(native_host, fmu, p, tmp_path)
     run = reload_run(native_host, fmu, p, tmp_path, [])
-    texts = sum(len(v.encode()) + 1 for v in ("per-unit", "law", LAW["closure_law"]))
-    assert run.reloaded and run.state_size == ctypes.sizeof(State) + ctypes.sizeof(HcGovernor) + (
-        texts
-    )
+    assert run.reloaded and run.state_size == ctypes.sizeof(State) + ctypes.sizeof(HcGovernor)
     assert run.returncode == 0 and (run.rows == plain.rows).all()
 
 
@@ -109,9 +113,15 @@ def test_a_state_with_a_count_beyond_its_capacity_is_refused(
     """GovernorServo's law length, ElasticPenstockTurbine's N_p, LoadSchedule's changes:
     changed in a valid serialised state, they used to be accepted (OK), then crash the host."""
     fmus = fmus_of(native_fmus, native_fmus3, fmi)
-    State, _ = state_type(fmus["GovernorServo"])
+    State, vr = state_type(fmus["GovernorServo"])
     law_n = ctypes.sizeof(State) + HcGovernor.law.offset + HcLaw.n.offset
-    p = Protocol(0.3, 0.01, strings=LAW, outputs=["opening"])
+    p = Protocol(0.3, 0.01, integers=LAW, arrays=LAW_ARRAYS, outputs=["opening"])
+    points = State.integers.offset + 4 * vr["closure_law_points"]
+    log = corrupt(native_host, fmus["GovernorServo"], p, tmp_path, [(points, _int(5000))], fmi)
+    assert log.endswith(
+        f"a corrupt serialised FMU state: closure_law_points = 5000 is outside its range "
+        f"[1, {limits().law_points}]"
+    )
     for n in (100_000, -5, 0):
         log = corrupt(native_host, fmus["GovernorServo"], p, tmp_path, [(law_n, _int(n))], fmi)
         assert log == (
@@ -127,7 +137,11 @@ def test_a_state_with_a_count_beyond_its_capacity_is_refused(
         assert log.endswith(f"N_p = {n} reaches (1 to {limits().moc_reaches})")
     State, _ = state_type(fmus["LoadSchedule"])
     changes = ctypes.sizeof(State) + 8  # HcLoadTable: initial, then n
-    p = Protocol(0.3, 0.01, strings={"changes": "0.1 0.5"}, outputs=["load_torque"])
+    p = Protocol(
+        0.3, 0.01, integers={"change_count": 1},
+        arrays={"change_time": [0.1], "change_value": [0.5], "change_ramp": [0.0]},
+        outputs=["load_torque"],
+    )  # fmt: skip
     log = corrupt(native_host, fmus["LoadSchedule"], p, tmp_path, [(changes, _int(5000))], fmi)
     assert log.endswith(f"a load schedule of 5000 changes (0 to {limits().load_changes})")
 
@@ -139,10 +153,10 @@ def test_the_header_of_a_state_is_checked(native_host, native_fmus, native_fmus3
     fmus = fmus_of(native_fmus, native_fmus3, fmi)
     fmu = fmus["GovernorServo"]
     State, vr = state_type(fmu)
-    p = Protocol(0.3, 0.01, strings=LAW, outputs=["opening"])
+    p = Protocol(0.3, 0.01, integers=LAW, arrays=LAW_ARRAYS, outputs=["opening"])
     log = corrupt(native_host, fmu, p, tmp_path, [(State.phase.offset, _int(77))], fmi)
     assert log.endswith("a corrupt serialised FMU state: phase 77 is not a phase of an instance")
-    size = State.string_size.offset + 8 * vr["formulation"]
+    size = State.string_size.offset + 8 * vr["k_p"]
     log = corrupt(native_host, fmu, p, tmp_path, [(size, (2**64 - 1).to_bytes(8, "little"))], fmi)
     assert log.endswith("a corrupt serialised FMU state: its texts do not fill its "
                         f"{_state_size(native_host, fmu, p, tmp_path)} bytes")  # fmt: skip
@@ -179,9 +193,12 @@ def test_a_start_time_that_is_not_a_number_is_refused(
     """It gave NaN outputs with status OK (ElasticPenstockTurbine; GovernorServo with a law)."""
     fmus = fmus_of(native_fmus, native_fmus3, fmi)
     enter = "fmi2EnterInitializationMode" if fmi == 2 else "fmi3EnterInitializationMode"
-    for block, strings in (("GovernorServo", LAW), ("ElasticPenstockTurbine", {})):
+    for block, ints, arrays in (
+        ("GovernorServo", LAW, LAW_ARRAYS),
+        ("ElasticPenstockTurbine", {}, {}),
+    ):
         for start in (math.nan, math.inf):
-            p = Protocol(0.1, 0.01, strings=strings, start=start, outputs=[])
+            p = Protocol(0.1, 0.01, integers=ints, arrays=arrays, start=start, outputs=[])
             run = run_host(native_host, fmus[block], p, tmp_path)
             assert run.returncode == 3 and run.fails == [f"{enter} 3"], (block, run.logs)
             assert run.logs[-1].endswith(
@@ -239,24 +256,7 @@ def test_the_pythonfmu_fmus_refuse_the_same_times_and_steps(built_fmus, tmp_path
                 fmu.doStep(0.01, math.inf)
 
 
-# -- the numbers of a law or a load schedule ------------------------------------------------
-@pytest.fixture(scope="module")
-def kernel(tmp_path_factory):
-    return compile_kernel(tmp_path_factory.mktemp("kernel"))
-
-
-def c_law(k, text: str) -> tuple[int, str]:
-    law, err = HcLaw(), HcError()
-    code = k.hc_law_parse(text.encode(), ctypes.byref(law), ctypes.byref(err))
-    return code, err.message.decode() if code else ""
-
-
-def c_load(k, text: str) -> tuple[int, str]:
-    table, err = ctypes.create_string_buffer(8 * 4 * limits().load_changes + 64), HcError()
-    code = k.hc_load_parse(D(0.0), text.encode(), table, ctypes.byref(err))
-    return code, err.message.decode() if code else ""
-
-
+# -- the strings of packages of hydrocosim 0.2 ----------------------------------------------
 def py(parse, text: str) -> tuple[int, str]:
     try:
         parse(text)
@@ -265,49 +265,46 @@ def py(parse, text: str) -> tuple[int, str]:
     return 0, ""
 
 
-def test_a_number_longer_than_the_buffer_is_refused_not_cut(kernel, native_host, native_fmus,
-                                                            tmp_path):  # fmt: skip
-    """A 70-zero number: the C kernel cut it at 63 characters (another number) and accepted
-    it, Python read it whole; both refuse it now, with one message, and a 63-character number
-    is read by both."""
+def test_a_number_longer_than_the_limit_is_refused_not_cut():
+    """A 70-digit number in a law or load string (the form of hydrocosim 0.2's FMUs, read from
+    its packages): the native kernel cut it at 63 characters, now refused whole; 63 read."""
     long = "0." + "0" * 70 + "5"
     ok = "0." + "0" * 60 + "5"  # 63 characters
     assert len(ok) == limits().token_chars
-    for text in (f"0 1; 2 {long}; 4 0", f"0 1; 2 {ok}; 4 0"):
-        assert c_law(kernel, text) == py(ClosureLaw.parse, text), text
-    assert c_law(kernel, f"0 1; 2 {long}")[1] == (
-        f"a number of the closure law is longer than {limits().token_chars} characters"
-    )
-    assert c_load(kernel, f"1 {long}") == py(lambda t: LoadTable.parse(0.0, t), f"1 {long}")
-    p = Protocol(0.1, 0.01, strings={**LAW, "closure_law": f"0 1; 2 {long}; 4 0"})
-    run = run_host(native_host, native_fmus["GovernorServo"], p, tmp_path)
-    assert run.returncode == 3 and "longer than 63 characters" in run.logs[-1]
+    message = f"a number of the closure law is longer than {limits().token_chars} characters"
+    assert py(ClosureLaw.parse, f"0 1; 2 {long}; 4 0") == (2, message)
+    assert ClosureLaw.parse(f"0 1; 2 {ok}; 4 0").openings[1] == 5e-61
+    assert py(lambda t: LoadTable.parse(0.0, t), f"1 {long}")[1].endswith("63 characters")
 
 
-ALPHABET = st.sampled_from([*"0123456789.;, \t+-eE_xinfaINF", "\u00a0", "\u0663", "\n"])
+ALPHABET = st.sampled_from([*"0123456789.e-", "_", "\u0663", "\u00a0"])
 
 
-@settings(max_examples=400, deadline=None)
-@given(st.text(ALPHABET, max_size=40))
-def test_law_and_load_strings_are_accepted_by_both_kinds_alike(kernel, text):
-    """Random strings of digits, separators, signs and what Python's float reads besides
-    (underscores, other digits, other white space, words): the kernel and the Python
-    reference accept the same ones and give the same messages."""
-    law, load = c_law(kernel, text), c_load(kernel, text)
-    ref_law, ref_load = py(ClosureLaw.parse, text), py(lambda t: LoadTable.parse(0.0, t), text)
-    assert (law[0], load[0]) == (ref_law[0], ref_load[0])
-    if text.isprintable():  # Python's messages show the rest as escapes (repr)
-        assert (law, load) == (ref_law, ref_load)
+@settings(max_examples=300, deadline=None)
+@given(st.text(ALPHABET, min_size=1, max_size=10))
+def test_a_law_point_reads_only_the_strict_number_grammar(field):
+    """An underscore, another script's digit or a non-ASCII space, which Python's float reads
+    (``1_0``, ``\u0663``, ``\u00a01``) and the C kernel of 0.2 never did: not a number of a
+    law string; a field of ASCII digits that float reads is."""
+    text = f"0 1; {field} 0.5"
+    got = py(ClosureLaw.parse, text)
+    if set(field) & {"_", "\u0663", "\u00a0"}:
+        assert got[0] == 2, field
+        return
+    try:
+        value = float(field)
+    except ValueError:
+        assert got[0] == 2, field
+        return
+    assert got == (0, "") or "closure law times" in got[1], (field, value, got)
 
 
-def test_more_points_than_the_limit_are_refused_by_both(kernel):
+def test_more_points_than_the_limit_are_refused():
     n = limits().law_points
     text = "; ".join(f"{i} 0.5" for i in range(n + 1))
-    assert c_law(kernel, text) == py(ClosureLaw.parse, text) == (
-        2, f"closure law has more than {n} points"
-    )  # fmt: skip
+    assert py(ClosureLaw.parse, text) == (2, f"closure law has more than {n} points")
     text = "; ".join(f"{i} 0.1" for i in range(limits().load_changes + 1))
-    assert c_load(kernel, text) == py(lambda t: LoadTable.parse(0.0, t), text) == (
+    assert py(lambda t: LoadTable.parse(0.0, t), text) == (
         2, f"the load schedule has more than {limits().load_changes} changes"
     )  # fmt: skip
 

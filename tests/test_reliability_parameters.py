@@ -6,6 +6,7 @@ the output folder untouched; an export refuses what its package could not run.""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,7 @@ from test_reliability_ssp import rewrite, ssv_edit
 
 from hydrocosim import cli
 from hydrocosim.errors import ScenarioError
+from hydrocosim.fmus.physics.parameters import limits
 from hydrocosim.interop.run import run_ssp
 from hydrocosim.interop.ssp import export_ssp
 from hydrocosim.unit.scenario import load_scenario
@@ -64,12 +66,13 @@ def test_tank_levels_are_checked_together_naming_the_level_set(tmp_path):
 
 
 def test_a_law_longer_than_the_native_fmus_hold_is_refused_for_both_kinds(tmp_path):
-    law = ", ".join(f"[{0.05 * i:.2f}, {1.0 - i / 300:.6f}]" for i in range(301))
+    n = limits().law_points
+    law = ", ".join(f"[{0.05 * i:.2f}, {1.0 - i / (n + 1):.6f}]" for i in range(n + 1))
     for kind in ("pythonfmu", "native"):
         text = CLOSURE.replace(
             "law = [[0.0, 1.0], [4.0, 0.7], [20.0, 0.0]]", f"law = [{law}]"
         ) + f'\n[fmus]\nkind = "{kind}"\n'  # fmt: skip
-        with pytest.raises(ScenarioError, match=r"governor\.law: closure law has more than 256"):
+        with pytest.raises(ScenarioError, match=rf"governor\.law: closure law has more than {n}"):
             load_scenario(write(tmp_path, text))
 
 
@@ -79,17 +82,38 @@ def law_package(built_fmus, tmp_path_factory):
     return export_ssp(write(tmp, CLOSURE), tmp / "law.ssp", fmu_paths=built_fmus)
 
 
-def test_nan_in_a_packages_law_string_is_refused_naming_the_ssv(law_package, tmp_path, capsys):
-    bad = rewrite(
-        law_package,
-        tmp_path / "bad.ssp",
-        ssv_edit("GovernorServo", "closure_law", '<ssv:String value="0 1; nan 0.7; 20 0" />'),
-    )
+def law_time(value: str):
+    """An edit of a package: the closure law's second time set to ``value``."""
+
+    def edit(name: str, data: bytes) -> bytes:
+        if name != "resources/GovernorServo.ssv":
+            return data
+        pattern = r'(name="closure_law_time\[2\]">\s*)<ssv:Real value="[^"]*" />'
+        text = data.decode()
+        assert re.search(pattern, text)
+        return re.sub(pattern, rf'\1<ssv:Real value="{value}" />', text).encode()
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    "value, expected",
+    [
+        ("nan", "parameter closure_law_time[2]: nan is not a number this field takes"),
+        ("30.0", "component GovernorServo: closure law times must increase strictly, got "
+                 "[0.0, 30.0, 20.0]"),
+    ],
+)  # fmt: skip
+def test_a_packages_law_its_fmu_refuses_is_refused_naming_the_ssv(
+    law_package, tmp_path, capsys, value, expected
+):
+    """NaN in the law, or its times out of order: the run started and ended with exit 1 and
+    0 rows; refused now when the package is read, naming the parameter set."""
+    bad = rewrite(law_package, tmp_path / "bad.ssp", law_time(value))
     out = tmp_path / "o"
     assert cli.main(["run", str(bad), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert "resources/GovernorServo.ssv: parameter closure_law: expected 'time opening; ...' " \
-        "points: closure law times must be finite, got [0.0, nan, 20.0]" in err  # fmt: skip
+    assert f"{bad}: resources/GovernorServo.ssv: " in err and expected in err, err
     assert not out.exists()
 
 
@@ -108,16 +132,16 @@ def test_an_elastic_package_with_tank_levels_its_fmu_refuses_is_refused(native_f
 
 
 def test_more_load_changes_than_a_package_holds_are_refused_for_runs_and_exports(tmp_path, capsys):
-    """1100 load changes ran and exported (exit 0), but the package's LoadSchedule FMU holds
-    1024: the scenario is refused when read, for both (the same limit as the FMUs')."""
-    changes = ", ".join(f"{{ time = {0.001 * i:.3f}, value = 0.0001 }}" for i in range(1100))
-    text = (
-        CLOSURE.replace("end_time = 0.1", "end_time = 1.2") + f"\n[load]\nchanges = [{changes}]\n"
-    )
+    """More load changes than the LoadSchedule FMU holds: the run and the export went ahead
+    (exit 0), the package failed; the scenario is refused when read, for both (the FMUs'
+    limit)."""
+    n = limits().load_changes
+    changes = ", ".join(f"{{ time = {0.001 * i:.3f}, value = 0.0001 }}" for i in range(n + 1))
+    text = CLOSURE + f"\n[load]\nchanges = [{changes}]\n"
     path = write(tmp_path, text)
     out = tmp_path / "p.ssp"
     for args in (["export", str(path), "-o", str(out)], ["run", str(path), "--out", str(out)]):
         assert cli.main(args) == 2
         err = capsys.readouterr().err
-        assert f"{path}: load.changes: the load schedule has more than 1024 changes" in err
+        assert f"{path}: load.changes: the load schedule has more than {n} changes" in err
         assert not out.exists()

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from native_support import OTHER_RUNNER, Protocol, run_fmpy, run_host
 
+from hydrocosim.fmus.interface import FORMULATION
 from hydrocosim.fmus.physics.turbine import SurfaceCluster
 
 OUTPUTS = ["torque", "flow", "head"]
@@ -30,7 +31,7 @@ def closure(runner: SurfaceCluster) -> Protocol:
         2.0,
         0.01,
         reals={"T_w": 2.0, **runner.as_dict()},
-        strings={"formulation": "per-unit"},
+        integers={"formulation": FORMULATION.value("per-unit")},
         inputs=[("opening", 0.0, 1.0), ("speed", 0.0, 1.0), *law, *speeds],
         outputs=OUTPUTS,
     )
@@ -63,7 +64,7 @@ REFUSED = [
 ]
 
 
-def _pythonfmu_refusal(path, reals, strings, tmp_path) -> list[str]:
+def _pythonfmu_refusal(path, reals, integers, tmp_path) -> list[str]:
     """Set the parameters in the pythonfmu FMU with fmpy and enter initialisation: the call
     must fail; the messages the FMU logged."""
     from fmpy import extract, read_model_description
@@ -85,8 +86,8 @@ def _pythonfmu_refusal(path, reals, strings, tmp_path) -> list[str]:
     fmu.setupExperiment(startTime=0.0)
     for name, value in reals.items():
         fmu.setReal([vrs[name]], [value])
-    for name, value in strings.items():
-        fmu.setString([vrs[name]], [value])
+    for name, value in integers.items():
+        fmu.setInteger([vrs[name]], [value])
     with pytest.raises(FMICallException) as exc:
         fmu.enterInitializationMode()
     assert exc.value.status >= 3
@@ -103,10 +104,10 @@ def test_both_kinds_refuse_a_singular_runner_alike(
     assert problem is not None
     message = f"{model}: {problem}"
     assert message.count("\n") == 0 and problem.parameter in message
-    strings = {"formulation": formulation}
-    protocol = Protocol(0.1, 0.01, reals=change, strings=strings, outputs=OUTPUTS)
+    integers = {"formulation": FORMULATION.value(formulation)}
+    protocol = Protocol(0.1, 0.01, reals=change, integers=integers, outputs=OUTPUTS)
     run = run_host(native_host, native_fmus[model], protocol, tmp_path)
     assert run.returncode == 3 and run.fails == ["fmi2EnterInitializationMode 3"]
     assert any(log == f"3 logStatusError: {message}" for log in run.logs), run.logs
-    logged = _pythonfmu_refusal(built_fmus[model], change, strings, tmp_path)
+    logged = _pythonfmu_refusal(built_fmus[model], change, integers, tmp_path)
     assert any(message in log for log in logged), logged

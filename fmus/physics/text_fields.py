@@ -1,6 +1,7 @@
-"""The numbers of the closure-law and load-schedule strings (``"t0 y0; t1 y1"``), read exactly
-as the native FMUs read them (``hc_strip``, ``hc_split_fields`` and ``hc_parse_double`` of
-``fmus/native/c/hc_common.c``), so that both kinds of FMU accept the same strings:
+"""The numbers of the closure-law and load-schedule strings (``"t0 y0; t1 y1"``) of hydrocosim
+0.2's FMUs, still read from its packages (:meth:`.governor.ClosureLaw.parse`,
+:meth:`.load_schedule.LoadTable.parse`), the way 0.2's native FMUs read them, so that a string
+one kind of FMU took, the other took too (the FMUs now take arrays):
 
 * items are separated by ``;``, the fields of an item by ASCII white space or ``,``;
 * a number is at most :attr:`~.parameters.Limits.token_chars` characters (bytes of UTF-8) long:

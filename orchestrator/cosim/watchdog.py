@@ -34,7 +34,7 @@ from typing import Any
 
 from ..signals import INTERRUPT_SIGNALS, signal_name
 
-GRACE_S = 5.0
+GRACE_S = 3.0
 """Seconds the main thread has, after a signal, to reach a step boundary before the watchdog
 ends the run."""
 

@@ -38,10 +38,15 @@ int model_check(const void *model, char *why, size_t size)
 Status model_reset(Instance *S)
 {
     Model *m = (Model *)S->model;
+    HcLaw law;
     HcError err;
-    if (hc_governor_init(&m->governor, S->reals[VR_k_p], S->reals[VR_k_i], S->reals[VR_k_d],
-                         S->reals[VR_T_y], S->strings[VR_formulation], S->strings[VR_mode],
-                         S->strings[VR_closure_law], &err)) {
+    int mode = S->integers[VR_mode];
+    /* the shell builds the law from its arrays in mode law only (2), then the model */
+    if ((mode == 2 && hc_law_from_points(&S->reals[VR_closure_law_time],
+                                         &S->reals[VR_closure_law_opening],
+                                         S->integers[VR_closure_law_points], &law, &err)) ||
+        hc_governor_init(&m->governor, S->reals[VR_k_p], S->reals[VR_k_i], S->reals[VR_k_d],
+                         S->reals[VR_T_y], S->integers[VR_formulation], mode, &law, &err)) {
         hc_log(S, Error, "GovernorServo: %s", err.message);
         return Error;
     }
@@ -74,7 +79,7 @@ Status model_do_step(Instance *S, double t, double h)
     hc_governor_step(&m->governor, S->reals[VR_speed], S->reals[VR_angular_acceleration], h,
                      t + h);
     if (!(isfinite(m->governor.z) && isfinite(m->governor.y))) {
-        hc_log(S, Error, "GovernorServo: servo state [%s, %s] at t = %.6g s",
+        hc_log(S, Discard, "GovernorServo: servo state [%s, %s] at t = %.6g s",
                hc_repr(m->governor.z, z, sizeof z), hc_repr(m->governor.y, y, sizeof y), t + h);
         return Discard;
     }

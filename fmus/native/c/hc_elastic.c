@@ -154,7 +154,7 @@ static int non_negative(const char *name, double value, const char *unit, HcErro
    formulation, region state and runner, the rated steady state */
 int hc_elastic_init(HcElastic *m, const double v[HC_ELASTIC_N_PARAMETERS],
                     const HcSurfaceCluster *runner, int surge_tank, double moc_step,
-                    const char *formulation, double start_time, HcError *err)
+                    int formulation, double start_time, HcError *err)
 {
     double n = v[4], area, diameter, tunnel_area, penstock_loss, inlet;
     char buf[32];
