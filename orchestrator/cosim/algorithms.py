@@ -1,4 +1,4 @@
-"""Coupling algorithms: how the blocks step together at one fixed communication step.
+"""Coupling algorithms: how the blocks step together over one communication step.
 
 Two sibling schemes share :class:`CouplingAlgorithm`:
 
@@ -12,22 +12,30 @@ Call order (driven by :class:`~hydrocosim.cosim.execution.Execution`)::
     initialize(t_0)                                          # in initialisation mode
     for k = 0, 1, ...:  transfer(t_k); <observers>; do_step(k, t_k)
 
+The step Δt is :attr:`CouplingAlgorithm.step`; an adaptive execution sets it before each
+``do_step`` (and :meth:`~CouplingAlgorithm.restart` after it restored the blocks' states).
+
 ``transfer(t)`` makes inputs and outputs consistent at a communication point: manipulators are
 applied at t, then, in ``order`` (the dependency order of the direct-feedthrough outputs,
 given by the caller), each block gets its inputs from the latest
 outputs and its outputs are read back. Blocks whose outputs feed a block earlier in the order
-are read once more before that pass. Every read is checked for NaN/Inf.
+are read once more before that pass (unless those outputs were read right after the block's
+Gauss-Seidel step and nothing was sent to it since: the values are the same). Every read is
+checked for NaN/Inf.
 
 Input options (``extrapolation``): ``"none"`` holds the values at t_k over the step;
 ``"linear"`` sets each input to its value extrapolated to the step midpoint t_k + Δt/2 —
 inputs whose source output has a derivative output (``derivatives``: the caller's map of
 source output → the name of its time derivative) as u + u̇·Δt/2, other inputs as
-u_k + (u_k − u_{k−1})/2, master-driven inputs evaluated at the midpoint. With FMUs that hold
-inputs constant over a step this gives second-order accuracy in Δt (the first step, with no
-history, holds the values). In Gauss–Seidel, inputs from blocks that have already stepped use
-the mean of the values at t_k and t_k + Δt, and a block whose outputs are read right after its
-step gets its inputs extrapolated to t_k + Δt first (its direct-feedthrough outputs would
-otherwise carry the midpoint inputs, an O(Δt) error).
+u_k + (u_k − u_{k−1})·(Δt/2)/Δt_{k−1}, master-driven inputs evaluated at the midpoint. With FMUs
+that hold inputs constant over a step this gives second-order accuracy in Δt (the first step,
+with no history, holds the values). In Gauss–Seidel, inputs from blocks that have already
+stepped use the mean of the values at t_k and t_k + Δt, and a block whose outputs are read right
+after its step gets its inputs extrapolated to t_k + Δt first (its direct-feedthrough outputs
+would otherwise carry the midpoint inputs, an O(Δt) error).
+
+The arithmetic is on Python floats, one value at a time, through the simulators'
+``input_values``/``output_values`` buffers (no numpy on arrays of one to four values).
 """
 
 from __future__ import annotations
@@ -36,7 +44,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -51,6 +59,9 @@ EXTRAPOLATIONS: tuple[str, ...] = ("none", "linear")
 DerivativeOutputs = Mapping[VariableRef, str]
 """Source output -> the name of the output of the same block that is its time derivative
 (used for extrapolation where the block has it; otherwise the two-point slope)."""
+
+Pairs = list[tuple[int, Any, int]]
+"""(target input position, source output buffer, source output position) of a block's links."""
 
 
 @dataclass(frozen=True)
@@ -82,8 +93,22 @@ def check_outputs_finite(sim: Simulator, time: float) -> None:
             )
 
 
+def _checker(sim: Simulator, indices: Sequence[int] | None = None) -> Callable[[float], None]:
+    """A check of ``sim``'s outputs at ``indices`` (all of them by default) for NaN/Inf, as
+    :func:`check_outputs_finite` but summing only the values just read."""
+    if indices is None or sorted(indices) == list(range(len(sim.output_names))):
+        return lambda time: check_outputs_finite(sim, time)
+    values, where = sim.output_values, tuple(indices)
+
+    def check(time: float) -> None:
+        if not math.isfinite(sum([values[i] for i in where])):
+            check_outputs_finite(sim, time)
+
+    return check
+
+
 class CouplingAlgorithm(ABC):
-    """Fixed-step coupling of blocks; subclasses define :meth:`do_step`."""
+    """Coupling of blocks over a communication step; subclasses define :meth:`do_step`."""
 
     def __init__(
         self,
@@ -102,15 +127,26 @@ class CouplingAlgorithm(ABC):
         self.derivatives: dict[VariableRef, str] = dict(derivatives or {})
         """Source output -> its derivative output (extrapolation with the exchanged slope)."""
         self.step = 0.0
+        """The communication step Δt [s] of the next :meth:`do_step`."""
+        self.track_inputs = False
+        """Keep, for :meth:`input_error`, the inputs at the start of each step and the values
+        the blocks held over it (an adaptive execution sets it)."""
+        self.event_at_start = False
+        """The next step starts at an event (a kink or jump of an input): hold the two-point
+        slopes over it (an adaptive execution sets it; :meth:`do_step` clears it)."""
         self._sims: list[Simulator] = []
         self._links: dict[str, list[Link]] = {}
-        self._pre_read: list[Simulator] = []
-        self._pre_readers: list[Callable[[], None]] = []
         self._manipulators: list[Manipulator] = []
-        self._cur: dict[str, np.ndarray] = {}
-        self._prev: dict[str, np.ndarray] = {}
-        self._tmp: dict[str, np.ndarray] = {}
+        self._pre: list[tuple[Callable[[], None], bool]] = []
+        self._transfer_plan: list[tuple[Simulator, Any, Pairs, Callable[[float], None]]] = []
+        self._derivative_pairs: dict[str, Pairs] = {}
+        self._sizes: dict[str, int] = {}
+        self._cur: dict[str, list[float]] = {}
+        self._prev: dict[str, list[float]] = {}
+        self._used: dict[str, list[float]] = {}
         self._have_prev = False
+        self._last_step = 0.0
+        self._fresh_reads = False  # outputs read after the last step are still current
 
     def setup(
         self,
@@ -125,6 +161,7 @@ class CouplingAlgorithm(ABC):
                 f"order {list(self.order)} must list each block once: {', '.join(simulators)}"
             )
         self.step = float(step)
+        self._last_step = self.step
         self._sims = [simulators[n] for n in self.order]
         self._manipulators = list(manipulators)
         self._links = {n: [] for n in self.order}
@@ -147,14 +184,41 @@ class CouplingAlgorithm(ABC):
             for link in links:
                 if position[link.source.name] >= position[link.target.name]:
                     pre.setdefault(link.source.name, set()).add(link.source_index)
-        self._pre_read = [s for s in self._sims if s.name in pre]
+        read_after = self._outputs_read_after_step()
         # only those outputs: the block's full read later in the pass overwrites the rest
-        self._pre_readers = [s.output_reader(sorted(pre[s.name])) for s in self._pre_read]
-        for s in self._sims:
-            self._cur[s.name] = np.zeros_like(s.inputs)
-            self._prev[s.name] = np.zeros_like(s.inputs)
-            self._tmp[s.name] = np.zeros_like(s.inputs)
+        self._pre = [
+            (s.output_reader(sorted(pre[s.name])), pre[s.name] <= read_after.get(s.name, set()))
+            for s in self._sims
+            if s.name in pre
+        ]
+        self._transfer_plan = [
+            (
+                s,
+                s.input_values,
+                [(lk.target_index, lk.source.output_values, lk.source_index) for lk in links],
+                _checker(s),
+            )
+            for s in self._sims
+            for links in [self._links[s.name]]
+        ]
+        self._derivative_pairs = {
+            s.name: [
+                (lk.target_index, lk.source.output_values, lk.derivative_index)
+                for lk in self._links[s.name]
+                if lk.derivative_index >= 0
+            ]
+            for s in self._sims
+        }
+        self._sizes = {s.name: len(s.input_names) for s in self._sims}
+        self._cur = {s.name: [0.0] * len(s.input_names) for s in self._sims}
+        self._prev = {s.name: [0.0] * len(s.input_names) for s in self._sims}
+        self._used = {s.name: [0.0] * len(s.input_names) for s in self._sims}
         self._have_prev = False
+        self._fresh_reads = False
+
+    def _outputs_read_after_step(self) -> dict[str, set[int]]:
+        """Outputs each block reads right after its step (positions; Gauss-Seidel)."""
+        return {}
 
     # -- shared steps ----------------------------------------------------------------------
     def _apply_manipulators(self, time: float) -> None:
@@ -163,16 +227,19 @@ class CouplingAlgorithm(ABC):
 
     def transfer(self, time: float) -> None:
         """Make inputs and outputs consistent at communication point ``time`` [s]."""
-        self._apply_manipulators(time)
-        for read in self._pre_readers:
-            read()
-        for sim in self._sims:
-            inputs = sim.inputs
-            for link in self._links[sim.name]:
-                inputs[link.target_index] = link.source.outputs[link.source_index]
+        for m in self._manipulators:
+            m.apply(time)
+        fresh = self._fresh_reads
+        for read, covered in self._pre:
+            if not (fresh and covered):  # else the values read after the step still hold
+                read()
+        self._fresh_reads = False
+        for sim, inputs, pairs, check in self._transfer_plan:
+            for ti, outputs, si in pairs:
+                inputs[ti] = outputs[si]
             sim.write_inputs()
             sim.read_outputs()
-            check_outputs_finite(sim, time)
+            check(time)
 
     def initialize(self, time: float, passes: int | None = None) -> None:
         """Propagate start values in initialisation mode: ``passes`` transfers (default: one
@@ -180,34 +247,83 @@ class CouplingAlgorithm(ABC):
         for _ in range(passes or len(self._sims)):
             self.transfer(time)
 
+    def restart(self) -> None:
+        """The blocks' states were restored to the current communication point: forget the
+        outputs read after the step that was undone (the next :meth:`transfer` reads them
+        again) and the inputs that step took as the last ones."""
+        self._fresh_reads = False
+
+    def history(self) -> tuple[dict[str, list[float]], bool, float]:
+        """What the extrapolation remembers of the steps before (for an execution that may
+        undo a step: :meth:`set_history`)."""
+        return dict(self._prev), self._have_prev, self._last_step
+
+    def set_history(self, history: tuple[dict[str, list[float]], bool, float]) -> None:
+        """Go back to what :meth:`history` returned."""
+        prev, self._have_prev, self._last_step = history
+        self._prev = dict(prev)
+
+    def _start_inputs(self, time: float) -> None:
+        """Keep the consistent inputs at ``time`` (the start of the step) in ``_cur``."""
+        for sim in self._sims:
+            n = self._sizes[sim.name]
+            self._cur[sim.name] = list(sim.input_values[:n])
+
     def _extrapolate(self, time: float) -> None:
         """Set every input buffer to its value at the midpoint of [time, time + Δt].
 
         Requires consistent inputs at ``time`` (after :meth:`transfer`); keeps them in
-        ``_cur`` and the previous ones in ``_prev``.
+        ``_cur`` and as the previous ones for the next step. An event at ``time``
+        (:attr:`event_at_start`) holds the two-point slopes for this step, as a master-driven
+        jump does.
         """
-        half = 0.5 * self.step
+        step = self.step
+        half = 0.5 * step
+        ratio = half / self._last_step  # exactly 0.5 for equal steps
         # a master-driven jump since the last point (a load step) makes every input's slope
         # over the last step meaningless (the derivative kick): hold values for this step
-        fresh_start = not self._have_prev or any(
-            m.jumps_in(time - self.step, time) for m in self._manipulators
+        fresh_start = (
+            self.event_at_start
+            or not self._have_prev
+            or any(m.jumps_in(time - self._last_step, time) for m in self._manipulators)
         )
+        cur_all, prev_all = self._cur, self._prev
         for sim in self._sims:
-            cur, prev, tmp = self._cur[sim.name], self._prev[sim.name], self._tmp[sim.name]
-            np.copyto(cur, sim.inputs)
-            if fresh_start:
-                np.copyto(prev, cur)
-            np.subtract(cur, prev, out=tmp)
-            tmp *= 0.5
-            np.add(cur, tmp, out=sim.inputs)
-            for link in self._links[sim.name]:
-                if link.derivative_index >= 0:
-                    sim.inputs[link.target_index] = (
-                        cur[link.target_index] + link.source.outputs[link.derivative_index] * half
-                    )
-            np.copyto(prev, cur)
+            name = sim.name
+            inputs, n = sim.input_values, self._sizes[name]
+            cur = list(inputs[:n])
+            prev = cur if fresh_start else prev_all[name]
+            inputs[:n] = [c + (c - p) * ratio for c, p in zip(cur, prev, strict=True)]
+            for ti, outputs, di in self._derivative_pairs[name]:
+                inputs[ti] = cur[ti] + outputs[di] * half
+            cur_all[name] = prev_all[name] = cur
         self._have_prev = True
+        self._last_step = step
         self._apply_manipulators(time + half)
+
+    def _keep_used(self, sim: Simulator) -> None:
+        """The inputs ``sim`` holds over the step it takes now (for :meth:`input_error`)."""
+        self._used[sim.name] = list(sim.input_values[: self._sizes[sim.name]])
+
+    def input_error(self, rtol: float, atol: float) -> tuple[float, str]:
+        """The largest error of the inputs held over the last step, relative to the
+        tolerance, and the input it is at (``Block.input``).
+
+        After the :meth:`transfer` at the step's end: for each input, the value it held over
+        the step against the mean of its consistent values at the two ends (the value a
+        block that holds its input constant would need for a second-order step), scaled by
+        ``atol + rtol·max(|u(t)|, |u(t + Δt)|)``. Needs :attr:`track_inputs`.
+        """
+        worst, where = 0.0, ""
+        for sim in self._sims:
+            name, end = sim.name, sim.input_values
+            start, used = self._cur[name], self._used[name]
+            for i in range(self._sizes[name]):
+                a, b = start[i], end[i]
+                ratio = abs(used[i] - 0.5 * (a + b)) / (atol + rtol * max(abs(a), abs(b)))
+                if not ratio <= worst:  # also a NaN
+                    worst, where = ratio, f"{name}.{sim.input_names[i]}"
+        return worst, where
 
     @staticmethod
     def _raise_collected(failures: list[FMUError]) -> None:
@@ -239,8 +355,14 @@ class JacobiAlgorithm(CouplingAlgorithm):
             self._extrapolate(time)
             for sim in self._sims:
                 sim.write_inputs()
+        elif self.track_inputs:
+            self._start_inputs(time)
+        self.event_at_start = False
+        track = self.track_inputs
         failures: list[FMUError] = []
         for sim in self._sims:
+            if track:
+                self._keep_used(sim)
             try:
                 sim.do_step(time, self.step)
             except FMUError as exc:
@@ -253,6 +375,15 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
     """Blocks step one after another in ``order``; each one's inputs from blocks earlier in
     the order are their fresh outputs at t_k + Δt (read right after they stepped)."""
 
+    def _outputs_read_after_step(self) -> dict[str, set[int]]:
+        position = {n: i for i, n in enumerate(self.order)}
+        out: dict[str, set[int]] = {}
+        for target, links in self._links.items():
+            for lk in links:
+                if position[lk.source.name] < position[target]:
+                    out.setdefault(lk.source.name, set()).add(lk.source_index)
+        return out
+
     def setup(
         self,
         simulators: Mapping[str, Simulator],
@@ -262,55 +393,60 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
     ) -> None:
         super().setup(simulators, connections, manipulators, step)
         position = {n: i for i, n in enumerate(self.order)}
-        self._fresh: dict[str, list[Link]] = {
+        fresh = {
             n: [lk for lk in self._links[n] if position[lk.source.name] < position[n]]
             for n in self.order
         }
-        consumers = {lk.source.name for links in self._fresh.values() for lk in links}
-        self._read_after = {n: n in consumers for n in self.order}
         # read after the step: only the outputs later blocks take (the next transfer reads all)
-        self._readers_after = {
-            n: simulators[n].output_reader(
-                sorted(
-                    {
-                        lk.source_index
-                        for links in self._fresh.values()
-                        for lk in links
-                        if lk.source.name == n
-                    }
-                )
-            )
-            for n in self.order
-            if self._read_after[n]
-        }
+        after = self._outputs_read_after_step()
+        self._sweep: list[tuple[Simulator, Any, Pairs, Callable[[], None] | None, Any]] = []
+        for sim in self._sims:
+            name = sim.name
+            reader = checker = None
+            if name in after:
+                reader = simulators[name].output_reader(sorted(after[name]))
+                checker = _checker(sim, sorted(after[name]))
+            pairs = [
+                (lk.target_index, lk.source.output_values, lk.source_index) for lk in fresh[name]
+            ]
+            self._sweep.append((sim, sim.input_values, pairs, reader, checker))
 
     def do_step(self, k: int, time: float) -> None:
         linear = self.extrapolation == "linear"
+        track = self.track_inputs
         if linear:
             self._extrapolate(time)
-        t_next = time + self.step
-        for sim in self._sims:
-            fresh = self._fresh[sim.name]
-            if fresh:
-                inputs, cur = sim.inputs, self._cur[sim.name]
-                for link in fresh:
-                    value = link.source.outputs[link.source_index]
-                    inputs[link.target_index] = (
-                        0.5 * (cur[link.target_index] + value) if linear else value
-                    )
-            if fresh or linear:
+        elif track:
+            self._start_inputs(time)
+        self.event_at_start = False
+        step = self.step
+        t_next = time + step
+        cur_all, sizes = self._cur, self._sizes
+        self._fresh_reads = False
+        for sim, inputs, pairs, reader, check in self._sweep:
+            if pairs:
+                if linear:
+                    cur = cur_all[sim.name]
+                    for ti, outputs, si in pairs:
+                        inputs[ti] = 0.5 * (cur[ti] + outputs[si])
+                else:
+                    for ti, outputs, si in pairs:
+                        inputs[ti] = outputs[si]
+            if pairs or linear:
                 sim.write_inputs()
-            sim.do_step(time, self.step)
-            if self._read_after[sim.name]:
+            if track:
+                self._keep_used(sim)
+            sim.do_step(time, step)
+            if reader is not None:
                 if linear:
                     # direct-feedthrough outputs read now must see the inputs at t_k + Δt, not
                     # the midpoint values the step used: end = 2·mid − start (else O(Δt))
-                    tmp = self._tmp[sim.name]
-                    np.multiply(sim.inputs, 2.0, out=tmp)
-                    np.subtract(tmp, self._cur[sim.name], out=sim.inputs)
+                    cur, n = cur_all[sim.name], sizes[sim.name]
+                    inputs[:n] = [u * 2.0 - c for u, c in zip(inputs[:n], cur, strict=True)]
                     sim.write_inputs()
-                self._readers_after[sim.name]()
-                check_outputs_finite(sim, t_next)
+                reader()
+                check(t_next)
+        self._fresh_reads = True
 
 
 ALGORITHMS: dict[str, type[CouplingAlgorithm]] = {

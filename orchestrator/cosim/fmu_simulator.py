@@ -62,7 +62,18 @@ class FMUSimulator(Simulator):
         self._out_vr: Any = None
         self._in_c: Any = None
         self._out_c: Any = None
-        self._fast: tuple | None = None  # FMI 2.0: (getReal, setReal, doStep) C functions
+        # (getReal, setReal, doStep) as ctypes functions of their own (doStep None for FMI 3.0:
+        # fmpy's), called with the prepared arguments below; None: fmpy's methods throughout
+        self._fast: tuple | None = None
+        self._get_args: tuple = ()
+        self._set_args: tuple = ()
+        self._component: Any = None  # the instance as a ctypes void pointer
+        # the FMU state kept by save_state, and (get, set, free) as ctypes functions
+        self._state = ctypes.c_void_p()
+        self._state_fns: tuple | None = None
+        self._state_reuse = not (self.model.generation_tool or "").lower().startswith("pythonfmu")
+        # doStep's noSetFMUStatePriorToCurrentPoint: false if the master may go back
+        self._no_rollback = 1
 
     # -- buffers ---------------------------------------------------------------------------
     def _allocate(self) -> None:
@@ -79,6 +90,8 @@ class FMUSimulator(Simulator):
         # numpy views sharing memory with the ctypes arrays: no copy per call
         self.inputs = np.ctypeslib.as_array(self._in_c)[:nin]
         self.outputs = np.ctypeslib.as_array(self._out_c)[:nout]
+        # the same memory, read and written one float at a time by the coupling
+        self.input_values, self.output_values = self._in_c, self._out_c
 
     # -- logging ---------------------------------------------------------------------------
     def _log(self, status: int, category: bytes | None, message: bytes | None) -> None:
@@ -134,6 +147,9 @@ class FMUSimulator(Simulator):
                 self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
             self._instantiated = True
             self._fast = self._fast_functions()
+            self._prepare_calls()
+            self._no_rollback = 0 if self.may_restore else 1
+            self._state_fns = self._state_functions()
             self._set_parameters(parameters)
             if self._fmi3:
                 self._fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time)
@@ -181,29 +197,55 @@ class FMUSimulator(Simulator):
 
     # -- hot loop --------------------------------------------------------------------------
     def _fast_functions(self) -> tuple | None:
-        """FMI 2.0: fmpy's ctypes functions fmi2GetReal/SetReal/DoStep, called without fmpy's
-        per-call wrapper (the same C calls, the same FMICallException above Warning); ``None``
-        for FMI 3.0, with an fmpy call logger, or where fmpy keeps no such table."""
+        """fmi2GetReal/SetReal/DoStep (fmi3GetFloat64/SetFloat64) as ctypes functions of their
+        own, for the prepared arguments of :meth:`_prepare_calls`: the same C calls as fmpy's,
+        without converting every argument against declared pointer types (about a third of
+        the cost), and the same FMICallException above Warning. ``None`` with an fmpy call
+        logger (which logs fmpy's own calls) or where fmpy keeps no library handle."""
         fmu = self._fmu
-        table = getattr(fmu, "_functions", None)
-        if self._fmi3 or getattr(fmu, "fmiCallLogger", None) is not None or not table:
+        dll = getattr(fmu, "dll", None)
+        if getattr(fmu, "fmiCallLogger", None) is not None or dll is None:
             return None
+        prefix, real = ("fmi3", "Float64") if self._fmi3 else ("fmi2", "Real")
         try:
-            return table["fmi2GetReal"], table["fmi2SetReal"], table["fmi2DoStep"]
-        except (KeyError, TypeError):
+            get, put = dll[f"{prefix}Get{real}"], dll[f"{prefix}Set{real}"]
+            step = None if self._fmi3 else dll["fmi2DoStep"]
+        except (AttributeError, KeyError, TypeError):
             return None
+        for f in (get, put):
+            f.restype, f.argtypes = ctypes.c_int, None  # arguments are ctypes objects already
+        if step is not None:
+            step.restype = ctypes.c_int
+            step.argtypes = (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+        return get, put, step
+
+    def _prepare_calls(self) -> None:
+        """The arguments of the hot calls as ctypes objects, made once per instance."""
+        comp = ctypes.c_void_p(self._fmu.component)
+        self._component = comp
+        nin, nout = ctypes.c_size_t(len(self.input_names)), ctypes.c_size_t(len(self.output_names))
+        extra_in, extra_out = ((nin,), (nout,)) if self._fmi3 else ((), ())
+        self._set_args = (comp, self._in_vr, nin, self._in_c, *extra_in)
+        self._get_args = (comp, self._out_vr, nout, self._out_c, *extra_out)
+
+    def _call_name(self, slot: int) -> str:
+        if self._fmi3:
+            return ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep")[slot]
+        return ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")[slot]
 
     def write_inputs(self) -> None:
-        n = len(self.input_names)
-        if not n:
+        if not self.input_names:
             return
-        fmu = self._fmu
         try:
-            if self._fast is not None:
-                status = self._fast[1](fmu.component, self._in_vr, n, self._in_c)
+            fast = self._fast
+            if fast is not None:
+                status = fast[1](*self._set_args)
                 if status > 1:
-                    raise FMICallException(function="fmi2SetReal", status=status)
-            elif self._fmi3:
+                    raise FMICallException(function=self._call_name(1), status=status)
+                return
+            fmu = self._fmu
+            n = len(self.input_names)
+            if self._fmi3:
                 fmu.fmi3SetFloat64(fmu.component, self._in_vr, n, self._in_c, n)
             else:
                 fmu.fmi2SetReal(fmu.component, self._in_vr, n, self._in_c)
@@ -211,16 +253,18 @@ class FMUSimulator(Simulator):
             raise self._fail("setReal", exc) from exc
 
     def read_outputs(self) -> None:
-        n = len(self.output_names)
-        if not n:
+        if not self.output_names:
             return
-        fmu = self._fmu
         try:
-            if self._fast is not None:
-                status = self._fast[0](fmu.component, self._out_vr, n, self._out_c)
+            fast = self._fast
+            if fast is not None:
+                status = fast[0](*self._get_args)
                 if status > 1:
-                    raise FMICallException(function="fmi2GetReal", status=status)
-            elif self._fmi3:
+                    raise FMICallException(function=self._call_name(0), status=status)
+                return
+            fmu = self._fmu
+            n = len(self.output_names)
+            if self._fmi3:
                 fmu.fmi3GetFloat64(fmu.component, self._out_vr, n, self._out_c, n)
             else:
                 fmu.fmi2GetReal(fmu.component, self._out_vr, n, self._out_c)
@@ -237,14 +281,17 @@ class FMUSimulator(Simulator):
         vrs = (vr_type * n)(*[self._out_vr[i] for i in indices])
         values = (ctypes.c_double * max(n, 1))()
         out_c, pairs = self._out_c, list(enumerate(indices))
+        size = ctypes.c_size_t(n)
 
         def read() -> None:
             fmu = self._fmu
             try:
-                if self._fast is not None:
-                    status = self._fast[0](fmu.component, vrs, n, values)
+                fast = self._fast
+                if fast is not None:
+                    extra = (size,) if self._fmi3 else ()
+                    status = fast[0](self._component, vrs, size, values, *extra)
                     if status > 1:
-                        raise FMICallException(function="fmi2GetReal", status=status)
+                        raise FMICallException(function=self._call_name(0), status=status)
                 elif self._fmi3:
                     fmu.fmi3GetFloat64(fmu.component, vrs, n, values, n)
                 else:
@@ -260,14 +307,16 @@ class FMUSimulator(Simulator):
         self._time = time
         self.log.begin_call()
         try:
-            if self._fast is not None:
-                fmu = self._fmu
-                status = self._fast[2](fmu.component, time, step, 1)  # noSetFMUStatePrior...
+            fast = self._fast
+            if fast is not None and fast[2] is not None:
+                status = fast[2](self._component, time, step, self._no_rollback)
                 if status > 1:
                     raise FMICallException(function="fmi2DoStep", status=status)
                 self._time = time + step  # a failing getReal/setReal is at the new point
                 return
-            result = self._fmu.doStep(time, step)
+            result = self._fmu.doStep(
+                time, step, noSetFMUStatePriorToCurrentPoint=self._no_rollback
+            )
         except Exception as exc:
             raise self._fail("doStep", exc) from exc
         if self._fmi3 and result is not None and result[1]:
@@ -279,12 +328,80 @@ class FMUSimulator(Simulator):
             )
         self._time = time + step  # a failing getReal/setReal is at the new point
 
+    # -- the FMU state (adaptive steps) ------------------------------------------------------
+    @property
+    def can_save_state(self) -> bool:
+        return self.model.can_get_and_set_state
+
+    def _state_functions(self) -> tuple | None:
+        """fmi2/fmi3 Get/Set/FreeFMUstate as ctypes functions, for an FMU that declares
+        them (``None`` otherwise)."""
+        dll = getattr(self._fmu, "dll", None)
+        if dll is None or not self.can_save_state:
+            return None
+        names = (
+            ("GetFMUState", "SetFMUState", "FreeFMUState")
+            if self._fmi3
+            else (
+                "GetFMUstate",
+                "SetFMUstate",
+                "FreeFMUstate",
+            )
+        )
+        prefix = "fmi3" if self._fmi3 else "fmi2"
+        try:
+            fns = tuple(dll[prefix + n] for n in names)
+        except (AttributeError, KeyError, TypeError):
+            return None
+        for f in fns:
+            f.restype, f.argtypes = ctypes.c_int, None
+        return fns
+
+    def _state_call(self, slot: int, *args: Any) -> None:
+        fns = self._state_fns
+        what = ("getFMUstate", "setFMUstate", "freeFMUstate")[slot]
+        try:
+            if fns is None:
+                raise ModelError(f"{self.name}: the FMU cannot get and set its state")
+            status = fns[slot](self._component, *args)
+            if status > 1:
+                prefix = "fmi3" if self._fmi3 else "fmi2"
+                raise FMICallException(function=prefix + what[0].upper() + what[1:], status=status)
+        except ModelError:
+            raise
+        except Exception as exc:
+            raise self._fail(what, exc) from exc
+
+    def save_state(self) -> None:
+        """``fmi2GetFMUstate`` into the one slot of this simulator. The FMI standard lets an
+        FMU overwrite a state handed back to it; pythonfmu's FMUs allocate a new one instead
+        (the old one would leak), so theirs is freed first."""
+        self.log.begin_call()
+        if self._state.value and not self._state_reuse:
+            self._state_call(2, ctypes.byref(self._state))
+            self._state.value = None
+        self._state_call(0, ctypes.byref(self._state))
+
+    def restore_state(self) -> None:
+        """``fmi2SetFMUstate`` from the slot (kept: a step may be repeated more than once)."""
+        self.log.begin_call()
+        if not self._state.value:
+            raise ModelError(f"{self.name}: no FMU state was saved to restore")
+        self._state_call(1, self._state)
+
+    def _free_state(self) -> None:
+        if self._state.value and self._state_fns is not None and self._worst < 3:
+            with contextlib.suppress(Exception):
+                self._state_fns[2](self._component, ctypes.byref(self._state))
+        self._state = ctypes.c_void_p()
+
     def _end_instance(self, fmu: Any, *, unload: bool) -> None:
         """End the instantiated ``fmu`` as the FMI state machine allows after the worst
         status it returned: after OK, Warning or Discard terminate and free it (and, with
         ``unload``, unload its library: fmpy's ``freeInstance``); after Error only free it;
         after Fatal no call at all. After Error or Fatal the library stays loaded for good
-        (:data:`_KEPT_LOADED`)."""
+        (:data:`_KEPT_LOADED`). A saved FMU state is freed first."""
+        self._free_state()
         if self._worst < 3:
             with contextlib.suppress(Exception):
                 fmu.terminate()

@@ -66,6 +66,10 @@ class ModelInfo:
     """The model's own ``version`` attribute, if any."""
     generation_tool: str | None = None
     """``generationTool`` attribute, if any."""
+    can_get_and_set_state: bool = False
+    """``canGetAndSetFMUstate`` (FMI 2.0) / ``canGetAndSetFMUState`` (FMI 3.0) of its
+    co-simulation interface: a master may save and restore the FMU's state (adaptive steps
+    that reject a step need it)."""
 
     def names(self, causality: str) -> list[str]:
         """Names of the variables of a causality, in model-description order."""
@@ -129,6 +133,7 @@ def read_model_info(path: Path) -> ModelInfo:
         guid=str(md.guid),
         version=md.version,
         generation_tool=md.generationTool,
+        can_get_and_set_state=bool(getattr(md.coSimulation, "canGetAndSetFMUstate", False)),
     )
 
 

@@ -13,8 +13,10 @@ any number of ``write_inputs``/``read_outputs`` → ``exit_initialization`` →
 
 from __future__ import annotations
 
+import ctypes
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -41,6 +43,12 @@ class Simulator(ABC):
         """Values to write with :meth:`write_inputs` (float64, one per bound input)."""
         self.outputs = np.zeros(0)
         """Values read by :meth:`read_outputs` (float64, one per bound output)."""
+        self.input_values: Any = self.inputs
+        """:attr:`inputs` for one value at a time (the coupling's scalar arithmetic): the same
+        memory, as a buffer whose items are Python floats where the adapter has one (ctypes
+        arrays in :class:`~hydrocosim.cosim.fmu_simulator.FMUSimulator`)."""
+        self.output_values: Any = self.outputs
+        """:attr:`outputs` for one value at a time (see :attr:`input_values`)."""
 
     def bind(self, inputs: Sequence[str], outputs: Sequence[str]) -> None:
         """Choose the real inputs and outputs exchanged each step and allocate their buffers."""
@@ -57,8 +65,13 @@ class Simulator(ABC):
         self._allocate()
 
     def _allocate(self) -> None:
-        self.inputs = np.zeros(len(self.input_names))
-        self.outputs = np.zeros(len(self.output_names))
+        nin, nout = len(self.input_names), len(self.output_names)
+        in_c, out_c = (ctypes.c_double * max(nin, 1))(), (ctypes.c_double * max(nout, 1))()
+        # numpy views of ctypes arrays: whole-buffer operations on the one, single values
+        # (Python floats) on the other
+        self.inputs = np.ctypeslib.as_array(in_c)[:nin]
+        self.outputs = np.ctypeslib.as_array(out_c)[:nout]
+        self.input_values, self.output_values = in_c, out_c
 
     def input_index(self, name: str) -> int:
         """Position of a bound input in :attr:`inputs`."""
@@ -100,3 +113,23 @@ class Simulator(ABC):
     @abstractmethod
     def close(self) -> None:
         """Terminate and free the instance; safe to call more than once."""
+
+    # -- the block's state, for a master that repeats steps (adaptive steps) ------------------
+    may_restore = False
+    """Set by a master that may restore a state saved before the current communication point
+    (an FMU is told so in ``doStep``)."""
+
+    @property
+    def can_save_state(self) -> bool:
+        """True if :meth:`save_state` and :meth:`restore_state` work (for an FMU: its
+        ``canGetAndSetFMUstate``)."""
+        return False
+
+    def save_state(self) -> None:
+        """Keep the block's whole state now (one slot: a later call replaces it)."""
+        raise NotImplementedError(f"{self.name} cannot save its state")
+
+    def restore_state(self) -> None:
+        """Go back to the state kept by the last :meth:`save_state` (the slot is kept, so a
+        step may be repeated more than once)."""
+        raise NotImplementedError(f"{self.name} cannot restore its state")
