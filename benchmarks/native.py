@@ -51,32 +51,37 @@ def _timed(fn, repeat: int) -> tuple[float, float, Any]:
     return wall, cpu, result
 
 
-def native_run(scenario_file: Path):
-    """One co-simulation run with the native FMUs, results in memory."""
+def native_run(scenario_file: Path, overrides: dict[str, Any] | None = None):
+    """One co-simulation run with the native FMUs, results in memory (the frame, and the
+    accepted steps)."""
     from hydrocosim.unit.runner import run_scenario
 
-    out = run_scenario(scenario_file, NATIVE, write=False, plots=False)
+    out = run_scenario(scenario_file, {**NATIVE, **(overrides or {})}, write=False, plots=False)
     if not out.result.complete:
         raise RuntimeError(f"native co-simulation failed: {out.result.message}")
-    return out.result.frame
+    return out.result.frame, out.result.steps_done
 
 
-def loadstep_figures(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
-    """Native load step, its error, and the monolithic solver at the same accuracy."""
+def loadstep_figures(
+    scenario_file: Path, repeat: int = 3, overrides: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Native load step (with ``overrides``, e.g. adaptive steps), its error, and the
+    monolithic solver at the same accuracy."""
     from hydrocosim.fmus.native import ensure_native_fmus
     from hydrocosim.unit.monolithic import output_times, reference_solution
     from hydrocosim.unit.scenario import load_scenario
 
     ensure_native_fmus()  # built before anything is timed
-    scenario = load_scenario(scenario_file)
+    scenario = load_scenario(scenario_file, overrides)
     grid = output_times(scenario)
-    ref = reference_solution(scenario, scenario_file).outputs(grid)
+    solution = reference_solution(scenario, scenario_file)
 
     def speed_error(frame) -> float:
-        return float(np.max(np.abs(frame[loadstep.SPEED].to_numpy() - ref[loadstep.SPEED])))
+        exact = solution.outputs(frame["time"].to_numpy())[loadstep.SPEED]  # any time grid
+        return float(np.max(np.abs(frame[loadstep.SPEED].to_numpy() - exact)))
 
-    native_run(scenario_file)  # warm-up
-    wall, cpu, frame = _timed(lambda: native_run(scenario_file), repeat)
+    native_run(scenario_file, overrides)  # warm-up
+    wall, cpu, (frame, steps) = _timed(lambda: native_run(scenario_file, overrides), repeat)
     error = speed_error(frame)
     chosen, scan = None, []
     for rtol in loadstep.RTOLS:
@@ -93,7 +98,6 @@ def loadstep_figures(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
     mono_wall, mono_cpu, mono = _timed(
         lambda: loadstep.monolithic_run(scenario, scenario_file, grid, **chosen), repeat
     )
-    steps = len(grid) - 1
     return {
         "scenario": str(scenario_file),
         "scheme": f"{scenario.coupling.scheme}+{scenario.coupling.extrapolation}",

@@ -11,7 +11,9 @@
 (e) the study engine: runs per second of a 30-s closure case with 1 and 2 Dask workers and its
     per-run overhead over a bare ``hydrocosim.run`` (benchmarks/studies.py).
 (f) the native FMUs: the load step with them against the monolithic solver, its real-time
-    factor, and libcosim against our master on the same native FMUs (benchmarks/native.py).
+    factor, and libcosim against our master on the same native FMUs (benchmarks/native.py);
+(g) the master: the step loop, adaptive steps against fixed ones and the monolithic solver,
+    and whole ``hydrocosim`` processes (benchmarks/master.py).
 
 Ratios are of figures measured in this one run. See benchmarks/README.md.
 
@@ -38,6 +40,7 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
 import loadstep  # noqa: E402
+import master  # noqa: E402
 import native_bench  # noqa: E402
 import overhead  # noqa: E402
 import studies  # noqa: E402
@@ -55,6 +58,12 @@ REQUIRED_KEYS = (
     "native_vs_monolithic_ratio",
     "native_realtime_factor",
     "native_libcosim_ratio",
+    "native_step_us",
+    "native_adaptive_realtime_factor",
+    "cli_help_s",
+    "native_run_process_s",
+    "native_adaptive_run_process_s",
+    "monolithic_run_process_s",
     "native_elastic_closure_s",
     "pythonfmu_elastic_closure_s",
     "study_runs_per_s_1",
@@ -106,6 +115,7 @@ SECTIONS: tuple[Section, ...] = (
     loadstep.SECTION,
     suite_bench.SECTION,
     native_bench.SECTION,
+    master.SECTION,
     suite_bench.MEMORY,
     studies.SECTION,
 )

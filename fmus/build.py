@@ -18,6 +18,7 @@ content, no time stamps; :func:`make_deterministic`).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import re
@@ -25,6 +26,8 @@ import shutil
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 BLOCK_SLAVES: dict[str, str] = {
@@ -218,8 +221,14 @@ def _build(scripts: dict[str, Path], out: Path, fmi_version: int) -> dict[str, P
             package = _stage_package(stage, pkg)
             script = stage / f"{source.stem}_{_package_hash()}.py"
             script.write_text(_rewrite_imports(source.read_text(), pkg))
-            # pythonfmu3 0.3 writes canHandleVariableCommunicationStepSize="false" by mistake
-            options = {"canHandleVariableCommunicationStepSize": True} if fmi_version == 3 else {}
+            # pythonfmu3 0.3 writes canHandleVariableCommunicationStepSize="false" by mistake;
+            # the shells save and restore their state (shells._Core._get_fmu_state), which
+            # error-controlled steps need
+            options: dict[str, bool] = (
+                {"canHandleVariableCommunicationStepSize": True, "canGetAndSetFMUState": True}
+                if fmi_version == 3
+                else {"canGetAndSetFMUstate": True}
+            )
             built = builder.build_FMU(
                 script, dest=stage / "out", project_files=[package], **options
             )
@@ -260,15 +269,21 @@ def build_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[
     return paths
 
 
-def ensure_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[str, Path]:
-    """Paths of FMUs built from the current sources, building them first if missing or stale."""
+def ensure_fmus(
+    out_dir: Path | str | None = None,
+    fmi_version: int = 2,
+    building: Callable[[], AbstractContextManager[object]] | None = None,
+) -> dict[str, Path]:
+    """Paths of FMUs built from the current sources, building them first if missing or stale
+    (inside the context ``building()`` makes, if given: a caller announces the build)."""
     out = Path(out_dir) if out_dir is not None else default_fmu_dir(fmi_version)
     paths = {block: out / f"{block}.fmu" for block in _slaves(fmi_version)[1]}
     stamp = out / "SOURCE_HASH"
     fresh = stamp.exists() and stamp.read_text().strip() == source_hash(fmi_version)
     if fresh and all(p.exists() for p in paths.values()):
         return paths
-    return build_fmus(out, fmi_version)
+    with building() if building is not None else contextlib.nullcontext():
+        return build_fmus(out, fmi_version)
 
 
 def build_load_schedule(out_dir: Path | str) -> Path:

@@ -30,6 +30,7 @@ class ElasticPenstockTurbineCore(_Core):
     _start_time = 0.0
     _cache_key: tuple | None = None
     _cache: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+    _state_attributes = ("speed", "opening", "_model", "_cache_key", "_cache")
 
     def _reset(self) -> None:
         values = {name: getattr(self, name) for name in interface.parameter_names(NAME)}

@@ -55,3 +55,10 @@ class LoadScheduleCore:
     def do_step(self, current_time: float, step_size: float) -> bool:
         self._time = current_time + step_size
         return True
+
+    # the FMU state (canGetAndSetFMUstate): the clock is all that changes
+    def _get_fmu_state(self) -> dict[str, float]:
+        return {"_time": self._time}
+
+    def _set_fmu_state(self, state: dict[str, float]) -> None:
+        self._time = float(state["_time"])

@@ -20,9 +20,10 @@ parameters.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 from . import interface
 from .physics.blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
@@ -67,10 +68,26 @@ class _Core:
     substep: float
     """Maximum internal RK4 substep [s] (Real parameter)."""
     _in_init = False
+    _state_attributes: ClassVar[tuple[str, ...]] = ()
+    """What changes while the FMU steps: its inputs and the block model (each core names
+    them); ``fmi2GetFMUstate`` copies them, ``fmi2SetFMUstate`` puts copies back."""
 
     def _reset(self) -> None:
         """Rebuild the block model from the parameters (each core defines it)."""
         raise NotImplementedError
+
+    # -- the FMU state (canGetAndSetFMUstate): pythonfmu calls these two ---------------------
+    def _get_fmu_state(self) -> dict[str, Any]:
+        """A copy of the FMU's state: the inputs and a shallow copy of the model object
+        (the models replace their state attributes when they step, never change them in
+        place, so the copy keeps the values of now)."""
+        return {name: copy.copy(getattr(self, name)) for name in self._state_attributes}
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        """Go back to a state of :meth:`_get_fmu_state` (a copy again: the saved state may be
+        restored once more)."""
+        for name, value in state.items():
+            setattr(self, name, copy.copy(value))
 
     def setup_core(self) -> None:
         """Build the model from the default parameters (call at the end of ``__init__``)."""
@@ -96,6 +113,7 @@ class PenstockTurbineCore(_Core):
     T_w: float
     speed: float
     opening: float
+    _state_attributes = ("speed", "opening", "_model")
 
     def _reset(self) -> None:
         # the surface cluster integrates from the rated point (Eq. 1): the region state starts
@@ -152,6 +170,7 @@ class GovernorServoCore(_Core):
     speed: float
     angular_acceleration: float
     _start_time = 0.0
+    _state_attributes = ("speed", "angular_acceleration", "_model")
 
     def _reset(self) -> None:
         law = ClosureLaw.parse(self.closure_law) if self.mode == "law" else None
@@ -198,6 +217,16 @@ class ShaftingCore(_Core):
     _steps = 0
     _cache_key: tuple | None = None
     _cache: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    _state_attributes = (
+        "torque",
+        "load_torque",
+        "flow",
+        "head",
+        "_block",
+        "_steps",
+        "_cache_key",
+        "_cache",
+    )
 
     def _reset(self) -> None:
         names = interface.parameter_names("Shafting")

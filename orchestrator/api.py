@@ -28,6 +28,7 @@ import pandas as pd
 
 from .cosim.execution import ProgressCallback
 from .errors import ModelError, ScenarioError
+from .phases import BUILD_FMUS, PLOTS, phase
 from .unit.runner import RunOutput, run_scenario
 from .unit.scenario import ScenarioLike
 
@@ -245,7 +246,8 @@ class StepStudy:
     """A coupling step-size study against the monolithic reference."""
 
     rows: list[Any]
-    """One :class:`~hydrocosim.unit.steps.StepRow` per (scheme, step)."""
+    """One :class:`~hydrocosim.unit.steps.StepRow` per (scheme, step), and per (scheme,
+    tolerance) with adaptive steps."""
     orders: dict[str, float | None]
     """Observed order of the speed error per scheme."""
     reference_wall_s: float
@@ -266,6 +268,7 @@ def steps(
     steps: Sequence[float] | str = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05),
     *,
     schemes: Sequence[str] | None = None,
+    rtols: Sequence[float] | None = None,
     out: Path | str | None = None,
     plots: bool = True,
     progress: bool = False,
@@ -274,9 +277,11 @@ def steps(
     **keywords: Any,
 ) -> StepStudy:
     """Run ``scenario`` at every communication step [s] (or ``"1,2,5,10ms"``) and scheme
-    (default all: jacobi, gauss-seidel, each with and without extrapolation), compare with the
-    monolithic reference; with ``out`` write ``steps.csv`` and the log-log plots (the folder
-    checked, locked and written as a whole, as in :func:`run`)."""
+    (default all: jacobi, gauss-seidel, each with and without extrapolation), and with adaptive
+    steps at each relative tolerance of ``rtols`` (default 1e-2, 1e-3, 1e-4; ``()`` for none)
+    for the schemes with extrapolation; compare with the monolithic reference; with ``out``
+    write ``steps.csv`` and the log-log plots (the folder checked, locked and written as a
+    whole, as in :func:`run`)."""
     from .results import ResultFolder, atomic_write
     from .unit import steps as steps_module
 
@@ -298,6 +303,7 @@ def steps(
             list(schemes) if schemes is not None else list(steps_module.SCHEMES),
             progress=progress,
             overrides=dotted_overrides(keywords, overrides),
+            rtols=steps_module.DEFAULT_RTOLS if rtols is None else tuple(rtols),
         )
         study = StepStudy(rows, orders, ref_wall)
         if writer is not None:
@@ -308,7 +314,8 @@ def steps(
                 )
             }
             if plots:
-                staged.update(steps_module.plot_study(rows, writer.staging))
+                with phase(PLOTS, "plots of the step-size study"):
+                    staged.update(steps_module.plot_study(rows, writer.staging))
             writer.commit(all(r.complete for r in rows))
             study.files.update({k: writer.final(p) for k, p in staged.items()})
     finally:
@@ -345,7 +352,8 @@ def build(
     if kind == "pythonfmu":
         from hydrocosim.fmus.build import build_fmus
 
-        return build_fmus(folder, fmi_version=fmi)
+        with phase(BUILD_FMUS, f"pythonfmu FMUs, FMI {fmi}.0"):
+            return build_fmus(folder, fmi_version=fmi)
     if kind == "native":
         from .unit.fmu_sets import built_fmus
 
@@ -354,7 +362,8 @@ def build(
         from hydrocosim.fmus.native.build import NativeBuildError, build_native_fmus
 
         try:
-            return build_native_fmus(folder, fmi_version=fmi)
+            with phase(BUILD_FMUS, f"native FMUs, FMI {fmi}.0"):
+                return build_native_fmus(folder, fmi_version=fmi)
         except NativeBuildError as exc:
             raise ModelError(f"cannot build the native FMUs: {exc}") from None
     raise ScenarioError("build", "kind", f"expected 'pythonfmu' or 'native', got {kind!r}")

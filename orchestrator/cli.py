@@ -9,6 +9,7 @@ on stderr; ``--debug`` adds the traceback.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import traceback
 from collections.abc import Sequence
@@ -28,14 +29,20 @@ def _say(*parts: object, file: Any = None, sep: str = " ") -> None:
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    """Dotted scenario overrides from ``--step``, ``--scheme``, ``--end``, ``--extrapolation``,
-    ``--fmus``, ``--fmi``, ``--waterway`` and ``--set NAME=VALUE``, each remembering its option
+    """Dotted scenario overrides from ``--step``, ``--rtol``, ``--atol``, ``--min-step``,
+    ``--max-step``, ``--error``, ``--scheme``, ``--end``, ``--extrapolation``, ``--fmus``,
+    ``--fmi``, ``--waterway`` and ``--set NAME=VALUE``, each remembering its option
     (a bad value is then blamed on the command line, not on the scenario file)."""
     from .unit.scenario import Overrides, parse_value
 
     out = Overrides()
     for option, dest, key in (
         ("--step", "step", "coupling.step"),
+        ("--rtol", "rtol", "coupling.rtol"),
+        ("--atol", "atol", "coupling.atol"),
+        ("--min-step", "min_step", "coupling.min_step"),
+        ("--max-step", "max_step", "coupling.max_step"),
+        ("--error", "error", "coupling.error"),
         ("--scheme", "scheme", "coupling.scheme"),
         ("--extrapolation", "extrapolation", "coupling.extrapolation"),
         ("--end", "end", "scenario.end_time"),
@@ -125,6 +132,39 @@ def format_summary(s: dict[str, Any]) -> str:
             + ("" if ref is None else f" (paper {'pass' if ref else 'fail'})")
         )
     return "\n".join(lines)
+
+
+def _phase_printer(bars: bool) -> Any:
+    """A listener of :mod:`hydrocosim.phases`: a line on stderr when a long phase starts,
+    a progress bar while it reports progress (unless ``bars`` is False), its time at the end."""
+    from .phases import PhaseEvent
+
+    open_bars: dict[str, Any] = {}
+
+    def listen(event: PhaseEvent) -> None:
+        if event.state == "start":
+            _say(f"{PROG}: {event.detail or event.name} ...", file=sys.stderr)
+        elif event.state == "progress" and bars and event.fraction is not None:
+            bar = open_bars.get(event.name)
+            if bar is None:
+                from tqdm import tqdm
+
+                bar = open_bars[event.name] = tqdm(
+                    total=100, unit="%", file=sys.stderr, leave=False, desc=event.name
+                )
+            bar.update(round(100 * event.fraction) - bar.n)
+        elif event.state == "end":
+            bar = open_bars.pop(event.name, None)
+            if bar is not None:
+                bar.close()
+            if not event.ok:
+                return
+            _say(
+                f"{PROG}: {event.detail or event.name}: done in {event.elapsed or 0.0:.1f} s",
+                file=sys.stderr,
+            )
+
+    return listen
 
 
 def _progress_bar(disable: bool):
@@ -317,10 +357,25 @@ def cmd_steps(args: argparse.Namespace) -> int:
         from .results import check_output_file
 
         check_output_file(Path(args.json), "--json", inputs=[Path(args.scenario)], folders=[out])
+    try:
+        rtols = (
+            []
+            if args.rtols.strip().lower() == "none"
+            else [float(x) for x in args.rtols.split(",") if x.strip()]
+        )
+        if any(not (r > 0.0 and math.isfinite(r)) for r in rtols):
+            raise ValueError
+    except ValueError:
+        raise ScenarioError(
+            "command line",
+            "--rtols",
+            f"expected tolerances such as 1e-2,1e-3 or none, got {args.rtols!r}",
+        ) from None
     study = api.steps(
         Path(args.scenario),
         args.steps,
         schemes=schemes,
+        rtols=rtols,
         out=out,
         plots=not args.no_plots,
         progress=not args.no_progress,
@@ -336,6 +391,9 @@ def cmd_steps(args: argparse.Namespace) -> int:
         keys = (
             "scheme",
             "step",
+            "rtol",
+            "steps",
+            "rejected",
             "speed_error_max",
             "head_error_max",
             "displacement_error_max",
@@ -345,13 +403,19 @@ def cmd_steps(args: argparse.Namespace) -> int:
             "scenario": str(args.scenario),
             "reference_wall_s": study.reference_wall_s,
             "rows": [
-                {k: r[k] for k in (*keys, *r.keys()) if k in r} for r in frame.to_dict("records")
+                {k: _json_number(r[k]) for k in (*keys, *r.keys()) if k in r}
+                for r in frame.to_dict("records")
             ],
             "order": study.orders,
         }
         write_json(Path(args.json), records)
         _say(f"JSON written to {args.json}")
     return EXIT_OK if all(r.complete for r in study.rows) else EXIT_RUN_FAILURE
+
+
+def _json_number(value: Any) -> Any:
+    """NaN (a fixed row's tolerance, an adaptive row's step) as JSON null."""
+    return None if isinstance(value, float) and math.isnan(value) else value
 
 
 def cmd_build(args: argparse.Namespace) -> int:
@@ -451,8 +515,35 @@ def _add_rotor_parser(sub: Any, debug: argparse.ArgumentParser) -> None:
     p.set_defaults(func=cmd_rotor)
 
 
+def step_value(text: str) -> float | str:
+    """``--step``: a step in seconds, or ``adaptive``."""
+    if text.strip().lower() == "adaptive":
+        return "adaptive"
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a step in seconds or 'adaptive', got {text!r}"
+        ) from None
+
+
 def _add_run_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--step", type=float, help="coupling step [s] (coupling.step)")
+    p.add_argument(
+        "--step",
+        type=step_value,
+        metavar="S|adaptive",
+        help="coupling step [s], or 'adaptive': chosen by the master within --rtol/--atol "
+        "(coupling.step)",
+    )
+    p.add_argument("--rtol", type=float, help="relative tolerance of adaptive steps")
+    p.add_argument("--atol", type=float, help="absolute tolerance of adaptive steps")
+    p.add_argument("--min-step", type=float, metavar="S", help="smallest adaptive step [s]")
+    p.add_argument("--max-step", type=float, metavar="S", help="largest adaptive step [s]")
+    p.add_argument(
+        "--error",
+        choices=["inputs", "doubling"],
+        help="error estimate of adaptive steps (default: doubling for a closure law, else inputs)",
+    )
     p.add_argument("--scheme", choices=["jacobi", "gauss-seidel"], help="coupling scheme")
     p.add_argument("--extrapolation", choices=["none", "linear"], help="input option")
     p.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
@@ -613,7 +704,7 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[debug],
         description=(
             "Transient co-simulation of a hydropower unit: PenstockTurbine, GovernorServo and "
-            "Shafting FMUs coupled by a fixed-step master."
+            "Shafting FMUs coupled by a master with fixed or error-controlled steps."
         ),
     )
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
@@ -671,6 +762,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated: jacobi, gauss-seidel, jacobi+extrapolation, "
         "gauss-seidel+extrapolation (default: all)",
     )
+    p_steps.add_argument(
+        "--rtols",
+        default="1e-2,1e-3,1e-4",
+        metavar="R,R",
+        help="relative tolerances of the adaptive rows, for the schemes with extrapolation "
+        "(default 1e-2,1e-3,1e-4; none for none)",
+    )
     p_steps.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
     p_steps.add_argument(
         "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
@@ -705,7 +803,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_export.add_argument(
         "-o", "--output", required=True, metavar="FILE.ssp", help="the SSP package to write"
     )
-    p_export.add_argument("--step", type=float, help="coupling step [s] (coupling.step)")
+    p_export.add_argument("--step", type=step_value, help="coupling step [s] (coupling.step)")
     p_export.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
     p_export.add_argument(
         "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
@@ -724,12 +822,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     debug = getattr(args, "debug", False)
+    from .phases import listening
     from .signals import interrupts_raise
 
     try:
         # SIGTERM and SIGHUP end a command as Ctrl-C does: a run stops between two steps and
         # writes its partial results, anything else stops where it is and cleans up
-        with interrupts_raise():
+        with (
+            interrupts_raise(),
+            listening(_phase_printer(bars=not getattr(args, "no_progress", False))),
+        ):
             return int(args.func(args))
     except HydrocosimError as exc:
         if debug:

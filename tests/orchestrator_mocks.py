@@ -78,6 +78,8 @@ class MockSimulator(Simulator):
         self.calls: list[tuple[str, float]] = []
         self.step_inputs: list[tuple[float, dict[str, float]]] = []
         self.closed = False
+        self.state_support = True
+        """Whether the mock saves and restores its state (an FMU's canGetAndSetFMUstate)."""
 
     def setup(
         self, start_time: float, stop_time: float, parameters: Mapping[str, ParameterValue]
@@ -115,6 +117,19 @@ class MockSimulator(Simulator):
 
     def close(self) -> None:
         self.closed = True
+
+    @property
+    def can_save_state(self) -> bool:
+        return self.state_support
+
+    def save_state(self) -> None:
+        self.calls.append(("save_state", self.time))
+        self._saved = (list(self.state), self.time, dict(self.u))
+
+    def restore_state(self) -> None:
+        self.calls.append(("restore_state", self.time))
+        state, self.time, u = self._saved
+        self.state, self.u = list(state), dict(u)
 
 
 # -- a two-block linear oscillator with an exact solution (x' = y, y' = -x) ----------------

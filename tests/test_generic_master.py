@@ -236,3 +236,25 @@ def test_units_of_a_foreign_system_must_be_defined():
         ssd_xml(system)
     system.units["lbf"] = {"kg": 1, "m": 1, "s": -2, "factor": 4.4482216152605}
     assert b'name="lbf"' in ET.tostring(ssd_xml(system))
+
+
+def test_adaptive_steps_refuse_fmus_that_cannot_restore_their_state(fmus):
+    """pythonfmu builds FMUs without canGetAndSetFMUstate unless asked: the master refuses
+    error-controlled steps (which repeat rejected steps) with one line naming the FMU, before
+    any FMU is instantiated."""
+    from hydrocosim.cosim.fmu_simulator import FMUSimulator
+    from hydrocosim.cosim.step_control import StepControl
+
+    sims = {name: FMUSimulator(name, path) for name, path in fmus.items()}
+    assert not any(s.can_save_state for s in sims.values())
+    algorithm = make_algorithm("gauss-seidel", ["CoupledMass", "WallMass"], "linear")
+    execution = hydrocosim.cosim.Execution(
+        sims, two_mass_system().connections, algorithm, start=0.0, stop=END, step=StepControl()
+    )
+    with pytest.raises(ModelError) as info:
+        execution.run()
+    message = str(info.value)
+    assert "\n" not in message and "canGetAndSetFMUstate = false" in message
+    first = next(iter(fmus))
+    assert f"{first} ({fmus[first]})" in message
+    assert all(s._fmu is None for s in sims.values())  # nothing was loaded

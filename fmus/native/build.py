@@ -26,8 +26,9 @@ import subprocess
 import sys
 import tempfile
 import zipfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -414,9 +415,14 @@ def _locked(folder: Path) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def ensure_native_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[str, Path]:
+def ensure_native_fmus(
+    out_dir: Path | str | None = None,
+    fmi_version: int = 2,
+    building: Callable[[], AbstractContextManager[object]] | None = None,
+) -> dict[str, Path]:
     """Paths of native FMUs built from the current sources, building them first if missing
-    or stale (keyed by :func:`source_hash`, stamped in ``NATIVE_HASH``)."""
+    or stale (keyed by :func:`source_hash`, stamped in ``NATIVE_HASH``; inside the context
+    ``building()`` makes, if given: a caller announces the build)."""
     out = Path(out_dir) if out_dir is not None else default_native_dir(fmi_version)
     paths = {name: out / f"{name}.fmu" for name in NATIVE_MODELS}
     digest = source_hash()
@@ -434,4 +440,5 @@ def ensure_native_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) 
     with _locked(out):
         if fresh():  # built by another process meanwhile
             return paths
-        return build_native_fmus(out, fmi_version)
+        with building() if building is not None else contextlib.nullcontext():
+            return build_native_fmus(out, fmi_version)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -190,15 +191,27 @@ def integrate_monolithic(
     max_step: float = 0.01,
     method: str = "DOP853",
     stop_at_standstill: bool = False,
+    progress: Callable[[float], None] | None = None,
 ) -> MonolithicSolution:
     """Integrate the coupled system with scipy ``solve_ivp`` and dense output.
 
     The integration restarts at every load and closure-law breakpoint (discontinuities of the
     right-hand side) and at every turbine region-switch event, where D is updated. With
     ``stop_at_standstill`` it ends where the shaft speed omega reaches 0
-    (:attr:`MonolithicSolution.t_end` is then that time).
+    (:attr:`MonolithicSolution.t_end` is then that time). ``progress``, if given, is called
+    now and then with the fraction of [0, t_end] integrated.
     """
     from scipy.integrate import solve_ivp
+
+    rhs = system.rhs
+    if progress is not None:
+        calls = [0]
+
+        def rhs(t: float, s: Any) -> Any:  # the same function, reporting every 256 calls
+            calls[0] += 1
+            if not calls[0] & 255:
+                progress(t / t_end)
+            return system.rhs(t, s)
 
     points = set(system.load_breakpoints)
     if system.governor.law is not None:
@@ -217,7 +230,7 @@ def integrate_monolithic(
         t1 = next(b for b in edges if b > t0 + 1e-12)
         system.switch_region(t0, s0)
         sol = solve_ivp(
-            system.rhs,
+            rhs,
             (t0, t1),
             s0,
             method=method,

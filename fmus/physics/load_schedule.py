@@ -84,9 +84,18 @@ class LoadTable:
 
     def value(self, time: float) -> float:
         """Load torque at ``time`` [pu]."""
+        return self._value(time, bisect.bisect_right)
+
+    def value_before(self, time: float) -> float:
+        """The limit of the load torque from the left at ``time`` [pu]: at a step change, the
+        value before it (a master ending a step there judges the step by it)."""
+        return self._value(time, bisect.bisect_left)
+
+    def _value(self, time: float, search) -> float:
         times = [c.time for c in self.changes]
-        reached = time + TIME_TOLERANCE * max(1.0, abs(time))
-        i = bisect.bisect_right(times, reached)
+        tolerance = TIME_TOLERANCE * max(1.0, abs(time))
+        reached = time + tolerance if search is bisect.bisect_right else time - tolerance
+        i = search(times, reached)
         if i == 0:
             return self.initial
         c = self.changes[i - 1]

@@ -141,9 +141,14 @@ class CouplingAlgorithm(ABC):
         self._transfer_plan: list[tuple[Simulator, Any, Pairs, Callable[[float], None]]] = []
         self._derivative_pairs: dict[str, Pairs] = {}
         self._sizes: dict[str, int] = {}
+        self._judged: dict[str, list[int]] = {}
         self._cur: dict[str, list[float]] = {}
         self._prev: dict[str, list[float]] = {}
         self._used: dict[str, list[float]] = {}
+        self._before: dict[str, list[float]] = {}
+        self._before_step = 0.0
+        self._have_before = False
+        self._curve_ok = False
         self._have_prev = False
         self._last_step = 0.0
         self._fresh_reads = False  # outputs read after the last step are still current
@@ -210,9 +215,16 @@ class CouplingAlgorithm(ABC):
             for s in self._sims
         }
         self._sizes = {s.name: len(s.input_names) for s in self._sims}
+        driven = {(r.block, r.variable) for m in self._manipulators for r in m.targets}
+        self._judged = {
+            s.name: [i for i, v in enumerate(s.input_names) if (s.name, v) not in driven]
+            for s in self._sims
+        }
         self._cur = {s.name: [0.0] * len(s.input_names) for s in self._sims}
         self._prev = {s.name: [0.0] * len(s.input_names) for s in self._sims}
         self._used = {s.name: [0.0] * len(s.input_names) for s in self._sims}
+        self._before = dict(self._used)
+        self._have_before = False
         self._have_prev = False
         self._fresh_reads = False
 
@@ -225,10 +237,15 @@ class CouplingAlgorithm(ABC):
         for m in self._manipulators:
             m.apply(time)
 
-    def transfer(self, time: float) -> None:
-        """Make inputs and outputs consistent at communication point ``time`` [s]."""
+    def transfer(self, time: float, before: bool = False) -> None:
+        """Make inputs and outputs consistent at communication point ``time`` [s]; with
+        ``before``, with the master-driven inputs just before ``time`` (their limits from the
+        left: a step that ends on a jump is judged without it)."""
         for m in self._manipulators:
-            m.apply(time)
+            if before:
+                m.apply_before(time)
+            else:
+                m.apply(time)
         fresh = self._fresh_reads
         for read, covered in self._pre:
             if not (fresh and covered):  # else the values read after the step still hold
@@ -309,21 +326,48 @@ class CouplingAlgorithm(ABC):
         """The largest error of the inputs held over the last step, relative to the
         tolerance, and the input it is at (``Block.input``).
 
-        After the :meth:`transfer` at the step's end: for each input, the value it held over
-        the step against the mean of its consistent values at the two ends (the value a
-        block that holds its input constant would need for a second-order step), scaled by
-        ``atol + rtol·max(|u(t)|, |u(t + Δt)|)``. Needs :attr:`track_inputs`.
+        After the :meth:`transfer` at the step's end. A block that holds an input constant
+        over a step integrates with its value ``ū`` instead of the input's true course; the
+        error is ``ū`` against the input's mean over the step, estimated from the consistent
+        values at the step's ends and at the start of the step before (the parabola through
+        the three: (u(t) + u(t+h))/2 − h²·u''/12; after an event, without the curvature):
+        zero for an input the extrapolation got right, O(h²) with linear extrapolation, O(h)
+        with held inputs. Each input's error is divided by ``atol + rtol·max(|u(t)|,
+        |u(t+h)|)``. Inputs driven by the master are exact and not judged. Needs
+        :attr:`track_inputs`.
         """
         worst, where = 0.0, ""
+        h, p = self.step, self._before_step
+        curve = self._curve_ok
+        c = h * h / 12.0
         for sim in self._sims:
             name, end = sim.name, sim.input_values
-            start, used = self._cur[name], self._used[name]
-            for i in range(self._sizes[name]):
+            start, used, before = self._cur[name], self._used[name], self._before[name]
+            for i in self._judged[name]:
                 a, b = start[i], end[i]
-                ratio = abs(used[i] - 0.5 * (a + b)) / (atol + rtol * max(abs(a), abs(b)))
+                mean = 0.5 * (a + b)
+                if curve:  # minus h²/12 times the second divided difference
+                    mean -= c * 2.0 * ((b - a) / h - (a - before[i]) / p) / (h + p)
+                ratio = abs(used[i] - mean) / (atol + rtol * max(abs(a), abs(b)))
                 if not ratio <= worst:  # also a NaN
                     worst, where = ratio, f"{name}.{sim.input_names[i]}"
         return worst, where
+
+    def exchanged_outputs(self) -> list[tuple[Any, int, str]]:
+        """(buffer, position, ``Block.output``) of every output another block takes."""
+        seen: dict[tuple[str, int], tuple[Any, int, str]] = {}
+        for links in self._links.values():
+            for lk in links:
+                src = lk.source
+                label = f"{src.name}.{src.output_names[lk.source_index]}"
+                seen[(src.name, lk.source_index)] = (src.output_values, lk.source_index, label)
+        return list(seen.values())
+
+    def accept(self) -> None:
+        """The last step is accepted (an adaptive execution calls it): its start values are
+        those before the next step, for :meth:`input_error`'s curvature."""
+        self._before, self._before_step = dict(self._cur), self.step
+        self._have_before = True
 
     @staticmethod
     def _raise_collected(failures: list[FMUError]) -> None:
@@ -357,6 +401,7 @@ class JacobiAlgorithm(CouplingAlgorithm):
                 sim.write_inputs()
         elif self.track_inputs:
             self._start_inputs(time)
+        self._curve_ok = self._have_before and not self.event_at_start
         self.event_at_start = False
         track = self.track_inputs
         failures: list[FMUError] = []
@@ -418,6 +463,7 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
             self._extrapolate(time)
         elif track:
             self._start_inputs(time)
+        self._curve_ok = self._have_before and not self.event_at_start
         self.event_at_start = False
         step = self.step
         t_next = time + step

@@ -1,5 +1,7 @@
 """Execution: wires simulators, connections, algorithm, manipulators and an observer, and runs
-them on the fixed communication grid t_k = start + k·Δt (never ``t += Δt``).
+them on the fixed communication grid t_k = start + k·Δt (never ``t += Δt``), or with
+error-controlled steps (a :class:`~hydrocosim.cosim.step_control.StepControl` as the step:
+:mod:`hydrocosim.cosim.adaptive`).
 
 One step is: ``algorithm.transfer(t_k)`` (manipulators, then consistent values), observer,
 ``algorithm.do_step``. A failing FMU (Discard/Error/Fatal, exception, NaN/Inf) or Ctrl-C stops
@@ -17,11 +19,14 @@ import pandas as pd
 
 from ..errors import FMUError, HydrocosimError, RunError, RunInterrupted
 from ..signals import Pending, deferred_interrupts
+from .adaptive import AdaptiveLoop, check_state_support
 from .algorithms import CouplingAlgorithm
 from .connections import Connection, VariableRef, check_connections
+from .events import Crossing, CrossingWatch, EventTimes
 from .manipulators import Manipulator
 from .observers import Observer, TimeSeriesObserver
 from .simulator import ParameterValue, Simulator
+from .step_control import StepControl
 from .stopping import StopCondition
 
 ProgressCallback = Callable[[int, int], None]
@@ -49,10 +54,15 @@ class RunResult:
     """False if the run stopped before the end time."""
     error: HydrocosimError | None = None
     """Why the run stopped early, if it did."""
-    n_steps: int = 0
-    """Communication steps planned."""
+    n_steps: int | None = 0
+    """Communication steps planned (``None`` with error-controlled steps)."""
     steps_done: int = 0
-    """Communication steps completed."""
+    """Communication steps completed (accepted)."""
+    steps_rejected: int = 0
+    """Steps repeated with a shorter step (error-controlled steps)."""
+    stepping: dict[str, object] | None = None
+    """With error-controlled steps: the settings and what the controller did
+    (:meth:`~hydrocosim.cosim.adaptive.StepStatistics.as_dict`)."""
     messages: dict[str, list[str]] = field(default_factory=dict)
     """Last log messages of each FMU that sent any."""
     end_reason: str | None = None
@@ -65,7 +75,11 @@ class RunResult:
 
 
 class Execution:
-    """A co-simulation of bound blocks on one fixed communication step."""
+    """A co-simulation of bound blocks on one fixed communication step, or with
+    error-controlled steps (``step`` a :class:`StepControl`; every block must save and restore
+    its state). ``events`` (times [s]) and ``crossings`` are the caller's known events, used
+    with error-controlled steps only (:mod:`hydrocosim.cosim.events`); ``output_interval``
+    [s] makes those steps land on its multiples and the observers see only them."""
 
     def __init__(
         self,
@@ -75,13 +89,16 @@ class Execution:
         *,
         start: float,
         stop: float,
-        step: float,
+        step: float | StepControl,
         manipulators: Sequence[Manipulator] = (),
         observer: TimeSeriesObserver | None = None,
         observers: Sequence[Observer] = (),
         parameters: Mapping[str, Mapping[str, ParameterValue]] | None = None,
         progress: ProgressCallback | None = None,
         stop_conditions: Sequence[StopCondition] = (),
+        events: Sequence[float] = (),
+        crossings: Sequence[Crossing] = (),
+        output_interval: float | None = None,
     ) -> None:
         self.simulators = dict(simulators)
         """Blocks by name."""
@@ -97,9 +114,24 @@ class Execution:
         """Every observer, the recorder first."""
         self.parameters = {k: dict(v) for k, v in (parameters or {}).items()}
         """Parameters per block, set before initialisation."""
-        self.start, self.stop, self.step = float(start), float(stop), float(step)
-        self.n_steps = grid_steps(self.start, self.stop, self.step)
-        """Number of communication steps."""
+        self.control = step if isinstance(step, StepControl) else None
+        """The settings of error-controlled steps, or ``None`` for a fixed step."""
+        self.start, self.stop = float(start), float(stop)
+        if self.control is not None:
+            if not self.stop > self.start:
+                raise ValueError(f"need stop > start, got [{start}, {stop}]")
+            self.step = self.control.first_step
+            self.n_steps: int | None = None
+        else:
+            self.step = float(step)  # type: ignore[arg-type]
+            self.n_steps = grid_steps(self.start, self.stop, self.step)
+            """Number of communication steps (``None`` with error-controlled steps)."""
+        self.events = list(events)
+        """Known event times [s] (error-controlled steps)."""
+        self.crossings = list(crossings)
+        """Watched levels of outputs (error-controlled steps)."""
+        self.output_interval = output_interval
+        self._loop: AdaptiveLoop | None = None
         self.progress = progress
         self.stop_conditions = list(stop_conditions)
         """Conditions checked at every communication point; the first that holds ends the run
@@ -109,7 +141,11 @@ class Execution:
 
     def _step_all(self, interrupted: Pending) -> None:
         """The stepping loop; ``self._last_k`` is the last communication point recorded."""
+        if self.control is not None:
+            self._step_adaptive(interrupted)
+            return
         alg, n = self.algorithm, self.n_steps
+        assert n is not None
         observers = self.observers
         every = max(1, n // 200)
         for k in range(n + 1):
@@ -131,15 +167,52 @@ class Execution:
             if self.progress is not None and k % every == 0:
                 self.progress(k, n)
 
+    def _step_adaptive(self, interrupted: Pending) -> None:
+        assert self.control is not None
+        self._loop = loop = AdaptiveLoop(
+            self.simulators,
+            self.algorithm,
+            self.control,
+            start=self.start,
+            stop=self.stop,
+            events=EventTimes(self.events, self.start, self.stop),
+            crossings=CrossingWatch(self.crossings, self.simulators),
+            observers=self.observers,
+            stop_conditions=self.stop_conditions,
+            output_interval=self.output_interval,
+            progress=self.progress,
+        )
+        try:
+            loop.run(interrupted)
+        finally:
+            self._last_k = loop.stats.accepted
+            self._last_time = loop.time
+            self._signal = loop.signal if loop.signal is not None else self._signal
+        self._end_reason = loop.end_reason
+
     def _close_observers(self) -> None:
         for obs in self.observers:
             obs.close_run()
 
     def time(self, k: int) -> float:
-        """Communication point k: start + k·step [s]."""
+        """Communication point k: start + k·step [s] (fixed step)."""
         return self.start + k * self.step
 
+    def _last_good_time(self) -> float:
+        if self.control is not None:
+            return self._last_time
+        return self.time(max(self._last_k, 0))
+
     def _bind(self) -> None:
+        if self.control is not None:
+            check_state_support(self.simulators)  # before anything is instantiated
+            for sim in self.simulators.values():
+                sim.may_restore = True
+            if self.observer.interval_steps != 1:
+                raise ValueError(
+                    "error-controlled steps record by time: give the observer an interval [s], "
+                    "not interval_steps"
+                )
         driven: list[VariableRef] = [r for m in self.manipulators for r in m.targets]
         check_connections(
             {n: s.model for n, s in self.simulators.items()}, self.connections, driven
@@ -155,7 +228,7 @@ class Execution:
         for cond in self.stop_conditions:
             cond.bind(self.simulators)
         for obs in self.observers:
-            obs.setup(self.simulators, self.n_steps)
+            obs.setup(self.simulators, self.n_steps or 0)  # 0: as many points as come
 
     def run(self) -> RunResult:
         """Run from start to stop; never raises for FMU failures, Ctrl-C or an unexpected
@@ -169,7 +242,9 @@ class Execution:
         self._bind()
         error: HydrocosimError | None = None
         self._last_k = -1
+        self._last_time = self.start
         self._signal = None
+        self._loop = None
         try:
             with deferred_interrupts() as loading:
                 for sim in self.simulators.values():
@@ -189,11 +264,11 @@ class Execution:
         except FMUError as exc:
             error = exc
         except KeyboardInterrupt:
-            error = RunInterrupted(self.time(max(self._last_k, 0)), self._signal)
+            error = RunInterrupted(self._last_good_time(), self._signal)
         except HydrocosimError:
             raise  # bad input found while loading (ModelError): nothing was computed
         except Exception as exc:  # a bug in an adapter or manipulator: keep what was computed
-            error = RunError(self.time(max(self._last_k, 0)), f"{type(exc).__name__}: {exc}")
+            error = RunError(self._last_good_time(), f"{type(exc).__name__}: {exc}")
             error.__cause__ = exc
         finally:
             if error is not None:
@@ -205,11 +280,19 @@ class Execution:
                     messages[sim.name] = list(log)
                 sim.close()
         if self.progress is not None and error is None:
-            self.progress(self.n_steps, self.n_steps)
-        done = self.n_steps if error is None and self._end_reason is None else max(self._last_k, 0)
-        if self._end_reason is not None:
-            self._close_observers()
+            self.progress(*((self.n_steps, self.n_steps) if self.n_steps else (1000, 1000)))
+        if self._loop is not None:
+            done = self._loop.stats.accepted
+        elif error is None and self._end_reason is None:
+            done = self.n_steps or 0
+        else:
+            done = max(self._last_k, 0)
+        if self._end_reason is not None or (self._loop is not None and error is None):
+            self._close_observers()  # the last point, off an output grid, is kept
         frame = self.observer.to_frame()
+        stepping = None
+        if self._loop is not None and self.control is not None:
+            stepping = {**self.control.as_dict(), **self._loop.stats.as_dict()}
         return RunResult(
             frame=frame,
             complete=error is None,
@@ -218,4 +301,6 @@ class Execution:
             steps_done=done,
             messages=messages,
             end_reason=self._end_reason,
+            steps_rejected=self._loop.stats.rejected if self._loop is not None else 0,
+            stepping=stepping,
         )

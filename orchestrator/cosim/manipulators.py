@@ -38,6 +38,11 @@ class Manipulator(ABC):
         coupling then restarts its input extrapolation (a slope across a jump is wrong)."""
         return False
 
+    def apply_before(self, time: float) -> None:
+        """Write the values just before ``time`` [s] (their limits from the left): where a
+        value jumps at ``time``, the value before the jump. By default :meth:`apply`."""
+        self.apply(time)
+
 
 class Schedule(Protocol):
     """A scalar function of time with known discontinuities."""
@@ -75,3 +80,9 @@ class ScheduleManipulator(Manipulator):
 
     def jumps_in(self, start: float, stop: float) -> bool:
         return self.schedule.jumps_in(start, stop)
+
+    def apply_before(self, time: float) -> None:
+        before = getattr(self.schedule, "value_before", None)  # optional in a Schedule
+        self._buffer[self._index] = (
+            before(time) if before is not None else self.schedule.value(time)
+        )

@@ -10,6 +10,7 @@ into a DataFrame at the end: column ``time`` [s] plus ``<Block>.<variable>`` per
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Protocol
 
@@ -42,17 +43,30 @@ class TimeSeriesObserver:
 
     The last communication point is always recorded. If the run stops early, :meth:`close_run`
     adds the last good point when it is not on the output grid.
+
+    For a run of unknown length (``setup`` with ``n_steps = 0``: error-controlled steps) the
+    rows grow as points come (doubling the preallocated array), and ``interval`` [s], if
+    given, is the output grid t = n·interval: points off it are kept only as the last point.
     """
 
     def __init__(
-        self, variables: Sequence[VariableRef] | None = None, interval_steps: int = 1
+        self,
+        variables: Sequence[VariableRef] | None = None,
+        interval_steps: int = 1,
+        interval: float | None = None,
     ) -> None:
         if interval_steps < 1:
             raise ValueError("interval_steps must be at least 1")
+        if interval is not None and not interval > 0.0:
+            raise ValueError(f"interval must be > 0 s, got {interval}")
         self.variables = list(variables) if variables is not None else None
         """Recorded outputs, or ``None`` for every bound output of every block."""
         self.interval_steps = int(interval_steps)
         """Record every n-th communication point."""
+        self.interval = interval
+        """Output interval [s] of a run of unknown length (``None``: every point)."""
+        self._open = False
+        self._spare_time = -math.inf
         self._groups: list[tuple[Simulator, np.ndarray | slice, int, int]] = []
         self._columns: list[str] = []
         self._data = np.zeros((0, 1))
@@ -87,11 +101,13 @@ class TimeSeriesObserver:
             self._columns += [f"{name}.{v}" for v in variables]
             col += len(idx)
         self._n_steps = int(n_steps)
+        self._open = self._n_steps <= 0
         m = self.interval_steps
-        rows = n_steps // m + 1 + (1 if n_steps % m else 0)
+        rows = 1023 if self._open else n_steps // m + 1 + (1 if n_steps % m else 0)
         self._data = np.full((rows + 1, col), np.nan)  # + 1 spare row for the last good point
         self._row = 0
         self._spare_k = self._last_k = -1
+        self._spare_time = -math.inf
 
     @property
     def columns(self) -> list[str]:
@@ -107,8 +123,32 @@ class TimeSeriesObserver:
             else:
                 np.take(sim.outputs, where, out=data[row, c0:c1])
 
+    def _on_grid(self, time: float) -> bool:
+        interval = self.interval
+        if interval is None:
+            return True
+        n = round(time / interval)
+        return abs(n * interval - time) <= 1e-9 * max(interval, abs(time))
+
+    def _observe_open(self, k: int, time: float) -> None:
+        if not self._on_grid(time):
+            self._write(self._data.shape[0] - 1, time)
+            self._spare_k, self._spare_time = k, time
+            return
+        if self._row == self._data.shape[0] - 1:  # full: double, keeping the spare row last
+            grown = np.full((2 * self._row + 1, self._data.shape[1]), np.nan)
+            grown[: self._row] = self._data[: self._row]
+            grown[-1] = self._data[-1]
+            self._data = grown
+        self._write(self._row, time)
+        self._row += 1
+        self._last_k = k
+
     def observe(self, k: int, time: float) -> None:
         """Record communication point ``k`` at ``time`` [s] if it is on the output grid."""
+        if self._open:
+            self._observe_open(k, time)
+            return
         if k % self.interval_steps == 0 or k == self._n_steps:
             self._write(self._row, time)
             self._row += 1
@@ -120,6 +160,8 @@ class TimeSeriesObserver:
     def close_run(self) -> None:
         """After an early stop: keep the last good point if it was off the output grid."""
         if self._spare_k > self._last_k:
+            if self._row == self._data.shape[0] - 1:
+                self._data = np.vstack([self._data, self._data[-1:]])
             self._data[self._row] = self._data[-1]
             self._row += 1
             self._last_k = self._spare_k

@@ -170,7 +170,7 @@ def system_from_scenario(
         connections,
         0.0,
         scenario.scenario.end_time,
-        scenario.coupling.step,
+        scenario.coupling.fixed_step,
         scenario.model_dump(mode="json"),
         coupling={
             "scheme": scenario.coupling.scheme,
@@ -368,6 +368,13 @@ def export_ssp(
     from ..unit.fmu_sets import resolve_fmu_paths
 
     scenario, scenario_file = resolve_scenario(scenario, overrides)
+    if scenario.coupling.is_adaptive:  # before anything is built
+        raise ScenarioError(
+            "<scenario>" if scenario_file is None else str(scenario_file),
+            "coupling.step",
+            "an SSP package fixes its communication step (the OSP FixedStepAlgorithm); "
+            'expected a step in seconds, got "adaptive"',
+        )
     given = [Path(p) for p in (fmu_paths or {}).values()]
     base = scenario_file.parent if scenario_file is not None else Path.cwd()
     given += [base / f for f in scenario.fmus.files().values()]

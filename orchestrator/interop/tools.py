@@ -82,7 +82,7 @@ class LaggedJacobiAlgorithm(CouplingAlgorithm):
                 sim.read_outputs()
             self._copy()
 
-    def transfer(self, time: float) -> None:
+    def transfer(self, time: float, before: bool = False) -> None:
         self._apply_manipulators(time)
         if self.refresh:
             for sim in self._sims:

@@ -282,9 +282,10 @@ class Optimize:
         if not self.extend_end:
             return scenario
         t_close = scenario.governor.closure_law().closing_time()
-        step = scenario.coupling.step
         end = max(scenario.scenario.end_time, t_close + END_MARGIN)
-        end = math.ceil(end / step - 1e-9) * step
+        if not scenario.coupling.is_adaptive:  # a whole number of steps
+            step = scenario.coupling.fixed_step
+            end = math.ceil(end / step - 1e-9) * step
         if end == scenario.scenario.end_time:
             return scenario
         data = scenario.model_dump(exclude_unset=True)

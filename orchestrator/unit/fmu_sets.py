@@ -15,6 +15,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 from ..errors import HydrocosimError, ModelError, ScenarioError
+from ..phases import BUILD_FMUS, phase
 from .interface import BLOCKS, PENSTOCK_TURBINE
 from .scenario import Scenario
 
@@ -33,15 +34,20 @@ def block_model(block: str, waterway: str = "rigid") -> str:
 def built_fmus(kind: str, fmi_version: int = 2) -> dict[str, Path]:
     """The FMUs hydrocosim builds of ``kind`` (``pythonfmu`` or ``native``), by model name,
     built from the installed sources first if missing or stale."""
+
+    def building() -> contextlib.AbstractContextManager[object]:
+        return phase(BUILD_FMUS, f"{kind} FMUs, FMI {fmi_version}.0")
+
     if kind == "pythonfmu":
         from hydrocosim.fmus.build import ensure_fmus
 
-        return {k: Path(v) for k, v in ensure_fmus(fmi_version=fmi_version).items()}
+        built = ensure_fmus(fmi_version=fmi_version, building=building)
+        return {k: Path(v) for k, v in built.items()}
     if kind == "native":
         from hydrocosim.fmus.native.build import NativeBuildError, ensure_native_fmus
 
         try:
-            built = ensure_native_fmus(fmi_version=fmi_version)
+            built = ensure_native_fmus(fmi_version=fmi_version, building=building)
         except NativeBuildError as exc:
             raise ModelError(f"cannot build the native FMUs: {exc}") from None
         return {k: Path(v) for k, v in built.items()}

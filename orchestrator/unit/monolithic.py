@@ -6,6 +6,7 @@ The result has the co-simulation's format: ``time`` and ``<Block>.<variable>`` c
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ from hydrocosim.fmus.physics.coupled import CoupledSystem, MonolithicSolution, i
 from hydrocosim.fmus.physics.parameters import ParameterError, catalogue, parameter_values
 
 from ..errors import ScenarioError
+from ..phases import REFERENCE, phase
 from .scenario import Scenario
 
 #: Solver settings of the reference (docs/model.md, Numerical properties: agrees with DOP853 at
@@ -76,18 +78,39 @@ def reference_solution(
     """Dense monolithic solution of the scenario over [0, end_time]."""
     system = coupled_system(scenario, scenario_file)
     settings: dict[str, Any] = {**REFERENCE_OPTIONS, **options}
-    return integrate_monolithic(
-        system,
-        scenario.scenario.end_time,
-        stop_at_standstill=scenario.scenario.stop_at_standstill,
-        **settings,
-    )
+    with phase(REFERENCE, f"monolithic reference of case {scenario.scenario.case}") as p:
+        return integrate_monolithic(
+            system,
+            scenario.scenario.end_time,
+            stop_at_standstill=scenario.scenario.stop_at_standstill,
+            progress=p.advance,
+            **settings,
+        )
+
+
+ADAPTIVE_OUTPUT_INTERVAL = 0.01
+"""Output interval [s] of a monolithic run of a scenario with adaptive steps and no
+``output.interval`` (the co-simulation's own points are the accepted steps)."""
+
+
+def output_interval(scenario: Scenario) -> float:
+    """The interval [s] of the scenario's output grid: the step times the output steps, or,
+    with adaptive steps, ``output.interval`` (default :data:`ADAPTIVE_OUTPUT_INTERVAL`)."""
+    c = scenario.coupling
+    if c.is_adaptive:
+        return scenario.output.interval or ADAPTIVE_OUTPUT_INTERVAL
+    return c.fixed_step * scenario.output_steps
 
 
 def output_times(scenario: Scenario) -> np.ndarray:
-    """The co-simulation's output grid: t_k = k * interval (never accumulated)."""
-    interval = scenario.coupling.step * scenario.output_steps
-    n = round(scenario.scenario.end_time / interval)
+    """The co-simulation's output grid: t_k = k * interval (never accumulated), the end time
+    last (adaptive steps: an interval need not divide it)."""
+    interval = output_interval(scenario)
+    end = scenario.scenario.end_time
+    n = round(end / interval)
+    if scenario.coupling.is_adaptive:
+        grid = np.arange(math.floor(end / interval + 1e-9) + 1) * interval
+        return grid if math.isclose(grid[-1], end) else np.append(grid, end)
     return np.arange(n + 1) * interval
 
 

@@ -26,6 +26,7 @@ from hydrocosim.fmus.physics import rotor_linear as rl
 from hydrocosim.fmus.physics.parameters import parameter_values
 from hydrocosim.fmus.physics.shafting import ShaftingParameters
 
+from ..phases import CRITICAL_SPEEDS, phase
 from ..results import atomic_write
 
 if TYPE_CHECKING:  # matplotlib is imported by the plot methods only
@@ -380,15 +381,28 @@ def rotor_analysis(
 def _critical_cached(
     parameter_set: str, items: tuple[tuple[str, float], ...]
 ) -> tuple[CriticalSpeed, ...]:
-    analysis = rotor_analysis(parameter_set, dict(items), "0:3:31")
-    return tuple(analysis.critical_speeds)
+    from dataclasses import asdict
+
+    from . import critical_cache
+
+    speeds = "0:3:31"
+    values = asdict(shaft_parameters(parameter_set, dict(items)))
+    name = critical_cache.key({**values, "speeds": speeds, "hydraulics": "rated"})
+    kept = critical_cache.load(name)
+    if kept is not None:
+        return tuple(CriticalSpeed(**r) for r in kept)
+    with phase(CRITICAL_SPEEDS, f"critical speeds of the shaft of {parameter_set}"):
+        found = tuple(rotor_analysis(parameter_set, dict(items), speeds).critical_speeds)
+    critical_cache.store(name, [asdict(c) for c in found])
+    return found
 
 
 def critical_speeds(
     parameter_set: str = "table1", overrides: Mapping[str, float] | None = None
 ) -> tuple[CriticalSpeed, ...]:
-    """Critical speeds of a parameter set over 0–3 pu at rated flow and head (cached; for the
-    run plots and summaries)."""
+    """Critical speeds of a parameter set over 0–3 pu at rated flow and head (for the run plots
+    and summaries; computed once per set of parameter values and kept on disk,
+    :mod:`.critical_cache`)."""
     items = tuple(sorted((k, float(v)) for k, v in (overrides or {}).items()))
     return _critical_cached(parameter_set, items)
 

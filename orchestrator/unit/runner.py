@@ -24,6 +24,7 @@ from hydrocosim.fmus.physics.parameters import (
 )
 
 from .. import results as results_io
+from ..cosim.adaptive import check_state_support
 from ..cosim.algorithms import make_algorithm
 from ..cosim.connections import VariableRef, check_connections, check_interface
 from ..cosim.execution import Execution, ProgressCallback, RunResult
@@ -32,7 +33,9 @@ from ..cosim.model import ModelInfo
 from ..cosim.observers import TimeSeriesObserver
 from ..cosim.simulator import ParameterValue, Simulator
 from ..errors import FMUError, InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
+from ..phases import PLOTS, phase
 from ..signals import Pending, deferred_interrupts
+from .events import crossings, event_times
 from .fmu_sets import resolve_fmu_paths
 from .interface import (
     BLOCKS,
@@ -257,18 +260,31 @@ def build_execution(
                 "output.variables",
                 f"expected outputs of the blocks, got {str(ref)!r} ({where})",
             )
+    control = scenario.step_control()
+    if control is not None:
+        try:  # before anything is instantiated, naming the FMU that cannot
+            check_state_support(sims)
+        except ModelError as exc:
+            raise ScenarioError(file, "coupling.step", str(exc)) from None
     return Execution(
         sims,
         unit_connections(),
         make_algorithm(c.scheme, c.order, c.extrapolation, DERIVATIVE_OUTPUTS),
         start=0.0,
         stop=scenario.scenario.end_time,
-        step=c.step,
+        step=control if control is not None else c.fixed_step,
         manipulators=[LoadTorqueManipulator(scenario.load.schedule())],
-        observer=TimeSeriesObserver(variables, scenario.output_steps),
+        observer=TimeSeriesObserver(
+            variables,
+            scenario.output_steps,
+            interval=scenario.output.interval if control is not None else None,
+        ),
         parameters=params,
         progress=progress,
         stop_conditions=[standstill_stop()] if scenario.scenario.stop_at_standstill else [],
+        events=event_times(scenario),
+        crossings=crossings(scenario),
+        output_interval=scenario.output.interval if control is not None else None,
     )
 
 
@@ -315,6 +331,8 @@ def result_metadata(
         "error": result.message,
         "steps_done": result.steps_done,
         "n_steps": result.n_steps,
+        "steps_rejected": result.steps_rejected,
+        **({"stepping": result.stepping} if result.stepping is not None else {}),
         "fmu_messages": result.messages,
     }
 
@@ -327,7 +345,7 @@ def run_monolithic(
     ``name``, by default the file's name)."""
     from hydrocosim.fmus.physics.coupled import OUTPUTS
 
-    from .monolithic import REFERENCE_OPTIONS, monolithic_frame
+    from .monolithic import REFERENCE_OPTIONS, monolithic_frame, output_interval
 
     try:
         frame = monolithic_frame(scenario, _name(scenario_file))
@@ -335,7 +353,8 @@ def run_monolithic(
     except ArithmeticError as exc:  # solver failure or a shaft-model singularity
         frame = pd.DataFrame(columns=["time", *OUTPUTS])
         error = FMUError("monolithic", float("nan"), str(exc))
-    n = round(scenario.scenario.end_time / scenario.coupling.step)
+    interval = output_interval(scenario)
+    n = round(scenario.scenario.end_time / interval)
     t_last = float(frame["time"].iloc[-1]) if len(frame) else 0.0
     early = error is None and t_last < scenario.scenario.end_time - 1e-9
     result = RunResult(
@@ -343,7 +362,7 @@ def run_monolithic(
         complete=error is None,
         error=error,
         n_steps=n,
-        steps_done=round(t_last / scenario.coupling.step),
+        steps_done=round(t_last / interval),
         end_reason=f"unit at standstill (omega <= 0) after t = {t_last:.6g} s" if early else None,
     )
     if name is None and scenario_file is not None:
@@ -492,5 +511,6 @@ def write_run_files(
     if plots and scenario is not None and len(frame):
         from .plotting import save_run_plots
 
-        files.update(save_run_plots(frame, scenario, folder))
+        with phase(PLOTS, f"plots of case {scenario.scenario.case}"):
+            files.update(save_run_plots(frame, scenario, folder))
     return files

@@ -29,6 +29,7 @@ from hydrocosim.fmus.physics.governor import ClosureLaw
 from hydrocosim.fmus.physics.parameters import catalogue, fmu_parameters, parameter_set_names
 
 from ..cosim.connections import VariableRef
+from ..cosim.step_control import StepControl
 from ..errors import ScenarioError
 from .interface import BLOCKS, DEFAULT_ORDER, BlockName
 from .loads import LoadChange, LoadSchedule
@@ -103,17 +104,51 @@ class ScenarioInfo(_Section):
         return value
 
 
+ADAPTIVE = "adaptive"
+"""``[coupling] step = "adaptive"``: error-controlled communication steps."""
+
+
+def _step_value(value: Any) -> Any:
+    """``coupling.step``: a number of seconds > 0, or ``"adaptive"``."""
+    if value == ADAPTIVE:
+        return value
+    if isinstance(value, str):
+        raise ValueError(f'expected a valid number (a step in seconds) or "{ADAPTIVE}"')
+    value = _no_bool(value)
+    if not isinstance(value, int | float):
+        raise ValueError(f'expected a valid number (a step in seconds) or "{ADAPTIVE}"')
+    if not value > 0.0:
+        raise ValueError("Input should be greater than 0")
+    return float(value)
+
+
 class CouplingConfig(_Section):
     """``[coupling]``: communication step and scheme."""
 
-    step: Number = Field(0.01, gt=0.0)
-    """Communication step Δt [s]."""
+    step: Annotated[float | str, BeforeValidator(_step_value)] = 0.01
+    """Communication step Δt [s], or ``"adaptive"``: chosen by the master from the error of
+    the exchanged signals (``rtol``, ``atol``, ``min_step``, ``max_step``; docs/coupling.md)."""
     scheme: Literal["jacobi", "gauss-seidel"] = "jacobi"
     """Coupling scheme."""
     order: tuple[BlockName, BlockName, BlockName] = DEFAULT_ORDER
     """Transfer order (and stepping order for Gauss–Seidel)."""
     extrapolation: Literal["none", "linear"] = "none"
     """Input option: hold values over a step, or extrapolate to the step midpoint."""
+    rtol: Number | None = Field(None, gt=0.0)
+    """Relative tolerance of the error estimate (adaptive steps; default by the estimate,
+    :data:`~hydrocosim.cosim.step_control.DEFAULT_TOLERANCES`)."""
+    atol: Number | None = Field(None, gt=0.0)
+    """Absolute tolerance of the error estimate, in the signals' units (adaptive steps)."""
+    min_step: Number = Field(StepControl.min_step, gt=0.0)
+    """Smallest communication step [s] (adaptive steps)."""
+    max_step: Number = Field(StepControl.max_step, gt=0.0)
+    """Largest communication step [s] (adaptive steps)."""
+    error: Literal["inputs", "doubling"] | None = None
+    """The error estimate of adaptive steps: ``"inputs"`` (the inputs held over a step against
+    the values their sources reached; one sweep a step) or ``"doubling"`` (step doubling;
+    three sweeps a step). Default: ``"doubling"`` for a closure law (the turbine answers the
+    held opening of a closing law nonlinearly, which the input estimate does not see),
+    ``"inputs"`` otherwise (docs/coupling.md)."""
 
     @field_validator("order")
     @classmethod
@@ -121,6 +156,52 @@ class CouplingConfig(_Section):
         if sorted(value) != sorted(BLOCKS):
             raise ValueError(f"expected each of {', '.join(BLOCKS)} once, got {list(value)}")
         return value
+
+    @model_validator(mode="after")
+    def _adaptive_fields(self) -> CouplingConfig:
+        # a dump of a fixed-step scenario holds the defaults: only other values are refused
+        given = [
+            f
+            for f in ADAPTIVE_FIELDS
+            if f in self.model_fields_set and getattr(self, f) != type(self).model_fields[f].default
+        ]
+        if not self.is_adaptive and given:
+            raise ValueError(f'{given[0]}::expected only with step = "{ADAPTIVE}"')
+        if self.min_step > self.max_step:
+            raise ValueError(
+                f"min_step::expected min_step <= max_step = {self.max_step} s, "
+                f"got {self.min_step} s"
+            )
+        return self
+
+    @property
+    def is_adaptive(self) -> bool:
+        """True for error-controlled steps (``step = "adaptive"``)."""
+        return self.step == ADAPTIVE
+
+    @property
+    def fixed_step(self) -> float:
+        """The fixed step [s] (:class:`ValueError` with adaptive steps)."""
+        if isinstance(self.step, str):
+            raise ValueError("the communication step is adaptive")
+        return float(self.step)
+
+    def step_control(self, error: str = "inputs") -> StepControl | None:
+        """The settings of adaptive steps (``error`` where the field is not set), or ``None``
+        for a fixed step."""
+        if not self.is_adaptive:
+            return None
+        return StepControl(
+            rtol=math.nan if self.rtol is None else self.rtol,
+            atol=math.nan if self.atol is None else self.atol,
+            min_step=self.min_step,
+            max_step=self.max_step,
+            error=self.error or error,
+        )
+
+
+ADAPTIVE_FIELDS = ("rtol", "atol", "min_step", "max_step", "error")
+"""The ``[coupling]`` fields of adaptive steps."""
 
 
 class LoadChangeConfig(_Section):
@@ -359,16 +440,26 @@ class Scenario(_Section):
             if problem is not None:
                 raise ValueError(f"parameters.{name}::{problem}")
         substep = self.parameters.get("substep")
-        if isinstance(substep, float) and substep > self.coupling.step * (1.0 + 1e-12):
+        step = self.coupling.step
+        if isinstance(substep, float) and isinstance(step, float) and substep > step * (1 + 1e-12):
             raise ValueError(
                 f"parameters.substep::expected a substep no longer than coupling.step = "
-                f"{self.coupling.step:g} s, got {substep:g} s"
+                f"{step:g} s, got {substep:g} s"
             )
         return self
 
     @model_validator(mode="after")
     def _grid(self) -> Scenario:
-        step, end = self.coupling.step, self.scenario.end_time
+        c, end = self.coupling, self.scenario.end_time
+        if c.is_adaptive:
+            ratio = end / c.min_step
+            if not ratio <= MAX_STEPS:  # also catches an overflow to inf
+                raise ValueError(
+                    f"coupling.min_step::expected at most {MAX_STEPS} steps of min_step up to "
+                    f"scenario.end_time = {end} s, got {ratio:.3g}"
+                )
+            return self
+        step = c.fixed_step
         if step > end:
             raise ValueError(
                 f"coupling.step::expected a step <= scenario.end_time = {end} s, got {step} s"
@@ -395,10 +486,16 @@ class Scenario(_Section):
 
     @property
     def output_steps(self) -> int:
-        """Output interval in communication steps."""
-        if self.output.interval is None:
+        """Output interval in communication steps (1 with adaptive steps: the output
+        interval is then a time, :attr:`OutputConfig.interval`)."""
+        if self.output.interval is None or self.coupling.is_adaptive:
             return 1
-        return round(self.output.interval / self.coupling.step)
+        return round(self.output.interval / self.coupling.fixed_step)
+
+    def step_control(self) -> StepControl | None:
+        """The settings of adaptive steps, the error estimate by default step doubling for a
+        closure law (:attr:`CouplingConfig.error`); ``None`` for a fixed step."""
+        return self.coupling.step_control("doubling" if self.is_closure_law else "inputs")
 
     @property
     def is_closure_law(self) -> bool:

@@ -1,8 +1,10 @@
 """Coupling step-size study (``hydrocosim steps``): the cost of co-simulation in accuracy.
 
-Runs a scenario at several communication steps and coupling schemes, compares every run with the
-monolithic reference (same physics, one ODE, DOP853 at tight tolerance) on the run's own output
-grid, estimates the observed order of convergence per scheme, and times each run.
+Runs a scenario at several communication steps and coupling schemes, and with error-controlled
+steps at several tolerances (``rtols``: adaptive rows, for the schemes with extrapolation),
+compares every run with the monolithic reference (same physics, one ODE, DOP853 at tight
+tolerance) on the run's own output grid, estimates the observed order of convergence per scheme
+(fixed steps), and times each run.
 
 Errors are absolute maxima and RMS over the run: speed [pu], head [pu], torque [pu] and rotor
 displacement max(|dx1|, |dy1|) [m]. Relative errors (``*_error_rel``) divide by the largest
@@ -35,6 +37,8 @@ SCHEMES: dict[str, tuple[str, str]] = {
     "gauss-seidel+extrapolation": ("gauss-seidel", "linear"),
 }
 DEFAULT_STEPS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
+DEFAULT_RTOLS = (1e-2, 1e-3, 1e-4)
+"""Relative tolerances of the adaptive rows of ``hydrocosim steps``."""
 
 SIGNALS = {
     "speed": "Shafting.speed",
@@ -49,7 +53,7 @@ class StepRow:
 
     scheme: str
     step: float
-    """Communication step [s]."""
+    """Communication step [s] (NaN for an adaptive row)."""
     speed_error_max: float
     head_error_max: float
     torque_error_max: float
@@ -66,6 +70,19 @@ class StepRow:
     wall_s: float
     """Wall time of the co-simulation run [s]."""
     complete: bool
+    steps: int = 0
+    """Communication steps done (accepted)."""
+    rejected: int = 0
+    """Steps repeated with a shorter step (adaptive rows)."""
+    rtol: float | None = None
+    """Relative tolerance of an adaptive row (``None`` for a fixed step)."""
+    mean_step: float = math.nan
+    """The run's duration over its steps [s] (the step itself for a fixed step)."""
+
+    @property
+    def adaptive(self) -> bool:
+        """True for a row with error-controlled steps."""
+        return self.rtol is not None
 
 
 def parse_steps(text: str) -> list[float]:
@@ -133,10 +150,12 @@ def run_study(
     end: float | None = None,
     progress: bool = False,
     overrides: Mapping[str, Any] | None = None,
+    rtols: Sequence[float] = (),
 ) -> tuple[list[StepRow], dict[str, float | None], float]:
-    """Run the study; returns the rows, the observed order of the speed error per scheme, and
-    the wall time of the monolithic reference [s]. ``overrides`` (dotted fields) apply to
-    every run (e.g. ``{"fmus.kind": "native"}``)."""
+    """Run the study; returns the rows, the observed order of the speed error per scheme (fixed
+    steps), and the wall time of the monolithic reference [s]. ``overrides`` (dotted fields)
+    apply to every run (e.g. ``{"fmus.kind": "native"}``); ``rtols`` add a row with adaptive
+    steps per tolerance for each scheme with extrapolation."""
     from .runner import run_scenario
 
     name = str(scenario) if not isinstance(scenario, Scenario) else "<scenario>"
@@ -160,47 +179,68 @@ def run_study(
     end_time = scenario.scenario.end_time
     rated = 1.0 if scenario.scenario.formulation == "per-unit" else 0.0
     rows: list[StepRow] = []
-    for name in schemes:
-        scheme, extrapolation = SCHEMES[name]
+
+    def one_run(label: str, run_overrides: dict[str, Any], step: float, rtol: float | None):
+        t1 = time.perf_counter()
+        target = source if scenario_file is not None else scenario
+        given = {**(base_overrides if scenario_file is not None else {}), **run_overrides}
+        run = run_scenario(target, given, write=False, plots=False)
+        wall = time.perf_counter() - t1
+        frame = run.result.frame
+        # compare where both exist (a standstill stop may end either a little earlier)
+        frame = frame[frame["time"] <= reference.t_end + 1e-12]
+        errs = _errors(frame, reference.outputs(frame["time"].to_numpy()), rated)
+        row = StepRow(
+            scheme=label,
+            step=step,
+            wall_s=wall,
+            complete=run.result.complete,
+            steps=run.result.steps_done,
+            rejected=run.result.steps_rejected,
+            rtol=rtol,
+            mean_step=(
+                float(frame["time"].iloc[-1]) / run.result.steps_done
+                if len(frame) and run.result.steps_done
+                else math.nan
+            ),
+            **errs,
+        )
+        rows.append(row)
+        if progress:
+            what = f"rtol {rtol:.0e}" if rtol is not None else f"{step * 1e3:7.3g} ms"
+            print(
+                f"  {label:28s} {what:>10s}  speed {errs['speed_error_max']:.3e}"
+                f"  head {errs['head_error_max']:.3e}  x1 "
+                f"{errs['displacement_error_max']:.3e} m  {row.steps} steps  {wall:.2f} s",
+                flush=True,
+            )
+
+    for label in schemes:
+        scheme, extrapolation = SCHEMES[label]
+        coupling = {"coupling.scheme": scheme, "coupling.extrapolation": extrapolation}
         for step in steps:
             n = round(end_time / step)
             if not math.isclose(n * step, end_time, rel_tol=1e-9):
                 raise ScenarioError(
-                    name,
+                    label,
                     "--steps",
                     f"expected steps that divide end_time {end_time} s, got {step} s",
                 )
-            run_overrides = {
-                **(base_overrides if scenario_file is not None else {}),
-                "coupling.step": step,
-                "coupling.scheme": scheme,
-                "coupling.extrapolation": extrapolation,
-                "output.interval": step,
-                "output.variables": [],
-            }
-            t1 = time.perf_counter()
-            target = source if scenario_file is not None else scenario
-            run = run_scenario(target, run_overrides, write=False, plots=False)
-            wall = time.perf_counter() - t1
-            frame = run.result.frame
-            # compare where both exist (a standstill stop may end either a little earlier)
-            frame = frame[frame["time"] <= reference.t_end + 1e-12]
-            ref = reference.outputs(frame["time"].to_numpy())
-            errs = _errors(frame, ref, rated)
-            rows.append(
-                StepRow(scheme=name, step=step, wall_s=wall, complete=run.result.complete, **errs)
-            )
-            if progress:
-                print(
-                    f"  {name:28s} {step * 1e3:7.3g} ms  speed {errs['speed_error_max']:.3e}"
-                    f"  head {errs['head_error_max']:.3e}  x1 "
-                    f"{errs['displacement_error_max']:.3e} m  {wall:.2f} s",
-                    flush=True,
-                )
+            fixed = {"coupling.step": step, "output.interval": step, "output.variables": []}
+            one_run(label, {**fixed, **coupling}, step, None)
+        if extrapolation == "linear":
+            for rtol in rtols:
+                adaptive = {
+                    "coupling.step": "adaptive",
+                    "coupling.rtol": float(rtol),
+                    "output.interval": None,
+                    "output.variables": [],
+                }
+                one_run(label, {**adaptive, **coupling}, math.nan, float(rtol))
     orders = {
         name: observed_order(
-            [r.step for r in rows if r.scheme == name],
-            [r.speed_error_max for r in rows if r.scheme == name],
+            [r.step for r in rows if r.scheme == name and not r.adaptive],
+            [r.speed_error_max for r in rows if r.scheme == name and not r.adaptive],
         )
         for name in schemes
     }
@@ -213,27 +253,30 @@ def rows_frame(rows: Sequence[StepRow]) -> pd.DataFrame:
 
 
 def format_table(rows: Sequence[StepRow], orders: dict[str, float | None]) -> str:
-    """Plain-text table of the study."""
+    """Plain-text table of the study (adaptive rows: ``rtol`` in the step column)."""
     lines = [
-        f"{'scheme':28s} {'step':>8s} {'speed err':>10s} {'(rel)':>9s} {'head err':>10s} "
-        f"{'(rel)':>9s} {'torque err':>10s} {'x1/y1 err [m]':>13s} {'wall [s]':>9s}"
+        f"{'scheme':28s} {'step':>10s} {'speed err':>10s} {'(rel)':>9s} {'head err':>10s} "
+        f"{'(rel)':>9s} {'torque err':>10s} {'x1/y1 err [m]':>13s} {'steps':>6s} "
+        f"{'rejected':>8s} {'wall [s]':>9s}"
     ]
     for r in rows:
+        where = f"rtol {r.rtol:.0e}" if r.rtol is not None else f"{r.step * 1e3:.3g}ms"
         lines.append(
-            f"{r.scheme:28s} {r.step * 1e3:6.3g}ms {r.speed_error_max:10.3e} "
+            f"{r.scheme:28s} {where:>10s} {r.speed_error_max:10.3e} "
             f"{r.speed_error_rel:9.2e} {r.head_error_max:10.3e} {r.head_error_rel:9.2e} "
-            f"{r.torque_error_max:10.3e} {r.displacement_error_max:13.3e} "
-            f"{r.wall_s:9.2f}"
+            f"{r.torque_error_max:10.3e} {r.displacement_error_max:13.3e} {r.steps:6d} "
+            f"{r.rejected:8d} {r.wall_s:9.2f}"
         )
     lines.append(
-        "observed order of the speed error: "
+        "observed order of the speed error (fixed steps): "
         + ", ".join(f"{k} {v:.2f}" if v is not None else f"{k} n/a" for k, v in orders.items())
     )
     return "\n".join(lines)
 
 
 def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
-    """Log-log plots: error versus step, and error versus wall time."""
+    """Log-log plots: error against the step (adaptive rows at their mean step) and error
+    against wall time, fixed steps as lines and adaptive steps as open markers, per scheme."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -242,9 +285,14 @@ def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
     from .plotting import save_figure
 
     frame = rows_frame(rows)
+    if "rtol" not in frame:
+        frame["rtol"] = None
+    fixed = frame[frame["rtol"].isna()]
+    adaptive = frame[frame["rtol"].notna()].copy()
+    adaptive["step"] = adaptive["mean_step"]
     files = {}
     for xkey, xlabel, fname in (
-        ("step", "communication step [s]", "error_vs_step.png"),
+        ("step", "communication step (adaptive: mean step) [s]", "error_vs_step.png"),
         ("wall_s", "wall time [s]", "error_vs_wall.png"),
     ):
         fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
@@ -257,8 +305,19 @@ def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
             ),
             strict=True,
         ):
-            for scheme, group in frame.groupby("scheme", sort=False):
-                ax.loglog(group[xkey], group[col], "o-", label=scheme)
+            colors: dict[str, Any] = {}
+            for scheme, group in fixed.groupby("scheme", sort=False):
+                (line,) = ax.loglog(group[xkey], group[col], "o-", label=scheme)
+                colors[str(scheme)] = line.get_color()
+            for scheme, group in adaptive.groupby("scheme", sort=False):
+                ax.loglog(
+                    group[xkey],
+                    group[col],
+                    "s--",
+                    mfc="none",
+                    color=colors.get(str(scheme)),
+                    label=f"{scheme}, adaptive",
+                )
             ax.set_xlabel(xlabel)
             ax.set_ylabel(label)
             ax.grid(True, which="both", alpha=0.3)

@@ -108,7 +108,7 @@ def summarize(
         "end_reason": end_reason,
         "end_time": info.end_time,
         "last_time": t_last,
-        "step": scenario.coupling.step,
+        "step": scenario.coupling.step,  # [s], or "adaptive"
         "scheme": scenario.coupling.scheme,
         "extrapolation": scenario.coupling.extrapolation,
     }
