@@ -15,7 +15,8 @@ import math
 from . import interface
 from .physics.elastic import ElasticPenstockParameters, ElasticPenstockTurbineModel
 from .physics.errors import ModelRangeError
-from .shells import _Core
+from .physics.turbine import SurfaceCluster
+from .shells import _Core, check_step, finite_start
 
 NAME = "ElasticPenstockTurbine"
 
@@ -38,7 +39,10 @@ class ElasticPenstockTurbineCore(_Core):
             params = ElasticPenstockParameters.from_mapping(
                 values, bool(self.surge_tank), float(self.moc_step)
             )
-            self._model = ElasticPenstockTurbineModel(params, self.formulation, self._start_time)
+            runner = SurfaceCluster.from_mapping(values)
+            self._model = ElasticPenstockTurbineModel(
+                params, runner, self.formulation, self._start_time
+            )
         except ValueError as exc:
             # pythonfmu drops the log queue of a call that raises: the reason goes in the error
             msg = f"{NAME}: {exc}"
@@ -49,7 +53,7 @@ class ElasticPenstockTurbineCore(_Core):
     def setup_experiment(
         self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
     ) -> None:
-        self._start_time = float(start_time)
+        self._start_time = finite_start(start_time)
 
     def _outputs(self) -> tuple[float, float, float]:
         self._fresh()
@@ -81,6 +85,7 @@ class ElasticPenstockTurbineCore(_Core):
         return self._model.tank_level
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        check_step(NAME, current_time, step_size)
         t_end = current_time + step_size
         model = self._model
         model.time = current_time  # the model's clock follows the master's

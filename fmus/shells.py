@@ -29,11 +29,32 @@ from . import interface
 from .physics.blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
 from .physics.errors import ModelRangeError
 from .physics.governor import ClosureLaw
+from .physics.turbine import PARAMETER_NAMES as RUNNER_PARAMETERS
+from .physics.turbine import RunnerParameterError, SurfaceCluster
 
 _UNDEFINED = (ArithmeticError, ValueError)
 """What the models raise outside their range: ModelRangeError (an ArithmeticError) at the air
 gap, the seal clearance, the oil-film limit or e_qh = 0, ZeroDivisionError, OverflowError, and
 ValueError (math domain errors)."""
+
+
+def finite_start(start_time: float) -> float:
+    """The experiment's start time, refused (``ValueError``: the set-up call fails) unless
+    finite: the clocks of a closure law and of the MOC start there."""
+    x = float(start_time)
+    if not math.isfinite(x):
+        raise ValueError(f"the start time must be a finite number of seconds, got {x}")
+    return x
+
+
+def check_step(block: str, current_time: float, step_size: float) -> None:
+    """Refuse (``ValueError``: ``doStep`` fails) a communication step that is not a finite
+    number >= 0 or a time that is not finite, as the native FMUs do."""
+    if not (step_size >= 0.0 and math.isfinite(step_size) and math.isfinite(current_time)):
+        raise ValueError(
+            f"{block}: doStep needs a finite time and a finite step >= 0, got "
+            f"t = {current_time:g} s, step {step_size:g} s"
+        )
 
 
 class FmiShellLogging(Protocol):
@@ -106,11 +127,18 @@ class _Core:
         if self._in_init:
             self._reset()
 
+    def setup_experiment(
+        self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
+    ) -> None:
+        finite_start(start_time)
+
 
 class PenstockTurbineCore(_Core):
     """Block A: rigid-water-column penstock and surface-cluster turbine (Eq. 2-4, 8, 28)."""
 
     T_w: float
+    """Penstock flow inertia time constant [s]; the runner's coefficients of Eq. 2 are
+    attributes of their catalogue names too (:data:`~.physics.turbine.PARAMETER_NAMES`)."""
     speed: float
     opening: float
     _state_attributes = ("speed", "opening", "_model")
@@ -118,7 +146,14 @@ class PenstockTurbineCore(_Core):
     def _reset(self) -> None:
         # the surface cluster integrates from the rated point (Eq. 1): the region state starts
         # there, so a start at another opening shifts D as the path through the limits requires
-        self._model = PenstockTurbineModel(self.T_w, self.formulation)
+        runner = SurfaceCluster.from_mapping({n: getattr(self, n) for n in RUNNER_PARAMETERS})
+        try:
+            self._model = PenstockTurbineModel(self.T_w, runner, self.formulation)
+        except RunnerParameterError as exc:
+            # pythonfmu drops the log queue of a call that raises: the reason goes in the error
+            msg = f"PenstockTurbine: {exc}"
+            self.log_error(msg)
+            raise ValueError(msg) from None
 
     def _undefined(self, name: str, exc: Exception) -> float:
         self.log_warning(f"PenstockTurbine: output {name} is undefined at the current state: {exc}")
@@ -146,6 +181,7 @@ class PenstockTurbineCore(_Core):
             return self._undefined("head", exc)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        check_step("PenstockTurbine", current_time, step_size)
         t_end = current_time + step_size
         try:
             self._model.step(self.speed, self.opening, step_size, self.substep)
@@ -182,7 +218,7 @@ class GovernorServoCore(_Core):
     def setup_experiment(
         self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
     ) -> None:
-        self._start_time = float(start_time)
+        self._start_time = finite_start(start_time)
 
     @property
     def opening(self) -> float:
@@ -195,6 +231,7 @@ class GovernorServoCore(_Core):
         return self._model.opening_rate(self.speed, self.angular_acceleration)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        check_step("GovernorServo", current_time, step_size)
         t_end = current_time + step_size
         self._model.time = current_time  # the law's clock follows the master's
         self._model.step(
@@ -322,6 +359,7 @@ class ShaftingCore(_Core):
             return self._undefined("reaction_torque", exc)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        check_step("Shafting", current_time, step_size)
         t_end = current_time + step_size
         block = self._block
         before = block.state

@@ -1,5 +1,5 @@
-"""Command line ``hydrocosim`` (argparse): ``run``, ``suite``, ``build`` and the study verbs
-(``sweep``, ``optimize``, ``calibrate``: :mod:`hydrocosim.studies.commands`).
+"""Command line ``hydrocosim`` (argparse): ``run``, ``suite``, ``build``, ``turbine fit`` and the
+study verbs (``sweep``, ``optimize``, ``calibrate``: :mod:`hydrocosim.studies.commands`).
 
 Exit status: 0 success, 1 a run stopped early (FMU failure, NaN/Inf, Ctrl-C, SIGTERM, SIGHUP),
 2 bad input (scenario file, override, FMU file, connection, output path). Errors are one line
@@ -31,7 +31,8 @@ def _say(*parts: object, file: Any = None, sep: str = " ") -> None:
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     """Dotted scenario overrides from ``--step``, ``--rtol``, ``--atol``, ``--min-step``,
     ``--max-step``, ``--error``, ``--scheme``, ``--end``, ``--extrapolation``, ``--fmus``,
-    ``--fmi``, ``--waterway`` and ``--set NAME=VALUE``, each remembering its option
+    ``--fmi``, ``--waterway``, ``--parameter-set`` and ``--set NAME=VALUE``, each remembering
+    its option
     (a bad value is then blamed on the command line, not on the scenario file)."""
     from .unit.scenario import Overrides, parse_value
 
@@ -52,6 +53,11 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     ):
         if getattr(args, dest, None) is not None:
             out.set(key, getattr(args, dest), "command line", option)
+    parameter_set = getattr(args, "parameter_set", None)
+    if parameter_set is not None:
+        out.set(
+            "scenario.parameter_set", _set_name(parameter_set), "command line", "--parameter-set"
+        )
     for item in args.set or []:
         name, sep, text = item.partition("=")
         if not sep or not name.strip():
@@ -66,6 +72,14 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             ) from None
         out.set(f"parameters.{name.strip()}", value, "command line", f"--set {name.strip()}")
     return out
+
+
+def _set_name(text: str) -> str:
+    """A ``--parameter-set``: a bundled set's name, or a file made absolute (relative to the
+    current folder)."""
+    from hydrocosim.fmus.physics.parameters import is_parameter_set_file
+
+    return str(Path(text).absolute()) if is_parameter_set_file(text) else text
 
 
 def _fmt(v: Any, spec: str = ".4f") -> str:
@@ -441,7 +455,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def cmd_rotor(args: argparse.Namespace) -> int:
     """``hydrocosim rotor``: Campbell diagram, critical speeds, stability, unbalance response."""
-    from hydrocosim.fmus.physics.parameters import ParameterError
+    from hydrocosim.fmus.physics.parameters import ParameterError, parameter_set_label
 
     from .results import write_json
     from .unit.rotor import format_rotor_summary, parse_speeds, rotor_analysis
@@ -463,14 +477,28 @@ def cmd_rotor(args: argparse.Namespace) -> int:
             ) from None
     try:
         analysis = rotor_analysis(
-            args.parameter_set, overrides, speeds, args.hydraulics, args.runaway
+            _set_name(args.parameter_set), overrides, speeds, args.hydraulics, args.runaway
         )
     except ParameterError as exc:
         field = "--parameter-set" if "parameter set" in str(exc) else "--set"
         raise ScenarioError("command line", field, str(exc)) from None
     except (ValueError, ArithmeticError) as exc:  # e.g. an overdamped or singular shaft
-        raise ScenarioError("command line", "--set", f"shaft not analysable: {exc}") from None
-    out = Path(args.out) if args.out else Path("results") / "rotor" / args.parameter_set
+        # the parameters are to blame only if the shaft cannot be analysed up to rated speed
+        field = "--set"
+        try:
+            rated = [0.0, 1.0]
+            rotor_analysis(_set_name(args.parameter_set), overrides, rated, args.hydraulics, 1.0)
+            field = "--speeds"
+        except (ValueError, ArithmeticError, ParameterError):
+            pass
+        hint = (
+            "; expected speeds at which it is underdamped (it is from standstill to rated)"
+            if field == "--speeds"
+            else ""
+        )
+        raise ScenarioError("command line", field, f"shaft not analysable: {exc}{hint}") from None
+    label = parameter_set_label(args.parameter_set)
+    out = Path(args.out) if args.out else Path("results") / "rotor" / label
     files = analysis.save(out, plots=not args.no_plots)
     print(format_rotor_summary(analysis))
     print(f"rotor table, critical speeds and plots written to {out} ({len(files)} files)")
@@ -490,7 +518,12 @@ def _add_rotor_parser(sub: Any, debug: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
     )
-    p.add_argument("--parameter-set", default="table1", metavar="NAME", help="default table1")
+    p.add_argument(
+        "--parameter-set",
+        default="table1",
+        metavar="NAME",
+        help="a bundled set or a parameter set file (FILE.toml); default table1",
+    )
     p.add_argument(
         "--speeds",
         default="0:3:151",
@@ -547,13 +580,22 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheme", choices=["jacobi", "gauss-seidel"], help="coupling scheme")
     p.add_argument("--extrapolation", choices=["none", "linear"], help="input option")
     p.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
-    )
+    _add_parameter_options(p)
     _add_fmu_options(p)
     p.add_argument("--json", metavar="FILE", help="write the machine-readable records (a list)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _add_parameter_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--parameter-set",
+        metavar="NAME",
+        help="a bundled parameter set or a parameter set file, FILE.toml (scenario.parameter_set)",
+    )
+    p.add_argument(
+        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
+    )
 
 
 def _add_fmu_options(p: argparse.ArgumentParser) -> None:
@@ -592,13 +634,25 @@ def _study_command(name: str) -> Any:
 def _add_study_options(p: argparse.ArgumentParser) -> None:
     """Options every study verb shares: where the runs go, where the results go."""
     p.add_argument(
-        "--jobs", type=int, metavar="N", help="worker processes of the local cluster (default CPUs)"
+        "--jobs",
+        type=int,
+        metavar="N",
+        help="worker processes of the local cluster, N >= 1 (default and most: one per CPU, "
+        "per run and per 256 MiB of available memory)",
     )
     p.add_argument(
         "--scheduler", metavar="ADDR", help="run on an existing Dask cluster (tcp://HOST:PORT)"
     )
     p.add_argument(
         "--timeout", type=float, default=10.0, metavar="S", help="seconds to reach --scheduler"
+    )
+    p.add_argument(
+        "--worker-timeout",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="seconds with no worker (or the scheduler unreachable) before the study stops "
+        "(default 60)",
     )
     p.add_argument("--out", metavar="DIR", help="study folder (default results/studies/...)")
     p.add_argument(
@@ -695,6 +749,8 @@ def add_calibrate_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> No
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hydrocosim``."""
+    from .turbine_cli import add_turbine_parser
+
     debug = argparse.ArgumentParser(add_help=False)
     debug.add_argument(
         "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks"
@@ -770,9 +826,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(default 1e-2,1e-3,1e-4; none for none)",
     )
     p_steps.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p_steps.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
-    )
+    _add_parameter_options(p_steps)
     _add_fmu_options(p_steps)
     p_steps.add_argument("--out", metavar="DIR", help="output folder (default results/steps/…)")
     p_steps.add_argument("--json", metavar="FILE", help="write the rows and orders as JSON")
@@ -805,12 +859,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_export.add_argument("--step", type=step_value, help="coupling step [s] (coupling.step)")
     p_export.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
-    p_export.add_argument(
-        "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
-    )
+    _add_parameter_options(p_export)
     _add_fmu_options(p_export)
     p_export.set_defaults(func=cmd_export, scheme=None, extrapolation=None)
     _add_rotor_parser(sub, debug)
+    add_turbine_parser(sub, debug)
     add_sweep_parser(sub, [debug])
     add_optimize_parser(sub, [debug])
     add_calibrate_parser(sub, [debug])

@@ -70,6 +70,11 @@ class ModelInfo:
     """``canGetAndSetFMUstate`` (FMI 2.0) / ``canGetAndSetFMUState`` (FMI 3.0) of its
     co-simulation interface: a master may save and restore the FMU's state (adaptive steps
     that reject a step need it)."""
+    dependencies: dict[str, tuple[str, ...] | None] = field(default_factory=dict)
+    """Output name -> the inputs it depends on directly, as ModelStructure declares them
+    (FMI 2.0 ``Outputs/Unknown``, FMI 3.0 ``Output``): ``()`` for an output of the states
+    alone, ``None`` where the attribute is absent (FMI: it then depends on every input). An
+    output not listed here is treated as ``None``."""
 
     def names(self, causality: str) -> list[str]:
         """Names of the variables of a causality, in model-description order."""
@@ -126,6 +131,7 @@ def read_model_info(path: Path) -> ModelInfo:
         for v in md.modelVariables
     }
     return ModelInfo(
+        dependencies=_output_dependencies(md),
         model_name=str(md.modelName),
         fmi_version=str(md.fmiVersion),
         variables=variables,
@@ -135,6 +141,21 @@ def read_model_info(path: Path) -> ModelInfo:
         generation_tool=md.generationTool,
         can_get_and_set_state=bool(getattr(md.coSimulation, "canGetAndSetFMUstate", False)),
     )
+
+
+def _output_dependencies(md) -> dict[str, tuple[str, ...] | None]:
+    """The outputs' declared direct dependencies on inputs (fmpy's ``outputs``: dependencies
+    ``None`` where the attribute is absent; those on other variables, states or parameters,
+    are no direct feedthrough between blocks and are left out)."""
+    out: dict[str, tuple[str, ...] | None] = {}
+    for unknown in md.outputs:
+        deps = unknown.dependencies
+        out[str(unknown.variable.name)] = (
+            None
+            if deps is None
+            else tuple(str(v.name) for v in deps if str(v.causality) == "input")
+        )
+    return out
 
 
 def check_fmu_archive(path: Path) -> list[str]:

@@ -4,8 +4,9 @@ The package's FMUs are unpacked into a temporary folder, its parameter sets are 
 before initialisation and its connections wired; the components step on the package's step.
 
 * Any package: the generic master (:mod:`hydrocosim.cosim`) alone, Jacobi with held inputs and
-  the components in file order unless an ``algorithm`` is given; the results files are written,
-  without metrics.
+  the components in the order of their FMUs' declared direct feedthrough (ModelStructure; file
+  order among equals; an algebraic loop between them is refused, naming it) unless an
+  ``algorithm`` is given; the results files are written, without metrics.
 * A package that carries the hydrocosim scenario annotation (``hydrocosim export``): the unit's
   layer as well, the scenario's scheme and dependency order, the unit's derivative pairs for the
   input extrapolation, the restart of the extrapolation at load steps, the standstill stop, the
@@ -23,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from hydrocosim.fmus.physics.load_schedule import LoadTable
+from hydrocosim.fmus.physics.parameters import parameter_set_label
 
 from .. import results as results_io
 from ..cosim.algorithms import ALGORITHMS, EXTRAPOLATIONS, CouplingAlgorithm, make_algorithm
@@ -31,11 +33,12 @@ from ..cosim.execution import Execution, ProgressCallback
 from ..cosim.fmu_simulator import FMUSimulator
 from ..cosim.manipulators import Manipulator, Schedule, ScheduleManipulator
 from ..cosim.observers import TimeSeriesObserver
+from ..cosim.ordering import transfer_order
 from ..cosim.simulator import Simulator
 from ..cosim.stopping import StopCondition
 from ..errors import HydrocosimError, ScenarioError
 from ..signals import Pending
-from ..unit.interface import DERIVATIVE_OUTPUTS, standstill_stop
+from ..unit.interface import BLOCKS, DERIVATIVE_OUTPUTS, standstill_stop
 from ..unit.runner import RunOutput, commit_run_files
 from ..unit.scenario import Scenario, validate_scenario
 from ..unit.summary import summarize
@@ -100,7 +103,9 @@ def ssp_execution(
     """The execution of an SSP system with its FMUs unpacked at ``fmu_files``.
 
     Without a hydrocosim scenario annotation nothing of the hydropower unit is used: the
-    ``algorithm`` (default Jacobi, held inputs, file order) steps the components as they are.
+    ``algorithm`` (default Jacobi, held inputs, the order of the FMUs' declared direct
+    feedthrough, :func:`~hydrocosim.cosim.ordering.transfer_order`) steps the components as
+    they are.
     With it and without an ``algorithm`` the package runs as it says: the scheme, order and
     extrapolation it was made for (annotation ``org.hydrocosim.coupling``; else the
     scenario's), the unit's derivative pairs, the standstill stop, and its master inputs (the
@@ -125,15 +130,19 @@ def ssp_execution(
     connections = list(system.connections)
     manipulators: list[Manipulator] = []
     stops: list[StopCondition] = []
+    models = {n: s.model for n, s in sims.items()}
     if scenario is None:  # any package: the generic master only
         if algorithm is None:
-            algorithm = make_algorithm("jacobi", system.order())
+            algorithm = make_algorithm(
+                "jacobi", transfer_order(models, connections, system.order())
+            )
     else:  # exported by hydrocosim: the unit's order, derivative pairs, load and stop
         if algorithm is None:
             c = scenario.coupling
+            blocks = {n: m for n, m in models.items() if n in BLOCKS}
             coupling = system.coupling or {
                 "scheme": c.scheme,
-                "order": list(c.order),
+                "order": list(c.order or transfer_order(blocks, connections, BLOCKS)),
                 "extrapolation": c.extrapolation,
             }
             field = f"{SSD_FILE}: Annotation {COUPLING_ANNOTATION_TYPE} Coupling"
@@ -213,6 +222,7 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
     longer than the step); :class:`ScenarioError` naming the package, the ``.ssv`` and the
     parameter otherwise (before anything is instantiated)."""
     from hydrocosim.fmus.interface import parameter_problem
+    from hydrocosim.fmus.physics.parameters import number_text
 
     for name, comp in system.components.items():
         model = sims[name].model
@@ -241,7 +251,11 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
                     and value > step * (1 + 1e-12)
                 )
                 if problem is None and too_long:
-                    problem = f"expected a substep no longer than the step {step:g} s, got {value}"
+                    assert step is not None and isinstance(value, float)
+                    problem = (
+                        f"expected a substep no longer than the step {number_text(step)} s, "
+                        f"got {number_text(value)} s"
+                    )
                 if problem is not None:
                     raise ScenarioError(str(path), field, problem)
 
@@ -257,7 +271,7 @@ def default_ssp_out_dir(path: Path | str, scenario: dict[str, Any] | None = None
     if isinstance(scenario, dict):
         info = scenario.get("scenario")
         if isinstance(info, dict) and isinstance(info.get("parameter_set"), str):
-            parameter_set = info["parameter_set"]
+            parameter_set = parameter_set_label(info["parameter_set"])
     return Path("results") / parameter_set / path.stem
 
 

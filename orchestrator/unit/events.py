@@ -5,9 +5,9 @@ where a block switches its equations.
 * **Load changes**: a step, or the start and end of a ramp, of the load torque
   (:meth:`~hydrocosim.fmus.physics.load_schedule.LoadTable.breakpoints`).
 * **Closure-law kinks**: the law's points, where the opening's slope jumps (law mode).
-* **Turbine region switches**: the opening crossing a limit of Eq. 2 (0.6, 0.85), where the
-  turbine's opening coefficient c(y) changes (docs/model.md, Region switches): a crossing of
-  ``GovernorServo.opening``.
+* **Turbine region switches**: the opening crossing a limit of Eq. 2 (``y_b1``, ``y_b2``: the
+  paper's 0.6, 0.85), where the turbine's opening coefficient c(y) changes (docs/model.md,
+  Region switches): a crossing of ``GovernorServo.opening``.
 * **Standstill** (``stop_at_standstill``): ``Shafting.omega`` crossing 0, where the run stops.
 
 The monolithic reference stops its integration at the same events
@@ -15,8 +15,6 @@ The monolithic reference stops its integration at the same events
 """
 
 from __future__ import annotations
-
-from hydrocosim.fmus.physics.turbine import REGION_LIMITS
 
 from ..cosim.connections import VariableRef
 from ..cosim.events import Crossing
@@ -33,9 +31,11 @@ def event_times(scenario: Scenario) -> list[float]:
 
 
 def crossings(scenario: Scenario) -> list[Crossing]:
-    """The opening at each region limit of the turbine, and the shaft's standstill when the
-    scenario stops there."""
-    out = [Crossing(VariableRef(GOVERNOR_SERVO, "opening"), limit) for limit in REGION_LIMITS]
+    """The opening at each region limit of the scenario's turbine (``y_b1``, ``y_b2``), and
+    the shaft's standstill when the scenario stops there."""
+    runner = scenario.runner()
+    limits = (runner.y_b1, runner.y_b2)
+    out = [Crossing(VariableRef(GOVERNOR_SERVO, "opening"), limit) for limit in limits]
     if scenario.scenario.stop_at_standstill:
         out.append(Crossing(VariableRef(SHAFTING, "omega"), 0.0))
     return out

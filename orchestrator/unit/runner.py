@@ -20,8 +20,10 @@ from hydrocosim.fmus.physics.parameters import (
     BLOCK_VARIANTS,
     ParameterError,
     catalogue,
+    parameter_set_label,
     parameter_values,
 )
+from hydrocosim.fmus.physics.turbine import PARAMETER_NAMES as RUNNER_PARAMETERS
 
 from .. import results as results_io
 from ..cosim.adaptive import check_state_support
@@ -31,6 +33,7 @@ from ..cosim.execution import Execution, ProgressCallback, RunResult
 from ..cosim.fmu_simulator import FMUSimulator
 from ..cosim.model import ModelInfo
 from ..cosim.observers import TimeSeriesObserver
+from ..cosim.ordering import transfer_order
 from ..cosim.simulator import ParameterValue, Simulator
 from ..errors import FMUError, InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
 from ..phases import PLOTS, phase
@@ -146,6 +149,11 @@ def block_parameters(
                 )
         except ParameterError as exc:
             raise ScenarioError(file, "parameters", str(exc)) from None
+        for name in [n for n in values if n not in fmu_params[block]]:
+            # an FMU without the runner's coefficients (built before they were parameters) has
+            # the paper's runner: it may run it, never another one
+            if name in RUNNER_PARAMETERS and values[name] == cat[name].value:
+                del values[name]
         absent = [n for n in values if n not in fmu_params[block]]
         if absent:
             raise ModelError(f"FMU of block {block} lacks catalogue parameters {', '.join(absent)}")
@@ -206,7 +214,9 @@ def build_execution(
     The FMUs' interfaces are checked here, before anything is instantiated: a block that lacks
     a documented variable, or declares it with another causality or unit, is refused
     (:class:`InvalidConnectionError`). An FMU named in the scenario's ``[fmus]`` that cannot be
-    used is a :class:`ScenarioError` on that field.
+    used is a :class:`ScenarioError` on that field. The blocks transfer in ``[coupling] order``,
+    by default in the order of their FMUs' declared direct feedthrough
+    (:func:`~hydrocosim.cosim.ordering.transfer_order`; an algebraic loop is refused).
     """
     file = _name(scenario_file)
     given_files = scenario.fmus.files()
@@ -266,10 +276,11 @@ def build_execution(
             check_state_support(sims)
         except ModelError as exc:
             raise ScenarioError(file, "coupling.step", str(exc)) from None
+    order = c.order or transfer_order(models, unit_connections(), BLOCKS)
     return Execution(
         sims,
         unit_connections(),
-        make_algorithm(c.scheme, c.order, c.extrapolation, DERIVATIVE_OUTPUTS),
+        make_algorithm(c.scheme, order, c.extrapolation, DERIVATIVE_OUTPUTS),
         start=0.0,
         stop=scenario.scenario.end_time,
         step=control if control is not None else c.fixed_step,
@@ -292,14 +303,15 @@ def default_out_dir(
     scenario: Scenario, scenario_file: Path | None, root: Path = Path("results")
 ) -> Path:
     """``results/<parameter_set>/<file stem>``, e.g. ``results/fit5/case-1.1`` (the case
-    name, made safe for a folder name, for a scenario built in code). With the elastic
+    name, made safe for a folder name, for a scenario built in code; a parameter set file's
+    stem for a set given as a file). With the elastic
     waterway the set's folder ends in ``-elastic`` (``results/fit5-elastic/case-1.1``), so that
     a rigid and an elastic run of one file do not overwrite each other."""
     if scenario_file is not None:
         stem = Path(scenario_file).stem
     else:
         stem = "".join(c if c.isalnum() or c in "-_.+" else "_" for c in scenario.scenario.case)
-    folder = scenario.scenario.parameter_set
+    folder = parameter_set_label(scenario.scenario.parameter_set)
     if scenario.fmus.waterway == "elastic" and not folder.endswith("-elastic"):
         folder += "-elastic"
     return root / folder / stem
