@@ -200,3 +200,100 @@ def elastic_figures(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
     out["pythonfmu_us_per_step"] = out["pythonfmu_wall_s"] / out["steps"] * 1e6
     out["speedup"] = out["pythonfmu_wall_s"] / out["native_wall_s"]
     return out
+
+
+def step_breakdown(scenario_file: Path, steps: int = 2000, warm: int = 500) -> dict[str, Any]:
+    """Where a communication step's time goes (the fixed load step, native FMUs): the FMI calls
+    of one step recorded and replayed in a bare loop (``fmi_calls_us``; the doSteps alone,
+    ``do_step_us``, less the cost of an empty call, ``fmu_work_us``), the master's whole step
+    (``step_us``, the master driving the FMUs), and the rest (``master_us``, its Python). Call
+    counts per step by kind. CPU time of this process (on a shared machine the steadier
+    figure: it leaves out the time the process waits for a core)."""
+    import ctypes
+
+    from hydrocosim.fmus.native import ensure_native_fmus
+    from hydrocosim.unit.fmu_sets import resolve_fmu_paths
+    from hydrocosim.unit.runner import build_execution
+    from hydrocosim.unit.scenario import load_scenario
+
+    ensure_native_fmus()
+    scenario = load_scenario(scenario_file, NATIVE)
+    ex = build_execution(scenario, scenario_file, resolve_fmu_paths(scenario, scenario_file))
+    ex._bind()
+    sims = list(ex.simulators.values())
+    alg = ex.algorithm
+    h = ex.step
+    try:
+        for sim in sims:
+            sim.setup(ex.start, ex.stop, ex.parameters.get(sim.name, {}))
+        alg.initialize(ex.start)
+        for sim in sims:
+            sim.exit_initialization()
+
+        def step(k: int) -> None:
+            t = ex.start + k * h
+            alg.transfer(t)
+            for obs in ex.observers:
+                obs.observe(k, t)
+            alg.do_step(k, t)
+
+        for k in range(warm):
+            step(k)
+        # record the FMI calls of one step
+        calls: list[tuple[Any, tuple, str]] = []
+        originals = {}
+        for sim in sims:
+            originals[sim.name] = sim._fast
+
+            def wrap(fn, kind):
+                def recorded(*args):
+                    calls.append((fn, args, kind))
+                    return fn(*args)
+
+                return recorded
+
+            sim._fast = tuple(
+                wrap(f, kind) if f is not None else None
+                for f, kind in zip(sim._fast, ("get", "set", "doStep"), strict=True)
+            )
+        step(warm)
+        for sim in sims:
+            sim._fast = originals[sim.name]
+        t0 = time.process_time()
+        for k in range(warm + 1, warm + 1 + steps):
+            step(k)
+        step_us = (time.process_time() - t0) / steps * 1e6
+        # replay: the same C calls with the same arguments, in a bare loop (times advance)
+        replay = [(fn, args) for fn, args, _ in calls]
+        t0 = time.process_time()
+        for _ in range(steps):
+            for fn, args in replay:
+                fn(*args)
+        calls_us = (time.process_time() - t0) / steps * 1e6
+        do_steps = [(fn, args) for fn, args, kind in calls if kind == "doStep"]
+        t0 = time.process_time()
+        for _ in range(steps):
+            for fn, args in do_steps:
+                fn(*args)
+        do_step_us = (time.process_time() - t0) / steps * 1e6
+        # an empty call: fmi2GetReal of no value
+        get, args = next((fn, a) for fn, a, kind in calls if kind == "get")
+        empty = (args[0], args[1], ctypes.c_size_t(0), args[3])
+        t0 = time.process_time()
+        for _ in range(steps * 3):
+            get(*empty)
+        empty_us = (time.process_time() - t0) / (steps * 3) * 1e6
+    finally:
+        for sim in sims:
+            sim.close()
+    counts = {kind: sum(1 for *_, k in calls if k == kind) for kind in ("set", "get", "doStep")}
+    return {
+        "scenario": str(scenario_file),
+        "step_us": step_us,
+        "fmi_calls_us": calls_us,
+        "do_step_us": do_step_us,
+        "empty_call_us": empty_us,
+        "fmu_work_us": max(do_step_us - counts["doStep"] * empty_us, 0.0),
+        "master_us": step_us - calls_us,
+        "calls_per_step": counts,
+    }

@@ -38,6 +38,10 @@ if TYPE_CHECKING:
 
 SHORT_OVERRIDES: dict[str, str] = {
     "step": "coupling.step",
+    "rtol": "coupling.rtol",
+    "atol": "coupling.atol",
+    "min_step": "coupling.min_step",
+    "max_step": "coupling.max_step",
     "scheme": "coupling.scheme",
     "extrapolation": "coupling.extrapolation",
     "order": "coupling.order",

@@ -1,9 +1,11 @@
 """The generic co-simulation master: simulators (FMUs through fmpy), connections and their
 checks, coupling algorithms (Jacobi, Gauss-Seidel, input extrapolation), manipulators,
 observers, stop conditions and the execution that wires them (libcosim's roles, one module
-each). Nothing here knows what the blocks are: the unit's layer (:mod:`hydrocosim.unit`)
-hands over its block names, connections and derivative pairs as data; the transfer order
-comes from the FMUs' declared direct feedthrough (:mod:`.ordering`).
+each), on a fixed step or with error-controlled steps (:mod:`.step_control`,
+:mod:`.adaptive`, known events in :mod:`.events`). Nothing here knows what the blocks are: the
+unit's layer (:mod:`hydrocosim.unit`) hands over its block names, connections, derivative pairs
+and events as data; the transfer order comes from the FMUs' declared direct feedthrough
+(:mod:`.ordering`).
 """
 
 from .algorithms import (
@@ -13,6 +15,7 @@ from .algorithms import (
     make_algorithm,
 )
 from .connections import Connection, VariableRef, check_connections, check_interface
+from .events import Crossing
 from .execution import Execution, RunResult
 from .fmu_simulator import FMUSimulator
 from .manipulators import Manipulator, Schedule, ScheduleManipulator
@@ -20,12 +23,14 @@ from .model import ModelInfo, VariableInfo, read_model_info
 from .observers import Observer, TimeSeriesObserver
 from .ordering import AlgebraicLoopError, output_dependencies, transfer_order
 from .simulator import Simulator
+from .step_control import StepControl
 from .stopping import StopCondition, ThresholdStop
 
 __all__ = [
     "AlgebraicLoopError",
     "Connection",
     "CouplingAlgorithm",
+    "Crossing",
     "Execution",
     "FMUSimulator",
     "GaussSeidelAlgorithm",
@@ -37,6 +42,7 @@ __all__ = [
     "Schedule",
     "ScheduleManipulator",
     "Simulator",
+    "StepControl",
     "StopCondition",
     "ThresholdStop",
     "TimeSeriesObserver",
