@@ -203,12 +203,16 @@ def elastic_figures(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
 
 
 def step_breakdown(scenario_file: Path, steps: int = 2000, warm: int = 500) -> dict[str, Any]:
-    """Where a communication step's time goes (the fixed load step, native FMUs): the FMI calls
-    of one step recorded and replayed in a bare loop (``fmi_calls_us``; the doSteps alone,
-    ``do_step_us``, less the cost of an empty call, ``fmu_work_us``), the master's whole step
-    (``step_us``, the master driving the FMUs), and the rest (``master_us``, its Python). Call
-    counts per step by kind. CPU time of this process (on a shared machine the steadier
-    figure: it leaves out the time the process waits for a core)."""
+    """Where a communication step's time goes (the fixed load step, native FMUs).
+
+    The FMI calls of one step are recorded and replayed in a bare loop from Python; less the
+    cost of as many empty calls (``fmi2GetReal`` of no value: a ctypes call's own cost), they
+    are the FMUs' own work (``fmu_work_us``: doStep and the outputs computed in getReal).
+    ``step_us`` is the master's whole step (in its C step loop where it runs,
+    ``step_kernel``; ``python_step_us`` the same step in the Python loop), ``master_us`` the
+    master's part of it (step less the FMUs' work). Call counts per step by kind. CPU time of
+    this process (on a shared machine the steadier figure: it leaves out the time the process
+    waits for a core)."""
     import ctypes
 
     from hydrocosim.fmus.native import ensure_native_fmus
@@ -223,23 +227,35 @@ def step_breakdown(scenario_file: Path, steps: int = 2000, warm: int = 500) -> d
     sims = list(ex.simulators.values())
     alg = ex.algorithm
     h = ex.step
+    k = [0]
+
+    def step() -> None:
+        t = ex.start + k[0] * h
+        alg.transfer(t)
+        for obs in ex.observers:
+            obs.observe(k[0], t)
+        alg.do_step(k[0], t)
+        k[0] += 1
+
+    def timed(n: int) -> float:
+        t0 = time.process_time()
+        for _ in range(n):
+            step()
+        return (time.process_time() - t0) / n * 1e6
+
     try:
         for sim in sims:
             sim.setup(ex.start, ex.stop, ex.parameters.get(sim.name, {}))
         alg.initialize(ex.start)
         for sim in sims:
             sim.exit_initialization()
-
-        def step(k: int) -> None:
-            t = ex.start + k * h
-            alg.transfer(t)
-            for obs in ex.observers:
-                obs.observe(k, t)
-            alg.do_step(k, t)
-
-        for k in range(warm):
-            step(k)
-        # record the FMI calls of one step
+        for _ in range(warm):
+            step()
+        kernel = alg._kernel is not None
+        step_us = timed(steps)
+        alg._kernel, alg._kernel_tried = None, True  # the Python loop from here on
+        python_step_us = timed(steps)
+        # record the FMI calls of one step (the C loop makes the same ones)
         calls: list[tuple[Any, tuple, str]] = []
         originals = {}
         for sim in sims:
@@ -256,44 +272,35 @@ def step_breakdown(scenario_file: Path, steps: int = 2000, warm: int = 500) -> d
                 wrap(f, kind) if f is not None else None
                 for f, kind in zip(sim._fast, ("get", "set", "doStep"), strict=True)
             )
-        step(warm)
+        step()
         for sim in sims:
             sim._fast = originals[sim.name]
-        t0 = time.process_time()
-        for k in range(warm + 1, warm + 1 + steps):
-            step(k)
-        step_us = (time.process_time() - t0) / steps * 1e6
-        # replay: the same C calls with the same arguments, in a bare loop (times advance)
         replay = [(fn, args) for fn, args, _ in calls]
         t0 = time.process_time()
         for _ in range(steps):
             for fn, args in replay:
                 fn(*args)
         calls_us = (time.process_time() - t0) / steps * 1e6
-        do_steps = [(fn, args) for fn, args, kind in calls if kind == "doStep"]
-        t0 = time.process_time()
-        for _ in range(steps):
-            for fn, args in do_steps:
-                fn(*args)
-        do_step_us = (time.process_time() - t0) / steps * 1e6
-        # an empty call: fmi2GetReal of no value
         get, args = next((fn, a) for fn, a, kind in calls if kind == "get")
         empty = (args[0], args[1], ctypes.c_size_t(0), args[3])
         t0 = time.process_time()
-        for _ in range(steps * 3):
+        for _ in range(steps * len(replay)):
             get(*empty)
-        empty_us = (time.process_time() - t0) / (steps * 3) * 1e6
+        empty_us = (time.process_time() - t0) / (steps * len(replay)) * 1e6
     finally:
         for sim in sims:
             sim.close()
-    counts = {kind: sum(1 for *_, k in calls if k == kind) for kind in ("set", "get", "doStep")}
+    counts = {kind: sum(1 for *_, c in calls if c == kind) for kind in ("set", "get", "doStep")}
+    fmu_work = max(calls_us - len(replay) * empty_us, 0.0)
     return {
         "scenario": str(scenario_file),
+        "step_kernel": kernel,
         "step_us": step_us,
-        "fmi_calls_us": calls_us,
-        "do_step_us": do_step_us,
+        "python_step_us": python_step_us,
+        "fmu_work_us": fmu_work,
+        "fmi_calls_from_python_us": calls_us,
         "empty_call_us": empty_us,
-        "fmu_work_us": max(do_step_us - counts["doStep"] * empty_us, 0.0),
-        "master_us": step_us - calls_us,
+        "master_us": step_us - fmu_work,
+        "python_master_us": python_step_us - fmu_work,
         "calls_per_step": counts,
     }

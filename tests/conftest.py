@@ -22,6 +22,12 @@ if not os.environ.get("HYDROCOSIM_FMU_DIR"):
     os.environ["HYDROCOSIM_FMU_DIR"] = _CACHE
     atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 
+if not os.environ.get("HYDROCOSIM_CACHE_DIR"):
+    # the master's compiled step loop (hydrocosim.cosim.step_kernel) is kept there
+    _KERNELS = tempfile.mkdtemp(prefix="hydrocosim-test-cache-")
+    os.environ["HYDROCOSIM_CACHE_DIR"] = _KERNELS
+    atexit.register(shutil.rmtree, _KERNELS, ignore_errors=True)
+
 if not os.environ.get("HYPOTHESIS_STORAGE_DIRECTORY"):
     # hypothesis keeps its example database in ./.hypothesis unless told otherwise
     _HYPOTHESIS = tempfile.mkdtemp(prefix="hydrocosim-test-hypothesis-")

@@ -57,6 +57,8 @@ class LoadTable:
                     f"has ended (t = {end} s)"
                 )
             end = c.time + c.ramp
+        # the change times, for the look-ups of value() (a master asks twice a step)
+        object.__setattr__(self, "_times", tuple(c.time for c in self.changes))
 
     @classmethod
     def parse(cls, initial: float, text: str) -> LoadTable:
@@ -101,7 +103,7 @@ class LoadTable:
         return self._value(time, bisect.bisect_left)
 
     def _value(self, time: float, search) -> float:
-        times = [c.time for c in self.changes]
+        times = self._times  # type: ignore[attr-defined]
         tolerance = TIME_TOLERANCE * max(1.0, abs(time))
         reached = time + tolerance if search is bisect.bisect_right else time - tolerance
         i = search(times, reached)

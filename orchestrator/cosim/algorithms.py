@@ -110,6 +110,10 @@ def _checker(sim: Simulator, indices: Sequence[int] | None = None) -> Callable[[
 class CouplingAlgorithm(ABC):
     """Coupling of blocks over a communication step; subclasses define :meth:`do_step`."""
 
+    use_kernel = True
+    """Run the step loop in C where every block allows it (:mod:`.step_kernel`); the Python
+    loop otherwise (the same results)."""
+
     def __init__(
         self,
         order: Sequence[str],
@@ -138,9 +142,11 @@ class CouplingAlgorithm(ABC):
         self._links: dict[str, list[Link]] = {}
         self._manipulators: list[Manipulator] = []
         self._pre: list[tuple[Callable[[], None], bool]] = []
+        self._pre_positions: list[tuple[Simulator, list[int], bool]] = []
         self._transfer_plan: list[tuple[Simulator, Any, Pairs, Callable[[float], None]]] = []
         self._derivative_pairs: dict[str, Pairs] = {}
         self._sizes: dict[str, int] = {}
+        self._extrapolation_plan: list[tuple[str, Any, int, Pairs]] = []
         self._judged: dict[str, list[int]] = {}
         self._cur: dict[str, list[float]] = {}
         self._prev: dict[str, list[float]] = {}
@@ -152,6 +158,8 @@ class CouplingAlgorithm(ABC):
         self._have_prev = False
         self._last_step = 0.0
         self._fresh_reads = False  # outputs read after the last step are still current
+        self._kernel: Any = None  # the step loop in C (:mod:`.step_kernel`), where it runs
+        self._kernel_tried = False
 
     def setup(
         self,
@@ -196,6 +204,12 @@ class CouplingAlgorithm(ABC):
             for s in self._sims
             if s.name in pre
         ]
+        self._pre_positions = [
+            (s, sorted(pre[s.name]), pre[s.name] <= read_after.get(s.name, set()))
+            for s in self._sims
+            if s.name in pre
+        ]
+        self._kernel, self._kernel_tried = None, False
         self._transfer_plan = [
             (
                 s,
@@ -215,6 +229,10 @@ class CouplingAlgorithm(ABC):
             for s in self._sims
         }
         self._sizes = {s.name: len(s.input_names) for s in self._sims}
+        self._extrapolation_plan = [
+            (s.name, s.input_values, self._sizes[s.name], self._derivative_pairs[s.name])
+            for s in self._sims
+        ]
         driven = {(r.block, r.variable) for m in self._manipulators for r in m.targets}
         self._judged = {
             s.name: [i for i, v in enumerate(s.input_names) if (s.name, v) not in driven]
@@ -232,6 +250,36 @@ class CouplingAlgorithm(ABC):
         """Outputs each block reads right after its step (positions; Gauss-Seidel)."""
         return {}
 
+    # -- the step loop in C ----------------------------------------------------------------
+    def _kernel_pre(self) -> list[tuple[Simulator, list[int], bool]]:
+        """(block, output positions, read after its step) of every read before a transfer."""
+        return self._pre_positions
+
+    def _kernel_sweep(self) -> dict[str, tuple[list[tuple[int, str, int]], list[int]]] | None:
+        """Per block: the links from blocks stepped before it and the outputs read after its
+        step (Gauss-Seidel), as the kernel's plan takes them."""
+        return None
+
+    def _active_kernel(self) -> Any:
+        """The kernel's plan, built on first use (the blocks instantiated), or ``None``."""
+        if not self._kernel_tried:
+            self._kernel_tried = True
+            if self.use_kernel and type(self).transfer is CouplingAlgorithm.transfer:
+                from .step_kernel import build_plan
+
+                try:
+                    self._kernel = build_plan(self, self._kernel_sweep())
+                except (OSError, ValueError, TypeError, AttributeError):
+                    self._kernel = None  # an adapter the plan cannot describe: Python
+                if self._kernel is not None:  # its buffers hold the history from now on
+                    for name in self._cur:
+                        k = self._kernel
+                        k.cur[name][: len(self._cur[name])] = self._cur[name]
+                        k.prev[name][: len(self._prev[name])] = self._prev[name]
+                    self._cur, self._prev = dict(self._kernel.cur), dict(self._kernel.prev)
+                    self._used = dict(self._kernel.used)
+        return self._kernel
+
     # -- shared steps ----------------------------------------------------------------------
     def _apply_manipulators(self, time: float) -> None:
         for m in self._manipulators:
@@ -246,6 +294,12 @@ class CouplingAlgorithm(ABC):
                 m.apply_before(time)
             else:
                 m.apply(time)
+        kernel = self._kernel if self._kernel_tried else self._active_kernel()
+        if kernel is not None:
+            kernel.mark()
+            kernel.transfer(time, self._fresh_reads)
+            self._fresh_reads = False
+            return
         fresh = self._fresh_reads
         for read, covered in self._pre:
             if not (fresh and covered):  # else the values read after the step still hold
@@ -273,18 +327,26 @@ class CouplingAlgorithm(ABC):
     def history(self) -> tuple[dict[str, list[float]], bool, float]:
         """What the extrapolation remembers of the steps before (for an execution that may
         undo a step: :meth:`set_history`)."""
-        return dict(self._prev), self._have_prev, self._last_step
+        return (
+            {k: v[: self._sizes[k]] for k, v in self._prev.items()},
+            self._have_prev,
+            (self._last_step),
+        )
 
     def set_history(self, history: tuple[dict[str, list[float]], bool, float]) -> None:
         """Go back to what :meth:`history` returned."""
         prev, self._have_prev, self._last_step = history
-        self._prev = dict(prev)
+        if self._kernel is not None:  # the kernel's buffers, in place
+            for name, values in prev.items():
+                self._prev[name][: len(values)] = values
+        else:
+            self._prev = {k: list(v) for k, v in prev.items()}
 
     def _start_inputs(self, time: float) -> None:
         """Keep the consistent inputs at ``time`` (the start of the step) in ``_cur``."""
         for sim in self._sims:
             n = self._sizes[sim.name]
-            self._cur[sim.name] = list(sim.input_values[:n])
+            self._cur[sim.name] = sim.input_values[:n]
 
     def _extrapolate(self, time: float) -> None:
         """Set every input buffer to its value at the midpoint of [time, time + Δt].
@@ -302,16 +364,24 @@ class CouplingAlgorithm(ABC):
         fresh_start = (
             self.event_at_start
             or not self._have_prev
-            or any(m.jumps_in(time - self._last_step, time) for m in self._manipulators)
+            or (
+                bool(self._manipulators)
+                and any(m.jumps_in(time - self._last_step, time) for m in self._manipulators)
+            )
         )
+        kernel = self._kernel
+        if kernel is not None:
+            kernel.extrapolate(half, ratio, fresh_start)
+            self._have_prev = True
+            self._last_step = step
+            self._apply_manipulators(time + half)
+            return
         cur_all, prev_all = self._cur, self._prev
-        for sim in self._sims:
-            name = sim.name
-            inputs, n = sim.input_values, self._sizes[name]
-            cur = list(inputs[:n])
+        for name, inputs, n, derivative_pairs in self._extrapolation_plan:
+            cur = inputs[:n]  # a new list of floats (ctypes slice)
             prev = cur if fresh_start else prev_all[name]
-            inputs[:n] = [c + (c - p) * ratio for c, p in zip(cur, prev, strict=True)]
-            for ti, outputs, di in self._derivative_pairs[name]:
+            inputs[:n] = [c + (c - p) * ratio for c, p in zip(cur, prev)]  # noqa: B905
+            for ti, outputs, di in derivative_pairs:
                 inputs[ti] = cur[ti] + outputs[di] * half
             cur_all[name] = prev_all[name] = cur
         self._have_prev = True
@@ -320,7 +390,7 @@ class CouplingAlgorithm(ABC):
 
     def _keep_used(self, sim: Simulator) -> None:
         """The inputs ``sim`` holds over the step it takes now (for :meth:`input_error`)."""
-        self._used[sim.name] = list(sim.input_values[: self._sizes[sim.name]])
+        self._used[sim.name] = sim.input_values[: self._sizes[sim.name]]
 
     def input_error(self, rtol: float, atol: float) -> tuple[float, str]:
         """The largest error of the inputs held over the last step, relative to the
@@ -366,7 +436,8 @@ class CouplingAlgorithm(ABC):
     def accept(self) -> None:
         """The last step is accepted (an adaptive execution calls it): its start values are
         those before the next step, for :meth:`input_error`'s curvature."""
-        self._before, self._before_step = dict(self._cur), self.step
+        self._before = {k: v[: self._sizes[k]] for k, v in self._cur.items()}
+        self._before_step = self.step
         self._have_before = True
 
     @staticmethod
@@ -395,16 +466,27 @@ class JacobiAlgorithm(CouplingAlgorithm):
     """
 
     def do_step(self, k: int, time: float) -> None:
-        if self.extrapolation == "linear":
+        linear = self.extrapolation == "linear"
+        kernel = self._kernel
+        if linear:
             self._extrapolate(time)
-            for sim in self._sims:
-                sim.write_inputs()
         elif self.track_inputs:
-            self._start_inputs(time)
+            if kernel is not None:
+                kernel.start_inputs()
+            else:
+                self._start_inputs(time)
         self._curve_ok = self._have_before and not self.event_at_start
         self.event_at_start = False
         track = self.track_inputs
         failures: list[FMUError] = []
+        if kernel is not None:
+            failures = kernel.jacobi(time, self.step, linear, track)
+            if failures:
+                self._raise_collected(failures)
+            return
+        if linear:
+            for sim in self._sims:
+                sim.write_inputs()
         for sim in self._sims:
             if track:
                 self._keep_used(sim)
@@ -444,7 +526,9 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
         }
         # read after the step: only the outputs later blocks take (the next transfer reads all)
         after = self._outputs_read_after_step()
-        self._sweep: list[tuple[Simulator, Any, Pairs, Callable[[], None] | None, Any]] = []
+        self._sweep: list[
+            tuple[Simulator, str, int, Any, Pairs, Callable[[], None] | None, Any]
+        ] = []
         for sim in self._sims:
             name = sim.name
             reader = checker = None
@@ -454,25 +538,50 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
             pairs = [
                 (lk.target_index, lk.source.output_values, lk.source_index) for lk in fresh[name]
             ]
-            self._sweep.append((sim, sim.input_values, pairs, reader, checker))
+            n = self._sizes[name]
+            self._sweep.append((sim, name, n, sim.input_values, pairs, reader, checker))
+
+    def _kernel_sweep(self) -> dict[str, tuple[list[tuple[int, str, int]], list[int]]] | None:
+        position = {n: i for i, n in enumerate(self.order)}
+        after = self._outputs_read_after_step()
+        return {
+            name: (
+                [
+                    (lk.target_index, lk.source.name, lk.source_index)
+                    for lk in self._links[name]
+                    if position[lk.source.name] < position[name]
+                ],
+                sorted(after.get(name, set())),
+            )
+            for name in self.order
+        }
 
     def do_step(self, k: int, time: float) -> None:
         linear = self.extrapolation == "linear"
         track = self.track_inputs
+        kernel = self._kernel
         if linear:
             self._extrapolate(time)
         elif track:
-            self._start_inputs(time)
+            if kernel is not None:
+                kernel.start_inputs()
+            else:
+                self._start_inputs(time)
         self._curve_ok = self._have_before and not self.event_at_start
         self.event_at_start = False
         step = self.step
+        if kernel is not None:
+            self._fresh_reads = False
+            kernel.gauss_seidel(time, step, linear, track)
+            self._fresh_reads = True
+            return
         t_next = time + step
-        cur_all, sizes = self._cur, self._sizes
+        cur_all = self._cur
         self._fresh_reads = False
-        for sim, inputs, pairs, reader, check in self._sweep:
+        for sim, name, n, inputs, pairs, reader, check in self._sweep:
             if pairs:
                 if linear:
-                    cur = cur_all[sim.name]
+                    cur = cur_all[name]
                     for ti, outputs, si in pairs:
                         inputs[ti] = 0.5 * (cur[ti] + outputs[si])
                 else:
@@ -481,14 +590,14 @@ class GaussSeidelAlgorithm(CouplingAlgorithm):
             if pairs or linear:
                 sim.write_inputs()
             if track:
-                self._keep_used(sim)
+                self._used[name] = inputs[:n]
             sim.do_step(time, step)
             if reader is not None:
                 if linear:
                     # direct-feedthrough outputs read now must see the inputs at t_k + Δt, not
                     # the midpoint values the step used: end = 2·mid − start (else O(Δt))
-                    cur, n = cur_all[sim.name], sizes[sim.name]
-                    inputs[:n] = [u * 2.0 - c for u, c in zip(inputs[:n], cur, strict=True)]
+                    cur = cur_all[name]
+                    inputs[:n] = [u * 2.0 - c for u, c in zip(inputs[:n], cur)]  # noqa: B905
                     sim.write_inputs()
                 reader()
                 check(t_next)

@@ -305,7 +305,8 @@ class FMUSimulator(Simulator):
 
     def do_step(self, time: float, step: float) -> None:
         self._time = time
-        self.log.begin_call()
+        log = self.log
+        log._mark = log.received  # log.begin_call(), without the call in the hot loop
         try:
             fast = self._fast
             if fast is not None and fast[2] is not None:

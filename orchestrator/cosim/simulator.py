@@ -27,6 +27,15 @@ ParameterValue = float | int | bool | str
 """Value of an FMU parameter set before initialisation."""
 
 
+def _scalar_view(array: np.ndarray, given: Any) -> Any:
+    """``given`` if it is a ctypes array over ``array``'s memory, else such a view."""
+    if isinstance(given, ctypes.Array) and len(given) >= array.size:
+        return given
+    if array.size == 0:
+        return (ctypes.c_double * 1)()
+    return np.ctypeslib.as_ctypes(array)  # the same memory (a C-contiguous buffer)
+
+
 class Simulator(ABC):
     """One co-simulation block: a named FMU instance with bound real inputs and outputs."""
 
@@ -63,6 +72,9 @@ class Simulator(ABC):
         self.input_names = tuple(inputs)
         self.output_names = tuple(outputs)
         self._allocate()
+        # an adapter of its own that allocates numpy buffers only: ctypes views of them
+        self.input_values = _scalar_view(self.inputs, self.input_values)
+        self.output_values = _scalar_view(self.outputs, self.output_values)
 
     def _allocate(self) -> None:
         nin, nout = len(self.input_names), len(self.output_names)
