@@ -85,8 +85,9 @@ def ratio(a: float | None, b: float | None) -> float | None:
 
 
 def peak_rss(args: list[str], timeout: float = 1800.0) -> dict[str, Any]:
-    """Run a command: wall time [s], exit status, and the peak resident set size [MB] of the
-    largest process of its tree (``wait4``: the process and its waited-for descendants)."""
+    """Run a command: wall time [s], CPU time [s], exit status, and the peak resident set
+    size [MB] of the largest process of its tree (``wait4``: the process and its waited-for
+    descendants)."""
     with tempfile.TemporaryFile() as err:
         t0 = time.perf_counter()
         proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=err)
@@ -103,7 +104,14 @@ def peak_rss(args: list[str], timeout: float = 1800.0) -> dict[str, Any]:
         tail = err.read().decode("utf-8", "replace").strip()[-400:]
     # ru_maxrss: kB on Linux, bytes on macOS
     rss_mb = usage.ru_maxrss / 1024 if sys.platform != "darwin" else usage.ru_maxrss / 1024**2
-    return {"wall_s": wall, "returncode": proc.returncode, "peak_rss_mb": rss_mb, "tail": tail}
+    cpu = usage.ru_utime + usage.ru_stime  # the process tree's CPU time: steadier when loaded
+    return {
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "returncode": proc.returncode,
+        "peak_rss_mb": rss_mb,
+        "tail": tail,
+    }
 
 
 def cli_process(*arguments: str) -> dict[str, Any]:

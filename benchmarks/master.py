@@ -6,16 +6,20 @@ by side in one run with the native FMUs (``benchmarks/run.py`` section ``master`
   and a 6-s run over their 5400 steps (loading and initialisation cancel), warm process, best
   of ``repeat``;
 * ``native_adaptive_realtime_factor``: 60 s over the wall time of the same load step with
-  ``--step adaptive`` (default tolerances; loading and the orbit search included), and
+  adaptive steps at the tolerance that matches the fixed run's speed error (below; loading
+  and the orbit search included; the default tolerances' figures beside it), and
   ``native_vs_monolithic_ratio``: that wall time over the monolithic DOP853 at the same speed
   accuracy (the loosest tolerance no less accurate: :func:`native.loadstep_figures`);
+* the step's breakdown (:func:`native.step_breakdown`: the FMUs' own work, the master's part,
+  in the C step loop and in the Python loop; CPU time);
 * ``cli_help_s``: a ``hydrocosim --help`` process; ``native_run_process_s``: a whole
   ``hydrocosim run decrease-5.toml --fmus native --no-plots`` process (fixed 10 ms),
   ``native_adaptive_run_process_s`` the same with ``--step adaptive``, and
   ``monolithic_run_process_s`` the same with ``--monolithic``; each best of ``repeat``;
 * ``adaptive_steps``: on the load step, closure case 1.1 and the elastic case 1.1, the
   adaptive run (the scenario's default error estimate) at the loosest tolerance of a ladder
-  whose speed error is no larger than the fixed 10-ms run's, against the monolithic reference
+  (the default tolerances scaled by :data:`SCALES`) whose speed error is no larger than the
+  fixed 10-ms run's, against the monolithic reference
   (the elastic case: a fixed 0.5-ms run), up to 0.2 s before a standstill stop; the ratio of
   its steps to the fixed run's (target 1/3).
 """
@@ -35,11 +39,8 @@ from framework import ROOT, Context, Row, Section, Target, cli_process, fmt
 LOAD = ROOT / "scenarios/load/decrease-5.toml"
 CLOSURE = ROOT / "scenarios/closure/fit5/case-1.1.toml"
 ELASTIC = ROOT / "scenarios/elastic/closure/case-1.1.toml"
-LADDERS = {
-    "inputs": (1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4),
-    "doubling": (1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8),
-}
-"""Relative tolerances tried, loosest first, per error estimate (atol = rtol)."""
+SCALES = (100.0, 30.0, 10.0, 3.0, 1.0, 0.3, 0.1, 0.03)
+"""Factors on the error estimate's default rtol and atol tried, loosest first."""
 
 
 def step_us(repeat: int) -> dict[str, float]:
@@ -100,7 +101,9 @@ def _reference(scenario_file: Path):
 
 
 def adaptive_case(scenario_file: Path) -> dict[str, Any]:
-    """The fixed run and the adaptive run at matched speed error (module docstring)."""
+    """The fixed run and the adaptive run at matched speed error (module docstring): the
+    scenario's default error estimate, its default tolerances scaled by the loosest factor
+    of :data:`SCALES` no less accurate than the fixed 10-ms run."""
     from hydrocosim.unit.scenario import load_scenario
 
     exact, t_end = _reference(scenario_file)
@@ -112,14 +115,15 @@ def adaptive_case(scenario_file: Path) -> dict[str, Any]:
 
     frame, fixed_steps = native.native_run(scenario_file)
     fixed_error = error(frame)
-    estimate = load_scenario(scenario_file, {"coupling.step": "adaptive"}).step_control()
-    assert estimate is not None
+    control = load_scenario(scenario_file, {"coupling.step": "adaptive"}).step_control()
+    assert control is not None
     scan, chosen = [], None
-    for rtol in LADDERS[estimate.error]:
-        over = {"coupling.step": "adaptive", "coupling.rtol": rtol, "coupling.atol": rtol}
+    for scale in SCALES:
+        rtol, atol = control.rtol * scale, control.atol * scale
+        over = {"coupling.step": "adaptive", "coupling.rtol": rtol, "coupling.atol": atol}
         t0 = time.perf_counter()
         frame, steps = native.native_run(scenario_file, over)
-        row = {"rtol": rtol, "steps": steps, "speed_error": error(frame)}
+        row = {"rtol": rtol, "atol": atol, "steps": steps, "speed_error": error(frame)}
         row["wall_s"] = time.perf_counter() - t0
         scan.append(row)
         if row["speed_error"] <= fixed_error:
@@ -127,7 +131,7 @@ def adaptive_case(scenario_file: Path) -> dict[str, Any]:
             break
     return {
         "scenario": str(scenario_file.relative_to(ROOT)),
-        "error_estimate": estimate.error,
+        "error_estimate": control.error,
         "fixed_steps": fixed_steps,
         "fixed_speed_error": fixed_error,
         "adaptive": chosen,
@@ -140,15 +144,29 @@ def measure_master(ctx: Context) -> None:
     res = ctx.res
     reps = ctx.repeats
     st = step_us(reps)
-    adaptive = native.loadstep_figures(LOAD, reps, {"coupling.step": "adaptive"})
+    breakdown = native.step_breakdown(LOAD)
+    cases = {}
+    for name, case in (("loadstep", LOAD), ("closure", CLOSURE), ("elastic", ELASTIC)):
+        if ctx.args.quick and name != "loadstep":
+            continue
+        print(f"(g) adaptive steps at matched accuracy: {name} ...", file=sys.stderr)
+        cases[name] = adaptive_case(case)
+    matched = cases["loadstep"]["adaptive"]
+    over = {"coupling.step": "adaptive"}
+    if matched is not None:  # the tolerance of the same speed error as the fixed run
+        over.update({"coupling.rtol": matched["rtol"], "coupling.atol": matched["atol"]})
+    adaptive = native.loadstep_figures(LOAD, reps, over)
+    default = native.loadstep_figures(LOAD, reps, {"coupling.step": "adaptive"})
     print("(g) processes ...", file=sys.stderr)
     proc = processes(ctx.tmp, reps)
-    cases = {}
-    if not ctx.args.quick:
-        for name, case in (("loadstep", LOAD), ("closure", CLOSURE), ("elastic", ELASTIC)):
-            print(f"(g) adaptive steps at matched accuracy: {name} ...", file=sys.stderr)
-            cases[name] = adaptive_case(case)
-    res["master"] = {"step": st, "adaptive_loadstep": adaptive, "processes": proc, "cases": cases}
+    res["master"] = {
+        "step": st,
+        "breakdown": breakdown,
+        "adaptive_loadstep": adaptive,
+        "adaptive_loadstep_default": default,
+        "processes": proc,
+        "cases": cases,
+    }
     res["native_step_us"] = st["wall_us"]
     res["native_adaptive_realtime_factor"] = 60.0 / adaptive["native_wall_s"]
     res["native_vs_monolithic_ratio"] = adaptive["ratio"]
@@ -156,6 +174,10 @@ def measure_master(ctx: Context) -> None:
     res["native_run_process_s"] = proc["native_run"]["wall_s"]
     res["native_adaptive_run_process_s"] = proc["native_adaptive_run"]["wall_s"]
     res["monolithic_run_process_s"] = proc["monolithic_run"]["wall_s"]
+    for name in ("help", "native_run", "native_adaptive_run", "monolithic_run"):
+        res[f"{'cli_help' if name == 'help' else name + '_process'}_cpu_s"] = proc[name]["cpu_s"]
+    res["native_step_cpu_us"] = st["cpu_us"]
+    res["native_adaptive_realtime_factor_cpu"] = 60.0 / adaptive["native_cpu_s"]
     for name, case in cases.items():
         res[f"adaptive_{name}_steps_ratio"] = case["steps_ratio"]
 
@@ -165,8 +187,30 @@ def rows_master(res: dict[str, Any]) -> list[Row]:
     if not m:
         return []
     a, st, p = m["adaptive_loadstep"], m["step"], m["processes"]
+    b = m["breakdown"]
+    d = m["adaptive_loadstep_default"]
     rows: list[Row] = [
         ("(g) the master, native FMUs, decrease-5.toml", "value", ""),
+        (
+            f"  step (CPU) [µs]: FMUs' work; master ({'C' if b['step_kernel'] else 'Python'} loop)",
+            fmt(b["fmu_work_us"]),
+            fmt(b["master_us"]),
+        ),
+        (
+            "    the same step in the Python loop: whole step; master",
+            fmt(b["python_step_us"]),
+            fmt(b["python_master_us"]),
+        ),
+        (
+            "    FMI calls a step (set, get, doStep)",
+            "{set} {get} {doStep}".format(**b["calls_per_step"]),
+            "",
+        ),
+        (
+            f"  adaptive, default tolerances: {d['steps']} steps, speed error [pu]",
+            fmt(d["native_speed_error"]),
+            fmt(60.0 / d["native_wall_s"]),
+        ),
         (
             "  per step, fixed 10 ms GS+extrapolation [µs] (wall; CPU)",
             fmt(st["wall_us"]),
@@ -184,20 +228,34 @@ def rows_master(res: dict[str, Any]) -> list[Row]:
             "",
         ),
         (
-            "  adaptive / monolithic; real-time factor",
+            "  adaptive / monolithic (wall; CPU)",
             fmt(a["ratio"]),
+            fmt(a["ratio_cpu"]),
+        ),
+        (
+            "  adaptive real-time factor (wall; CPU)",
             fmt(60.0 / a["native_wall_s"]),
+            fmt(60.0 / a["native_cpu_s"]),
         ),
-        ("  process `hydrocosim --help` [s]", fmt(p["help"]["wall_s"]), ""),
         (
-            "  process `hydrocosim run --fmus native --no-plots` [s]",
+            "  process `hydrocosim --help` [s] (wall; CPU)",
+            fmt(p["help"]["wall_s"]),
+            fmt(p["help"]["cpu_s"]),
+        ),
+        (
+            "  process `hydrocosim run --fmus native --no-plots` [s] (wall; CPU)",
             fmt(p["native_run"]["wall_s"]),
-            "",
+            fmt(p["native_run"]["cpu_s"]),
         ),
         (
-            "    with --step adaptive; --monolithic [s]",
+            "    with --step adaptive [s] (wall; CPU)",
             fmt(p["native_adaptive_run"]["wall_s"]),
+            fmt(p["native_adaptive_run"]["cpu_s"]),
+        ),
+        (
+            "    with --monolithic [s] (wall; CPU)",
             fmt(p["monolithic_run"]["wall_s"]),
+            fmt(p["monolithic_run"]["cpu_s"]),
         ),
     ]
     for name, c in m["cases"].items():

@@ -371,15 +371,16 @@ def source_hash() -> str:
     return digest.hexdigest()[:16]
 
 
-def default_native_dir(fmi_version: int = 2) -> Path:
+def default_native_dir(fmi_version: int = 2, digest: str | None = None) -> Path:
     """Default folder of the native FMUs: ``$HYDROCOSIM_FMU_DIR/native``, else the user cache
-    ``~/.cache/hydrocosim/fmus/native-<source hash>`` (FMI 3.0 in a sub-folder ``fmi3``)."""
+    ``~/.cache/hydrocosim/fmus/native-<source hash>`` (FMI 3.0 in a sub-folder ``fmi3``);
+    ``digest``: the source hash, if the caller has it already."""
     env = os.environ.get("HYDROCOSIM_FMU_DIR")
     if env:
         base = Path(env) / "native"
     else:
         cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-        base = cache / "hydrocosim" / "fmus" / f"native-{source_hash()}"
+        base = cache / "hydrocosim" / "fmus" / f"native-{digest or source_hash()}"
     return base / "fmi3" if _check_version(fmi_version) == 3 else base
 
 
@@ -430,9 +431,9 @@ def ensure_native_fmus(
     """Paths of native FMUs built from the current sources, building them first if missing
     or stale (keyed by :func:`source_hash`, stamped in ``NATIVE_HASH``; inside the context
     ``building()`` makes, if given: a caller announces the build)."""
-    out = Path(out_dir) if out_dir is not None else default_native_dir(fmi_version)
-    paths = {name: out / f"{name}.fmu" for name in NATIVE_MODELS}
     digest = source_hash()
+    out = Path(out_dir) if out_dir is not None else default_native_dir(fmi_version, digest)
+    paths = {name: out / f"{name}.fmu" for name in NATIVE_MODELS}
 
     def fresh() -> bool:
         stamp = out / "NATIVE_HASH"

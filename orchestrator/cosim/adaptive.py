@@ -156,8 +156,7 @@ class AdaptiveLoop:
             obs.observe(self._k, t)
 
     def _undo(self, t: float, history: object) -> None:
-        for sim in self.sims:
-            sim.restore_state()
+        self.algorithm.restore_states()
         self.algorithm.set_history(history)  # type: ignore[arg-type]
         self.algorithm.restart()
         self.algorithm.transfer(t)
@@ -222,8 +221,7 @@ class AdaptiveLoop:
             if interrupted:
                 self.signal = interrupted.signum
                 raise KeyboardInterrupt
-            for sim in self.sims:
-                sim.save_state()
+            alg.save_states()
             history = alg.history()
             step, t_new, event_end = self._target(t, h)
             trials = 0

@@ -243,8 +243,10 @@ class CouplingAlgorithm(ABC):
                         k = self._kernel
                         k.cur[name][: len(self._cur[name])] = self._cur[name]
                         k.prev[name][: len(self._prev[name])] = self._prev[name]
+                        k.before[name][: len(self._before[name])] = self._before[name]
                     self._cur, self._prev = dict(self._kernel.cur), dict(self._kernel.prev)
                     self._used = dict(self._kernel.used)
+                    self._before = dict(self._kernel.before)
         return self._kernel
 
     # -- shared steps ----------------------------------------------------------------------
@@ -291,23 +293,39 @@ class CouplingAlgorithm(ABC):
         again) and the inputs that step took as the last ones."""
         self._fresh_reads = False
 
-    def history(self) -> tuple[dict[str, list[float]], bool, float]:
+    def history(self) -> tuple[dict[str, list[float]] | None, bool, float]:
         """What the extrapolation remembers of the steps before (for an execution that may
         undo a step: :meth:`set_history`)."""
-        return (
-            {k: v[: self._sizes[k]] for k, v in self._prev.items()},
-            self._have_prev,
-            (self._last_step),
-        )
+        if self._kernel is not None:  # kept in the kernel's buffers
+            self._kernel.keep_history()
+            return None, self._have_prev, self._last_step
+        return {k: list(v) for k, v in self._prev.items()}, self._have_prev, self._last_step
 
-    def set_history(self, history: tuple[dict[str, list[float]], bool, float]) -> None:
+    def set_history(self, history: tuple[dict[str, list[float]] | None, bool, float]) -> None:
         """Go back to what :meth:`history` returned."""
         prev, self._have_prev, self._last_step = history
-        if self._kernel is not None:  # the kernel's buffers, in place
-            for name, values in prev.items():
-                self._prev[name][: len(values)] = values
-        else:
+        if self._kernel is not None:
+            self._kernel.restore_history()
+        elif prev is not None:
             self._prev = {k: list(v) for k, v in prev.items()}
+
+    def save_states(self) -> None:
+        """Every block's state now (``Simulator.save_state``; in the kernel where it runs)."""
+        kernel = self._kernel
+        if kernel is not None and kernel.can_save:
+            kernel.save_states()
+            return
+        for sim in self._sims:
+            sim.save_state()
+
+    def restore_states(self) -> None:
+        """Every block back to the state :meth:`save_states` kept."""
+        kernel = self._kernel
+        if kernel is not None and kernel.can_save:
+            kernel.restore_states()
+            return
+        for sim in self._sims:
+            sim.restore_state()
 
     def _start_inputs(self, time: float) -> None:
         """Keep the consistent inputs at ``time`` (the start of the step) in ``_cur``."""
@@ -373,6 +391,10 @@ class CouplingAlgorithm(ABC):
         |u(t+h)|)``. Inputs driven by the master are exact and not judged. Needs
         :attr:`track_inputs`.
         """
+        if self._kernel is not None:
+            return self._kernel.input_error(
+                rtol, atol, self.step, self._before_step, self._curve_ok
+            )
         worst, where = 0.0, ""
         h, p = self.step, self._before_step
         curve = self._curve_ok
@@ -403,7 +425,10 @@ class CouplingAlgorithm(ABC):
     def accept(self) -> None:
         """The last step is accepted (an adaptive execution calls it): its start values are
         those before the next step, for :meth:`input_error`'s curvature."""
-        self._before = {k: v[: self._sizes[k]] for k, v in self._cur.items()}
+        if self._kernel is not None:
+            self._kernel.accept()
+        else:
+            self._before = {k: list(v) for k, v in self._cur.items()}
         self._before_step = self.step
         self._have_before = True
 

@@ -13,6 +13,13 @@ from .model import ModelInfo
 from .pythonfmu_host import import_host_pythonfmu, take_off_sys_path
 
 
+def _needed(member: str) -> bool:
+    """What an instance needs of the archive: all but the sources and the documentation
+    (the model description, the binaries, the resources; a native FMU carries its C sources,
+    which only take time to unpack)."""
+    return not member.startswith(("sources/", "documentation/"))
+
+
 def load_fmu(path: Path, model: ModelInfo, instance_name: str) -> tuple[str, Any]:
     """Extract ``path`` into a temporary folder and load its shared library through fmpy.
 
@@ -24,7 +31,7 @@ def load_fmu(path: Path, model: ModelInfo, instance_name: str) -> tuple[str, Any
     from fmpy.fmi3 import FMU3Slave
 
     try:
-        unzipdir = extract(str(path))
+        unzipdir = extract(str(path), include=_needed)
     except Exception as exc:
         raise ModelError(f"cannot extract {path}: {exc}") from exc
     cls = FMU3Slave if model.fmi_version.startswith("3.") else FMU2Slave

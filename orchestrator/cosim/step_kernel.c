@@ -23,8 +23,10 @@
 
 typedef int (*RealFunction)(void *component, const unsigned int *vr, size_t n, double *value);
 typedef int (*StepFunction)(void *component, double time, double step, int no_prior);
+typedef int (*StateFunction)(void *component, void **state); /* fmi2Get/FreeFMUstate */
+typedef int (*SetStateFunction)(void *component, void *state);
 
-enum { KIND_GET = 0, KIND_SET = 1, KIND_STEP = 2, KIND_NAN = 3 };
+enum { KIND_GET = 0, KIND_SET = 1, KIND_STEP = 2, KIND_NAN = 3, KIND_SAVE = 4, KIND_RESTORE = 5 };
 
 typedef struct {
     void *component;
@@ -38,6 +40,13 @@ typedef struct {
     int n_out;
     double *out;
     double *cur, *prev, *used; /* n_in values each: extrapolation and the error estimate */
+    double *before, *kept;     /* the start of the step before; prev kept for an undo */
+    const int *judged;         /* inputs judged by the error estimate (not master-driven) */
+    int n_judged;
+    StateFunction get_state, free_state;
+    SetStateFunction set_state;
+    void **state; /* the simulator's saved FMU state (its ctypes c_void_p) */
+    int state_reuse; /* 0: free the old state before getting a new one (pythonfmu) */
 } Block;
 
 typedef struct {
@@ -211,4 +220,91 @@ EXPORT int hc_jacobi(Plan *p, double time, double step, int linear, int track, i
         }
     }
     return failed ? -1 : 0;
+}
+
+/* -- adaptive steps: the blocks' states, the extrapolation's history, the error estimate -- */
+
+/* every block's fmi2GetFMUstate into its slot (Simulator.save_state) */
+EXPORT int hc_save_states(Plan *p)
+{
+    int i, status;
+    for (i = 0; i < p->n_blocks; i++) {
+        Block *b = &p->blocks[i];
+        if (!b->state_reuse && *b->state != NULL) {
+            status = b->free_state(b->component, b->state);
+            if (status > 1) return fail(p, i, KIND_SAVE, status);
+            *b->state = NULL;
+        }
+        status = b->get_state(b->component, b->state);
+        if (status > 1) return fail(p, i, KIND_SAVE, status);
+    }
+    return 0;
+}
+
+/* every block's fmi2SetFMUstate from its slot (Simulator.restore_state) */
+EXPORT int hc_restore_states(Plan *p)
+{
+    int i, status;
+    for (i = 0; i < p->n_blocks; i++) {
+        Block *b = &p->blocks[i];
+        if (*b->state == NULL) return fail(p, i, KIND_RESTORE, 3);
+        status = b->set_state(b->component, *b->state);
+        if (status > 1) return fail(p, i, KIND_RESTORE, status);
+    }
+    return 0;
+}
+
+/* CouplingAlgorithm.history / set_history / accept */
+EXPORT void hc_keep_history(Plan *p)
+{
+    int i;
+    for (i = 0; i < p->n_blocks; i++) {
+        Block *b = &p->blocks[i];
+        memcpy(b->kept, b->prev, (size_t)b->n_in * sizeof(double));
+    }
+}
+
+EXPORT void hc_restore_history(Plan *p)
+{
+    int i;
+    for (i = 0; i < p->n_blocks; i++) {
+        Block *b = &p->blocks[i];
+        memcpy(b->prev, b->kept, (size_t)b->n_in * sizeof(double));
+    }
+}
+
+EXPORT void hc_accept(Plan *p)
+{
+    int i;
+    for (i = 0; i < p->n_blocks; i++) {
+        Block *b = &p->blocks[i];
+        memcpy(b->before, b->cur, (size_t)b->n_in * sizeof(double));
+    }
+}
+
+/* CouplingAlgorithm.input_error: the largest relative error and where (block, input) */
+EXPORT double hc_input_error(Plan *p, double rtol, double atol, double h, double step_before,
+                             int curve, int *where)
+{
+    double worst = 0.0, c = h * h / 12.0;
+    int i, j;
+    where[0] = where[1] = -1;
+    for (i = 0; i < p->n_blocks; i++) {
+        Block *b = &p->blocks[i];
+        for (j = 0; j < b->n_judged; j++) {
+            int k = b->judged[j];
+            double a = b->cur[k], e = b->in[k], mean, scale, ratio;
+            mean = 0.5 * (a + e);
+            if (curve) mean -= c * 2.0 * ((e - a) / h - (a - b->before[k]) / step_before) /
+                               (h + step_before);
+            scale = fabs(e) > fabs(a) ? fabs(e) : fabs(a); /* Python's max(|a|, |e|) */
+            ratio = fabs(b->used[k] - mean) / (atol + rtol * scale);
+            if (!(ratio <= worst)) {
+                worst = ratio;
+                where[0] = i;
+                where[1] = k;
+            }
+        }
+    }
+    return worst;
 }

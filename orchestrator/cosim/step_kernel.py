@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 SOURCE = Path(__file__).with_name("step_kernel.c")
 FLAGS = ("-shared", "-fPIC", "-std=c99", "-O2", "-ffp-contract=off", "-fvisibility=hidden")
 """No fused multiply-add: the products and sums round as Python's do."""
-KINDS = ("get", "set", "doStep", "nan")
+KINDS = ("get", "set", "doStep", "nan", "save", "restore")
 
 _c_uint_p = ctypes.POINTER(ctypes.c_uint)
 _c_double_p = ctypes.POINTER(ctypes.c_double)
@@ -59,6 +59,15 @@ class _Block(ctypes.Structure):
         ("cur", _c_double_p),
         ("prev", _c_double_p),
         ("used", _c_double_p),
+        ("before", _c_double_p),
+        ("kept", _c_double_p),
+        ("judged", _c_int_p),
+        ("n_judged", ctypes.c_int),
+        ("get_state", ctypes.c_void_p),
+        ("free_state", ctypes.c_void_p),
+        ("set_state", ctypes.c_void_p),
+        ("state", ctypes.POINTER(ctypes.c_void_p)),
+        ("state_reuse", ctypes.c_int),
     ]
 
 
@@ -171,6 +180,22 @@ def _load() -> Any | None:
         ctypes.c_int,
         ctypes.c_int,
     )
+    for name in ("hc_save_states", "hc_restore_states"):
+        getattr(lib, name).restype = ctypes.c_int
+        getattr(lib, name).argtypes = (ctypes.POINTER(_Plan),)
+    for name in ("hc_keep_history", "hc_restore_history", "hc_accept"):
+        getattr(lib, name).restype = None
+        getattr(lib, name).argtypes = (ctypes.POINTER(_Plan),)
+    lib.hc_input_error.restype = ctypes.c_double
+    lib.hc_input_error.argtypes = (
+        ctypes.POINTER(_Plan),
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_int,
+        _c_int_p,
+    )
     lib.hc_jacobi.argtypes = (
         ctypes.POINTER(_Plan),
         ctypes.c_double,
@@ -214,10 +239,14 @@ class KernelPlan:
         self.cur: dict[str, Any] = {}
         self.prev: dict[str, Any] = {}
         self.used: dict[str, Any] = {}
+        self.before: dict[str, Any] = {}
         for i, sim in enumerate(self.sims):
             n = len(sim.input_names)
-            cur, prev, used = ((ctypes.c_double * max(n, 1))() for _ in range(3))
+            cur, prev, used, before, kept = ((ctypes.c_double * max(n, 1))() for _ in range(5))
             self.cur[sim.name], self.prev[sim.name], self.used[sim.name] = cur, prev, used
+            self.before[sim.name] = before
+            judged = _array(ctypes.c_int, list(alg._judged.get(sim.name, [])))
+            keep.extend([kept, judged])
             get, put, step = sim._fast or (None, None, None)
             b = blocks[i]
             b.component = sim._component.value
@@ -229,7 +258,17 @@ class KernelPlan:
             b.out_vr = ctypes.cast(sim._out_vr, _c_uint_p) if sim.output_names else None
             b.n_out = len(sim.output_names)
             b.out = ctypes.cast(sim._out_c, _c_double_p)
-            b.cur, b.prev, b.used = (ctypes.cast(a, _c_double_p) for a in (cur, prev, used))
+            b.cur, b.prev, b.used, b.before, b.kept = (
+                ctypes.cast(a, _c_double_p) for a in (cur, prev, used, before, kept)
+            )
+            b.judged = ctypes.cast(judged, _c_int_p)
+            b.n_judged = len(alg._judged.get(sim.name, []))
+            if sim._state_fns is not None:
+                get_state, set_state, free_state = sim._state_fns
+                b.get_state, b.set_state = _address(get_state), _address(set_state)
+                b.free_state = _address(free_state)
+                b.state = ctypes.pointer(sim._state)
+                b.state_reuse = int(sim._state_reuse)
         keep.append(blocks)
 
         def links(groups: list[list[tuple[int, int, int, int]]]) -> tuple[Any, Any]:
@@ -301,7 +340,9 @@ class KernelPlan:
         self.ref = ctypes.byref(plan)
         self._keep = keep
         self._statuses = (ctypes.c_int * len(self.sims))()
+        self._where = (ctypes.c_int * 2)()
         self._logs = [s.log for s in self.sims]
+        self.can_save = all(s._state_fns is not None for s in self.sims)
 
     # -- the phases of a step --------------------------------------------------------------
     def mark(self) -> None:
@@ -320,8 +361,20 @@ class KernelPlan:
             return  # (only a value that is finite after all: nothing to raise)
         if kind == "doStep":
             sim._time = time
-        function = {"get": "fmi2GetReal", "set": "fmi2SetReal", "doStep": "fmi2DoStep"}[kind]
-        what = {"get": "getReal", "set": "setReal", "doStep": "doStep"}[kind]
+        function = {
+            "get": "fmi2GetReal",
+            "set": "fmi2SetReal",
+            "doStep": "fmi2DoStep",
+            "save": "fmi2GetFMUstate",
+            "restore": "fmi2SetFMUstate",
+        }[kind]
+        what = {
+            "get": "getReal",
+            "set": "setReal",
+            "doStep": "doStep",
+            "save": "getFMUstate",
+            "restore": "setFMUstate",
+        }[kind]
         exc = FMICallException(function=function, status=p.fail_status)
         raise sim._fail(what, exc) from exc
 
@@ -345,6 +398,36 @@ class KernelPlan:
             return
         for sim in self.sims:
             sim._time = t_next
+
+    # -- adaptive steps --------------------------------------------------------------------
+    def save_states(self) -> None:
+        for log in self._logs:
+            log._mark = log.received
+        if self.lib.hc_save_states(self.ref):
+            self._raise(self.sims[self.plan.fail_block]._time, 0.0)
+
+    def restore_states(self) -> None:
+        if self.lib.hc_restore_states(self.ref):
+            self._raise(self.sims[self.plan.fail_block]._time, 0.0)
+
+    def keep_history(self) -> None:
+        self.lib.hc_keep_history(self.ref)
+
+    def restore_history(self) -> None:
+        self.lib.hc_restore_history(self.ref)
+
+    def accept(self) -> None:
+        self.lib.hc_accept(self.ref)
+
+    def input_error(
+        self, rtol: float, atol: float, step: float, step_before: float, curve: bool
+    ) -> tuple[float, str]:
+        where = self._where
+        worst = self.lib.hc_input_error(self.ref, rtol, atol, step, step_before, int(curve), where)
+        if where[0] < 0:
+            return worst, ""
+        sim = self.sims[where[0]]
+        return worst, f"{sim.name}.{sim.input_names[where[1]]}"
 
     def jacobi(self, time: float, step: float, linear: bool, track: bool) -> list[Any]:
         """The failures of the blocks' steps (the algorithm raises them together)."""
