@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .formulation import PER_UNIT
 from .shafting import ShaftingModel, ShaftingParameters
@@ -283,6 +282,8 @@ def runaway_speed(runner: SurfaceCluster, opening: float = 1.0, head_pu: float =
     def torque(x: float) -> float:
         return turbine_torque(runner, x, opening, head_pu, 0.0, PER_UNIT)
 
+    from scipy.optimize import brentq  # imported when a root is sought, not with the module
+
     return float(brentq(torque, 1.0, 10.0, xtol=1e-12))
 
 
@@ -302,6 +303,8 @@ def crossings(
         elif a * b < 0.0:
             root = xs[k] - a * (xs[k + 1] - xs[k]) / (b - a)
             if refine is not None:
+                from scipy.optimize import brentq
+
                 root = brentq(refine, xs[k], xs[k + 1], xtol=1e-10)
             out.append(float(root))
     if len(ys) and ys[-1] == 0.0:

@@ -20,7 +20,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import minimize_scalar
 
 from hydrocosim.fmus.physics import rotor_linear as rl
 from hydrocosim.fmus.physics.parameters import parameter_values
@@ -351,6 +350,8 @@ def rotor_analysis(
     j = int(np.argmax(amp))
     peak = (float(grid[j]), float(amp[j]))
     if 0 < j < grid.size - 1:
+        from scipy.optimize import minimize_scalar  # here: a run reads its speeds from disk
+
         best = minimize_scalar(
             lambda s: -_row(rl.linearise(model, s, hydraulics))["rotor_amplitude_mm"],
             bounds=(float(grid[j - 1]), float(grid[j + 1])),
