@@ -62,7 +62,18 @@ def step_us(repeat: int) -> dict[str, float]:
 
 
 def processes(tmp: Path, repeat: int) -> dict[str, Any]:
-    """Fresh ``hydrocosim`` processes: --help and whole runs of the load step."""
+    """Fresh ``hydrocosim`` processes: --help and whole runs of the load step.
+
+    The package's byte code is written first, as an installation has it (an editable install
+    under ``PYTHONDONTWRITEBYTECODE`` compiles every module of the package in every process).
+    """
+    import compileall
+
+    import hydrocosim
+    import hydrocosim.fmus
+
+    for package in (hydrocosim, hydrocosim.fmus):
+        compileall.compile_dir(Path(package.__file__).parent, quiet=1)
     out: dict[str, Any] = {}
     runs = {
         "help": ["--help"],
@@ -144,11 +155,17 @@ def measure_master(ctx: Context) -> None:
     res = ctx.res
     reps = ctx.repeats
     st = step_us(reps)
-    breakdown = native.step_breakdown(LOAD)
+    breakdown = native.step_breakdown(LOAD, steps=300 if ctx.args.quick else 2000)
+    print("(g) processes ...", file=sys.stderr)
+    proc = processes(ctx.tmp, reps)
+    if ctx.args.quick:  # a smoke test: no reference solves
+        res["master"] = {"step": st, "breakdown": breakdown, "processes": proc}
+        res["native_step_us"] = st["wall_us"]
+        res["cli_help_s"] = proc["help"]["wall_s"]
+        res["native_run_process_s"] = proc["native_run"]["wall_s"]
+        return
     cases = {}
     for name, case in (("loadstep", LOAD), ("closure", CLOSURE), ("elastic", ELASTIC)):
-        if ctx.args.quick and name != "loadstep":
-            continue
         print(f"(g) adaptive steps at matched accuracy: {name} ...", file=sys.stderr)
         cases[name] = adaptive_case(case)
     matched = cases["loadstep"]["adaptive"]
@@ -157,8 +174,6 @@ def measure_master(ctx: Context) -> None:
         over.update({"coupling.rtol": matched["rtol"], "coupling.atol": matched["atol"]})
     adaptive = native.loadstep_figures(LOAD, reps, over)
     default = native.loadstep_figures(LOAD, reps, {"coupling.step": "adaptive"})
-    print("(g) processes ...", file=sys.stderr)
-    proc = processes(ctx.tmp, reps)
     res["master"] = {
         "step": st,
         "breakdown": breakdown,
@@ -184,7 +199,7 @@ def measure_master(ctx: Context) -> None:
 
 def rows_master(res: dict[str, Any]) -> list[Row]:
     m = res.get("master")
-    if not m:
+    if not m or "cases" not in m:  # --quick: nothing to table but the keys
         return []
     a, st, p = m["adaptive_loadstep"], m["step"], m["processes"]
     b = m["breakdown"]

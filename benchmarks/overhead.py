@@ -36,8 +36,8 @@ def _best(fn: Callable[[], float], repeat: int) -> float:
     return min(fn() for _ in range(repeat))
 
 
-def ours_us(fmu: Path, n: int, steps: int, repeat: int = 5) -> float:
-    """Our master: µs per FMU per step."""
+def ours_us(fmu: Path, n: int, steps: int, repeat: int = 5, python_loop: bool = False) -> float:
+    """Our master: µs per FMU per step (``python_loop``: without the C step loop)."""
     from hydrocosim.cosim.algorithms import JacobiAlgorithm
     from hydrocosim.cosim.connections import Connection
     from hydrocosim.cosim.execution import Execution
@@ -46,9 +46,9 @@ def ours_us(fmu: Path, n: int, steps: int, repeat: int = 5) -> float:
     def run(nsteps: int) -> float:
         sims = {f"b{i}": FMUSimulator(f"b{i}", fmu) for i in range(n)}
         conns = [Connection.parse(f"b{i}.y", f"b{(i + 1) % n}.u") for i in range(n)]
-        ex = Execution(
-            sims, conns, JacobiAlgorithm(list(sims)), start=0.0, stop=nsteps * STEP, step=STEP
-        )
+        algorithm = JacobiAlgorithm(list(sims))
+        algorithm.use_kernel = not python_loop
+        ex = Execution(sims, conns, algorithm, start=0.0, stop=nsteps * STEP, step=STEP)
         t0 = time.perf_counter()
         result = ex.run()
         wall = time.perf_counter() - t0
@@ -169,8 +169,11 @@ def measure(
             "raw_fmpy_us": raw_us(fmu, n, steps, repeat),
             "raw_ctypes_us": raw_us(fmu, n, steps, repeat, direct=True),
             "ours_us": ours_us(fmu, n, steps, repeat),
+            "ours_python_us": ours_us(fmu, n, steps, repeat, python_loop=True),
         }
+        # negative where the C step loop calls the FMUs more cheaply than fmpy from Python
         row["overhead_us"] = row["ours_us"] - row["raw_fmpy_us"]  # type: ignore[operator]
+        row["overhead_python_us"] = row["ours_python_us"] - row["raw_fmpy_us"]  # type: ignore[operator]
         if with_libcosim:
             lc, why, runs = libcosim_us(fmu, n, steps)
         else:
@@ -196,7 +199,16 @@ def measure_overhead(ctx: Context) -> None:
         not args.no_libcosim,
     )
     empty = {
-        k: None for k in ("raw_fmpy_us", "raw_ctypes_us", "ours_us", "overhead_us", "libcosim_us")
+        k: None
+        for k in (
+            "raw_fmpy_us",
+            "raw_ctypes_us",
+            "ours_us",
+            "ours_python_us",
+            "overhead_us",
+            "overhead_python_us",
+            "libcosim_us",
+        )
     } | {"libcosim_runs_us": {}}
     ov = {
         k: measured.get(k, {**empty, "libcosim_note": "no C compiler"}) for k in ("c", "pythonfmu")
@@ -240,6 +252,8 @@ def rows_overhead(res: dict[str, Any]) -> list[Row]:
         ("raw ctypes calls (same, no fmpy wrapper)", "raw_ctypes_us"),
         ("our master, total", "ours_us"),
         ("our master overhead (total - raw fmpy)", "overhead_us"),
+        ("our master, Python step loop, total", "ours_python_us"),
+        ("  its overhead (total - raw fmpy)", "overhead_python_us"),
         ("libcosimpy, total (best run)", "libcosim_us"),
     ):
         rows.append((label, fmt(ov["c"][key]), fmt(ov["pythonfmu"][key])))

@@ -241,3 +241,16 @@ def test_step_study_has_adaptive_rows_beside_the_fixed_steps(native_fmus, tmp_pa
     frame = study.frame
     assert {"steps", "rejected", "rtol", "mean_step"} <= set(frame.columns)
     assert {"steps.csv", "error_vs_step.png", "error_vs_wall.png"} <= set(study.files)
+
+
+def test_fmi3_fmus_save_and_restore_their_state_too(native_fmus3):
+    """FMI 3.0 (fmi3GetFMUState/SetFMUState): rejections happen and the results equal those
+    of the FMI 2.0 FMUs of the same kind bit for bit."""
+    runs = [
+        run_scenario(LOAD, {**SHORT_LOAD, "fmus.fmi": fmi}, write=False, plots=False)
+        for fmi in (3, 2)
+    ]
+    assert all(r.complete for r in runs)
+    assert runs[0].result.steps_rejected > 0
+    assert runs[0].result.steps_done == runs[1].result.steps_done
+    assert runs[0].frame.to_numpy().tobytes() == runs[1].frame.to_numpy().tobytes()

@@ -21,6 +21,14 @@ def test_table_matches_the_manipulator_on_the_grid():
         assert table.value(t) == master.value(t), t
 
 
+def test_table_jumps_only_at_step_changes_in_the_half_open_interval():
+    table = LoadTable(0.01, tuple(LoadChange(*c) for c in CHANGES))
+    assert table.jumps_in(0.99, 1.0) and not table.jumps_in(1.0, 1.01)  # (start, stop]
+    assert not table.jumps_in(1.5, 2.9)  # the ramp at 2 s is no jump
+    assert table.jumps_in(1.5, 3.0) and table.jumps_in(0.0, 4.0)
+    assert not table.jumps_in(3.0, 4.0) and not LoadTable(0.0).jumps_in(0.0, 9.0)
+
+
 def test_table_takes_a_change_at_a_drifting_clock_and_round_trips():
     table = LoadTable.parse(0.0, "20 -0.05")
     t = 0.0

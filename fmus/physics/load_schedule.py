@@ -59,6 +59,7 @@ class LoadTable:
             end = c.time + c.ramp
         # the change times, for the look-ups of value() (a master asks twice a step)
         object.__setattr__(self, "_times", tuple(c.time for c in self.changes))
+        object.__setattr__(self, "_jumps", tuple(c.time for c in self.changes if c.ramp == 0.0))
 
     @classmethod
     def parse(cls, initial: float, text: str) -> LoadTable:
@@ -83,7 +84,9 @@ class LoadTable:
 
     def jumps_in(self, start: float, stop: float) -> bool:
         """True if the load steps (a change with no ramp) at a time in (start, stop] [s]."""
-        return any(start < c.time <= stop and c.ramp == 0.0 for c in self.changes)
+        jumps = self._jumps  # type: ignore[attr-defined]
+        i = bisect.bisect_right(jumps, start)  # the first step change after start
+        return i < len(jumps) and jumps[i] <= stop
 
     def first_change_time(self) -> float | None:
         """Time of the first change [s], or ``None`` if the load is constant."""
