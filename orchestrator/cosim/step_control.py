@@ -26,8 +26,8 @@ from typing import Any
 ERROR_ESTIMATES = ("inputs", "doubling")
 """The error estimates of :class:`StepControl` (docs/coupling.md, Error estimates)."""
 DEFAULT_TOLERANCES: dict[str, tuple[float, float]] = {
-    "inputs": (1e-3, 1e-6),
-    "doubling": (1e-7, 1e-7),
+    "inputs": (5e-4, 1e-6),
+    "doubling": (1e-7, 5e-8),
 }
 """(rtol, atol) of each error estimate where not given: the input error is a value held over
 a step, the doubling difference a local error of one step, smaller by about a step's length
