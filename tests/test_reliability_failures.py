@@ -118,7 +118,7 @@ def test_discard_names_the_fmu_with_its_own_log_message(tmp_path, monkeypatch):
     assert err.status == "discard"
     assert str(err) == (
         "FMU PenstockTurbine at t = 0.03 s: fmi2DoStep returned discard (FMU "
-        "log: [ERROR] logStatusError: PenstockTurbine: flow-head coefficient "
+        "log: [DISCARD] logStatusDiscard: PenstockTurbine: flow-head coefficient "
         "e_qh = -0.01 <= 0 (test) in the step to t = 0.04 s)"
     )
     assert frame["time"].iloc[-1] == pytest.approx(0.03)
@@ -341,7 +341,7 @@ def test_seal_singularity_stops_the_run_at_the_step_that_reaches_it(tmp_path):
     err, frame = _assert_stopped_and_kept(out, "Shafting", t)
     assert err.status == "discard" and 0.0 < t < 0.5
     log = re.search(
-        r"\(FMU log: \[ERROR\] logStatusError: Shafting: seal eccentricity "
+        r"\(FMU log: \[DISCARD\] logStatusDiscard: Shafting: seal eccentricity "
         r"e = r1/c_s = ([0-9.]+) reaches 1 \(r1 = ([0-9.e-]+) m, c_s = 0\.0003 m\) "
         r"in the step to t = ([0-9.]+) s\)$",
         str(err),
@@ -358,7 +358,7 @@ def test_oil_film_singularity_of_a_numerical_blow_up(slave):
     physical ranges, which the master refuses, so set on the shell itself) it reaches the oil
     film's limit x1^2 + y1^2 = 1 (Eq. 14-15), which the step detects and discards."""
     slave.c_s = slave.delta0 = 1.0e4
-    slave.substep, slave.formulation, slave.T_ab = 0.25, "per-unit", 8.0
+    slave.substep, slave.formulation, slave.T_ab = 0.25, 2, 8.0  # per-unit
     slave.enter_initialization_mode()
     slave.torque, slave.load_torque, slave.flow, slave.head = 1.0, 0.0, 1.0, 1.0
     slave.exit_initialization_mode()

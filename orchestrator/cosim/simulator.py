@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import ModelError
 from .model import ModelInfo
 
-ParameterValue = float | int | bool | str
+ParameterValue = float | int | bool | str | tuple[float, ...]
 """Value of an FMU parameter set before initialisation."""
 
 
