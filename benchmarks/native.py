@@ -51,32 +51,37 @@ def _timed(fn, repeat: int) -> tuple[float, float, Any]:
     return wall, cpu, result
 
 
-def native_run(scenario_file: Path):
-    """One co-simulation run with the native FMUs, results in memory."""
+def native_run(scenario_file: Path, overrides: dict[str, Any] | None = None):
+    """One co-simulation run with the native FMUs, results in memory (the frame, and the
+    accepted steps)."""
     from hydrocosim.unit.runner import run_scenario
 
-    out = run_scenario(scenario_file, NATIVE, write=False, plots=False)
+    out = run_scenario(scenario_file, {**NATIVE, **(overrides or {})}, write=False, plots=False)
     if not out.result.complete:
         raise RuntimeError(f"native co-simulation failed: {out.result.message}")
-    return out.result.frame
+    return out.result.frame, out.result.steps_done
 
 
-def loadstep_figures(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
-    """Native load step, its error, and the monolithic solver at the same accuracy."""
+def loadstep_figures(
+    scenario_file: Path, repeat: int = 3, overrides: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Native load step (with ``overrides``, e.g. adaptive steps), its error, and the
+    monolithic solver at the same accuracy."""
     from hydrocosim.fmus.native import ensure_native_fmus
     from hydrocosim.unit.monolithic import output_times, reference_solution
     from hydrocosim.unit.scenario import load_scenario
 
     ensure_native_fmus()  # built before anything is timed
-    scenario = load_scenario(scenario_file)
+    scenario = load_scenario(scenario_file, overrides)
     grid = output_times(scenario)
-    ref = reference_solution(scenario, scenario_file).outputs(grid)
+    solution = reference_solution(scenario, scenario_file)
 
     def speed_error(frame) -> float:
-        return float(np.max(np.abs(frame[loadstep.SPEED].to_numpy() - ref[loadstep.SPEED])))
+        exact = solution.outputs(frame["time"].to_numpy())[loadstep.SPEED]  # any time grid
+        return float(np.max(np.abs(frame[loadstep.SPEED].to_numpy() - exact)))
 
-    native_run(scenario_file)  # warm-up
-    wall, cpu, frame = _timed(lambda: native_run(scenario_file), repeat)
+    native_run(scenario_file, overrides)  # warm-up
+    wall, cpu, (frame, steps) = _timed(lambda: native_run(scenario_file, overrides), repeat)
     error = speed_error(frame)
     chosen, scan = None, []
     for rtol in loadstep.RTOLS:
@@ -93,7 +98,6 @@ def loadstep_figures(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
     mono_wall, mono_cpu, mono = _timed(
         lambda: loadstep.monolithic_run(scenario, scenario_file, grid, **chosen), repeat
     )
-    steps = len(grid) - 1
     return {
         "scenario": str(scenario_file),
         "scheme": f"{scenario.coupling.scheme}+{scenario.coupling.extrapolation}",
@@ -196,3 +200,107 @@ def elastic_figures(scenario_file: Path, repeat: int = 3) -> dict[str, Any]:
     out["pythonfmu_us_per_step"] = out["pythonfmu_wall_s"] / out["steps"] * 1e6
     out["speedup"] = out["pythonfmu_wall_s"] / out["native_wall_s"]
     return out
+
+
+def step_breakdown(scenario_file: Path, steps: int = 2000, warm: int = 500) -> dict[str, Any]:
+    """Where a communication step's time goes (the fixed load step, native FMUs).
+
+    The FMI calls of one step are recorded and replayed in a bare loop from Python; less the
+    cost of as many empty calls (``fmi2GetReal`` of no value: a ctypes call's own cost), they
+    are the FMUs' own work (``fmu_work_us``: doStep and the outputs computed in getReal).
+    ``step_us`` is the master's whole step (in its C step loop where it runs,
+    ``step_kernel``; ``python_step_us`` the same step in the Python loop), ``master_us`` the
+    master's part of it (step less the FMUs' work). Call counts per step by kind. CPU time of
+    this process (on a shared machine the steadier figure: it leaves out the time the process
+    waits for a core)."""
+    import ctypes
+
+    from hydrocosim.fmus.native import ensure_native_fmus
+    from hydrocosim.unit.fmu_sets import resolve_fmu_paths
+    from hydrocosim.unit.runner import build_execution
+    from hydrocosim.unit.scenario import load_scenario
+
+    ensure_native_fmus()
+    scenario = load_scenario(scenario_file, NATIVE)
+    ex = build_execution(scenario, scenario_file, resolve_fmu_paths(scenario, scenario_file))
+    ex._bind()
+    sims = list(ex.simulators.values())
+    alg = ex.algorithm
+    h = ex.step
+    k = [0]
+
+    def step() -> None:
+        t = ex.start + k[0] * h
+        alg.transfer(t)
+        for obs in ex.observers:
+            obs.observe(k[0], t)
+        alg.do_step(k[0], t)
+        k[0] += 1
+
+    def timed(n: int) -> float:
+        t0 = time.process_time()
+        for _ in range(n):
+            step()
+        return (time.process_time() - t0) / n * 1e6
+
+    try:
+        for sim in sims:
+            sim.setup(ex.start, ex.stop, ex.parameters.get(sim.name, {}))
+        alg.initialize(ex.start)
+        for sim in sims:
+            sim.exit_initialization()
+        for _ in range(warm):
+            step()
+        kernel = alg._kernel is not None
+        step_us = timed(steps)
+        alg._kernel, alg._kernel_tried = None, True  # the Python loop from here on
+        python_step_us = timed(steps)
+        # record the FMI calls of one step (the C loop makes the same ones)
+        calls: list[tuple[Any, tuple, str]] = []
+        originals = {}
+        for sim in sims:
+            originals[sim.name] = sim._fast
+
+            def wrap(fn, kind):
+                def recorded(*args):
+                    calls.append((fn, args, kind))
+                    return fn(*args)
+
+                return recorded
+
+            sim._fast = tuple(
+                wrap(f, kind) if f is not None else None
+                for f, kind in zip(sim._fast, ("get", "set", "doStep"), strict=True)
+            )
+        step()
+        for sim in sims:
+            sim._fast = originals[sim.name]
+        replay = [(fn, args) for fn, args, _ in calls]
+        t0 = time.process_time()
+        for _ in range(steps):
+            for fn, args in replay:
+                fn(*args)
+        calls_us = (time.process_time() - t0) / steps * 1e6
+        get, args = next((fn, a) for fn, a, kind in calls if kind == "get")
+        empty = (args[0], args[1], ctypes.c_size_t(0), args[3])
+        t0 = time.process_time()
+        for _ in range(steps * len(replay)):
+            get(*empty)
+        empty_us = (time.process_time() - t0) / (steps * len(replay)) * 1e6
+    finally:
+        for sim in sims:
+            sim.close()
+    counts = {kind: sum(1 for *_, c in calls if c == kind) for kind in ("set", "get", "doStep")}
+    fmu_work = max(calls_us - len(replay) * empty_us, 0.0)
+    return {
+        "scenario": str(scenario_file),
+        "step_kernel": kernel,
+        "step_us": step_us,
+        "python_step_us": python_step_us,
+        "fmu_work_us": fmu_work,
+        "fmi_calls_from_python_us": calls_us,
+        "empty_call_us": empty_us,
+        "master_us": step_us - fmu_work,
+        "python_master_us": python_step_us - fmu_work,
+        "calls_per_step": counts,
+    }

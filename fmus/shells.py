@@ -22,9 +22,10 @@ parameters.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 from . import interface
 from .physics.blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
@@ -97,10 +98,26 @@ class _Core:
     substep: float
     """Maximum internal RK4 substep [s] (Real parameter)."""
     _in_init = False
+    _state_attributes: ClassVar[tuple[str, ...]] = ()
+    """What changes while the FMU steps: its inputs and the block model (each core names
+    them); ``fmi2GetFMUstate`` copies them, ``fmi2SetFMUstate`` puts copies back."""
 
     def _reset(self) -> None:
         """Rebuild the block model from the parameters (each core defines it)."""
         raise NotImplementedError
+
+    # -- the FMU state (canGetAndSetFMUstate): pythonfmu calls these two ---------------------
+    def _get_fmu_state(self) -> dict[str, Any]:
+        """A copy of the FMU's state: the inputs and a shallow copy of the model object
+        (the models replace their state attributes when they step, never change them in
+        place, so the copy keeps the values of now)."""
+        return {name: copy.copy(getattr(self, name)) for name in self._state_attributes}
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        """Go back to a state of :meth:`_get_fmu_state` (a copy again: the saved state may be
+        restored once more)."""
+        for name, value in state.items():
+            setattr(self, name, copy.copy(value))
 
     @property
     def _formulation(self) -> Formulation:
@@ -138,6 +155,7 @@ class PenstockTurbineCore(_Core):
     attributes of their catalogue names too (:data:`~.physics.turbine.PARAMETER_NAMES`)."""
     speed: float
     opening: float
+    _state_attributes = ("speed", "opening", "_model")
 
     def _reset(self) -> None:
         # the surface cluster integrates from the rated point (Eq. 1): the region state starts
@@ -204,6 +222,7 @@ class GovernorServoCore(_Core):
     speed: float
     angular_acceleration: float
     _start_time = 0.0
+    _state_attributes = ("speed", "angular_acceleration", "_model")
 
     def _reset(self) -> None:
         mode = interface.GOVERNOR_MODE.label(self.mode)
@@ -256,6 +275,16 @@ class ShaftingCore(_Core):
     _steps = 0
     _cache_key: tuple | None = None
     _cache: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    _state_attributes = (
+        "torque",
+        "load_torque",
+        "flow",
+        "head",
+        "_block",
+        "_steps",
+        "_cache_key",
+        "_cache",
+    )
 
     def _reset(self) -> None:
         names = interface.parameter_names("Shafting")

@@ -26,8 +26,9 @@ import subprocess
 import sys
 import tempfile
 import zipfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -370,15 +371,16 @@ def source_hash() -> str:
     return digest.hexdigest()[:16]
 
 
-def default_native_dir(fmi_version: int = 2) -> Path:
+def default_native_dir(fmi_version: int = 2, digest: str | None = None) -> Path:
     """Default folder of the native FMUs: ``$HYDROCOSIM_FMU_DIR/native``, else the user cache
-    ``~/.cache/hydrocosim/fmus/native-<source hash>`` (FMI 3.0 in a sub-folder ``fmi3``)."""
+    ``~/.cache/hydrocosim/fmus/native-<source hash>`` (FMI 3.0 in a sub-folder ``fmi3``);
+    ``digest``: the source hash, if the caller has it already."""
     env = os.environ.get("HYDROCOSIM_FMU_DIR")
     if env:
         base = Path(env) / "native"
     else:
         cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-        base = cache / "hydrocosim" / "fmus" / f"native-{source_hash()}"
+        base = cache / "hydrocosim" / "fmus" / f"native-{digest or source_hash()}"
     return base / "fmi3" if _check_version(fmi_version) == 3 else base
 
 
@@ -421,12 +423,17 @@ def _locked(folder: Path) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def ensure_native_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[str, Path]:
+def ensure_native_fmus(
+    out_dir: Path | str | None = None,
+    fmi_version: int = 2,
+    building: Callable[[], AbstractContextManager[object]] | None = None,
+) -> dict[str, Path]:
     """Paths of native FMUs built from the current sources, building them first if missing
-    or stale (keyed by :func:`source_hash`, stamped in ``NATIVE_HASH``)."""
-    out = Path(out_dir) if out_dir is not None else default_native_dir(fmi_version)
-    paths = {name: out / f"{name}.fmu" for name in NATIVE_MODELS}
+    or stale (keyed by :func:`source_hash`, stamped in ``NATIVE_HASH``; inside the context
+    ``building()`` makes, if given: a caller announces the build)."""
     digest = source_hash()
+    out = Path(out_dir) if out_dir is not None else default_native_dir(fmi_version, digest)
+    paths = {name: out / f"{name}.fmu" for name in NATIVE_MODELS}
 
     def fresh() -> bool:
         stamp = out / "NATIVE_HASH"
@@ -441,4 +448,5 @@ def ensure_native_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) 
     with _locked(out):
         if fresh():  # built by another process meanwhile
             return paths
-        return build_native_fmus(out, fmi_version)
+        with building() if building is not None else contextlib.nullcontext():
+            return build_native_fmus(out, fmi_version)

@@ -57,6 +57,9 @@ class LoadTable:
                     f"has ended (t = {end} s)"
                 )
             end = c.time + c.ramp
+        # the change times, for the look-ups of value() (a master asks twice a step)
+        object.__setattr__(self, "_times", tuple(c.time for c in self.changes))
+        object.__setattr__(self, "_jumps", tuple(c.time for c in self.changes if c.ramp == 0.0))
 
     @classmethod
     def parse(cls, initial: float, text: str) -> LoadTable:
@@ -81,7 +84,9 @@ class LoadTable:
 
     def jumps_in(self, start: float, stop: float) -> bool:
         """True if the load steps (a change with no ramp) at a time in (start, stop] [s]."""
-        return any(start < c.time <= stop and c.ramp == 0.0 for c in self.changes)
+        jumps = self._jumps  # type: ignore[attr-defined]
+        i = bisect.bisect_right(jumps, start)  # the first step change after start
+        return i < len(jumps) and jumps[i] <= stop
 
     def first_change_time(self) -> float | None:
         """Time of the first change [s], or ``None`` if the load is constant."""
@@ -93,9 +98,18 @@ class LoadTable:
 
     def value(self, time: float) -> float:
         """Load torque at ``time`` [pu]."""
-        times = [c.time for c in self.changes]
-        reached = time + TIME_TOLERANCE * max(1.0, abs(time))
-        i = bisect.bisect_right(times, reached)
+        return self._value(time, bisect.bisect_right)
+
+    def value_before(self, time: float) -> float:
+        """The limit of the load torque from the left at ``time`` [pu]: at a step change, the
+        value before it (a master ending a step there judges the step by it)."""
+        return self._value(time, bisect.bisect_left)
+
+    def _value(self, time: float, search) -> float:
+        times = self._times  # type: ignore[attr-defined]
+        tolerance = TIME_TOLERANCE * max(1.0, abs(time))
+        reached = time + tolerance if search is bisect.bisect_right else time - tolerance
+        i = search(times, reached)
         if i == 0:
             return self.initial
         c = self.changes[i - 1]

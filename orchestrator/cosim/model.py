@@ -70,6 +70,10 @@ class ModelInfo:
     """The model's own ``version`` attribute, if any."""
     generation_tool: str | None = None
     """``generationTool`` attribute, if any."""
+    can_get_and_set_state: bool = False
+    """``canGetAndSetFMUstate`` (FMI 2.0) / ``canGetAndSetFMUState`` (FMI 3.0) of its
+    co-simulation interface: a master may save and restore the FMU's state (adaptive steps
+    that reject a step need it)."""
     dependencies: dict[str, tuple[str, ...] | None] = field(default_factory=dict)
     """Output name -> the inputs it depends on directly, as ModelStructure declares them
     (FMI 2.0 ``Outputs/Unknown``, FMI 3.0 ``Output``): ``()`` for an output of the states
@@ -207,6 +211,7 @@ def read_model_info(path: Path) -> ModelInfo:
         guid=str(md.guid),
         version=md.version,
         generation_tool=md.generationTool,
+        can_get_and_set_state=bool(getattr(md.coSimulation, "canGetAndSetFMUstate", False)),
     )
 
 

@@ -119,7 +119,7 @@ class LaggedJacobiAlgorithm(CouplingAlgorithm):
             sim.read_outputs()
         self._copy()
 
-    def transfer(self, time: float) -> None:
+    def transfer(self, time: float, before: bool = False) -> None:
         self._apply_manipulators(time)
         if self._pending_first:
             self._run_first_pass()
