@@ -32,15 +32,18 @@ BLOCK_SLAVES: dict[str, str] = {
     "GovernorServo": "hydrocosim_governor_servo.py",
     "Shafting": "hydrocosim_shafting.py",
     "ElasticPenstockTurbine": "hydrocosim_elastic_penstock_turbine.py",
+    "Waterway": "hydrocosim_waterway.py",
 }
-"""Slave module per model name: the three blocks and ``ElasticPenstockTurbine``, the
-PenstockTurbine block with an elastic waterway (a scenario's ``waterway = "elastic"``)."""
+"""Slave module per model name: the three blocks, ``ElasticPenstockTurbine``, the
+PenstockTurbine block with an elastic waterway (a scenario's ``waterway = "elastic"``), and
+``Waterway``, the tunnel, surge tank and manifold of a plant (docs/plant.md)."""
 
 FMI3_BLOCK_SLAVES: dict[str, str] = {
     "PenstockTurbine": "hydrocosim3_penstock_turbine.py",
     "GovernorServo": "hydrocosim3_governor_servo.py",
     "Shafting": "hydrocosim3_shafting.py",
     "ElasticPenstockTurbine": "hydrocosim3_elastic_penstock_turbine.py",
+    "Waterway": "hydrocosim3_waterway.py",
 }
 """FMI 3.0 shells (pythonfmu3): same block and class names, other module names."""
 
@@ -246,8 +249,8 @@ def _forget_modules(pkg: str, stage: Path, slave_module: str = "") -> None:
 
 
 def build_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[str, Path]:
-    """Build PenstockTurbine.fmu, GovernorServo.fmu, Shafting.fmu and
-    ElasticPenstockTurbine.fmu into ``out_dir``, as FMI 2.0 (pythonfmu, default) or FMI 3.0
+    """Build PenstockTurbine.fmu, GovernorServo.fmu, Shafting.fmu, ElasticPenstockTurbine.fmu
+    and Waterway.fmu into ``out_dir``, as FMI 2.0 (pythonfmu, default) or FMI 3.0
     (``fmi_version=3``, pythonfmu3).
 
     Returns the paths by model name. The files are written to a temporary name and renamed, so

@@ -27,6 +27,7 @@ class ElasticPenstockTurbineCore(_Core):
     moc_step: float
     speed: float
     opening: float
+    inlet_head: float
     _start_time = 0.0
     _cache_key: tuple | None = None
     _cache: tuple[float, float, float] = (math.nan, math.nan, math.nan)
@@ -79,12 +80,17 @@ class ElasticPenstockTurbineCore(_Core):
         self._fresh()
         return self._model.tank_level
 
+    @property
+    def inlet_flow(self) -> float:
+        self._fresh()
+        return self._model.inlet_flow
+
     def do_step(self, current_time: float, step_size: float) -> bool:
         t_end = current_time + step_size
         model = self._model
         model.time = current_time  # the model's clock follows the master's
         try:
-            model.step(self.speed, self.opening, step_size)
+            model.step(self.speed, self.opening, step_size, inlet_head=self.inlet_head)
         except ModelRangeError as exc:
             self.log_error(f"{NAME}: {exc} in the step to t = {t_end:.6g} s")
             return False

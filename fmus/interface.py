@@ -88,10 +88,21 @@ DESCRIPTIONS: dict[str, str] = {
         "Load torque schedule for Shafting.load_torque: 'initial' until the first "
         "change, then steps or linear ramps ('changes')"
     ),
+    "Waterway": (
+        "Shared waterway of a plant: headrace tunnel (rigid, or elastic by the method of "
+        "characteristics), surge tank (simple or throttled) and a manifold with up to 8 "
+        "outlets; inputs the units' penstock flows, outputs the manifold head (the units' "
+        "inlet head), tank level, tunnel flow and tank flow"
+    ),
 }
 """The model description's ``description`` of each model: the three blocks,
-``ElasticPenstockTurbine``, the PenstockTurbine block with an elastic waterway, and
-``LoadSchedule``, the load torque source of SSP packages (docs/interop.md)."""
+``ElasticPenstockTurbine``, the PenstockTurbine block with an elastic waterway,
+``LoadSchedule``, the load torque source of SSP packages (docs/interop.md), and ``Waterway``,
+the tunnel, surge tank and manifold a plant's units share (docs/plant.md)."""
+
+WATERWAY_MAX_OUTLETS = 8
+"""Flow inputs of the Waterway (``flow_1`` ... ``flow_8``): the most units on one manifold;
+``outlets`` says how many count (docs/plant.md)."""
 
 DEFAULT_LAW = "0 1; 4 0.7; 20 0"
 """GovernorServo's default closure law: the paper's case 1.1 (fast-slow two-stage closure in
@@ -113,6 +124,22 @@ LOAD_INITIAL_DESCRIPTION = "Load torque until the first change [pu]"
 LOAD_CHANGES_DESCRIPTION = (
     "Changes as 'time value ramp' separated by ';' (time in s, in order; "
     "value in pu after the change; ramp in s, 0 = step at time)"
+)
+WATERWAY_TANK_DESCRIPTION = (
+    "A surge tank at the junction of tunnel and manifold (true; A_s, k_s, z_min, z_max) or "
+    "none (false; needs elastic_tunnel)"
+)
+ELASTIC_TUNNEL_DESCRIPTION = (
+    "Tunnel by the method of characteristics (true; a_t, N_t, step L_t/(N_t*a_t)) or a rigid "
+    "water column (false)"
+)
+OUTLETS_DESCRIPTION = (
+    "Number of outlets N of the manifold (units on the waterway): flow_1 ... flow_N count, "
+    "the other flow inputs are ignored"
+)
+INLET_HEAD_DESCRIPTION = (
+    "Head at the penstock inlet per unit of its rated value, in either formulation (1: the "
+    "reservoir; a plant's Waterway.manifold_head)"
 )
 MOC_STEP_DESCRIPTION = (
     "MOC time step; 0 derives it as L_p/(N_p*a_p); a step given must make the Courant "
@@ -140,8 +167,13 @@ INPUTS: dict[str, tuple[InputSpec, ...]] = {
         ("head", "pu", 0.0, "Turbine head: deviation h or per-unit H (seal, pulsation)"),
     ),
 }
+INPUTS["PenstockTurbine"] += (("inlet_head", "pu", 1.0, INLET_HEAD_DESCRIPTION),)
 INPUTS["ElasticPenstockTurbine"] = INPUTS["PenstockTurbine"]
 INPUTS["LoadSchedule"] = ()
+INPUTS["Waterway"] = tuple(
+    (f"flow_{k}", "pu", 0.0, f"Penstock flow of the unit at outlet {k}: deviation q or per-unit Q")
+    for k in range(1, WATERWAY_MAX_OUTLETS + 1)
+)
 """Inputs of each model, in value-reference order."""
 
 OUTPUTS: dict[str, tuple[OutputSpec, ...]] = {
@@ -180,9 +212,25 @@ OUTPUTS["ElasticPenstockTurbine"] = (
         "m",
         "Surge tank level above the tailwater (the reservoir level without a surge tank)",
     ),
+    (
+        "inlet_flow",
+        "pu",
+        "Flow at the penstock inlet (node 0, last MOC level): deviation q or per-unit Q",
+    ),
 )
 OUTPUTS["LoadSchedule"] = (
     ("load_torque", "pu", "Load torque m_g (deviation) or M_g (per-unit) at the current time"),
+)
+OUTPUTS["Waterway"] = (
+    (
+        "manifold_head",
+        "pu",
+        "Manifold head per unit of the rated head H_r (the units' inlet_head), either formulation",
+    ),
+    ("tank_level", "m", "Surge tank level above the tailwater (the manifold head without a tank)"),
+    ("tunnel_flow", "m3/s", "Flow at the downstream end of the headrace tunnel"),
+    ("tank_flow", "m3/s", "Flow into the surge tank: tunnel flow minus outflow"),
+    ("outflow", "m3/s", "Outflow of the manifold: the sum of the outlets' penstock flows"),
 )
 """Outputs of each model, in value-reference order."""
 
@@ -190,7 +238,9 @@ CATALOGUE_BLOCKS: dict[str, tuple[str, ...]] = {
     "ElasticPenstockTurbine": ("PenstockTurbine", "ElasticPenstockTurbine"),
 }
 """The catalogue blocks whose parameters a model takes, in this order, where they are not just
-its own (``parameters.toml`` ``block``): the elastic model takes T_w of PenstockTurbine too."""
+its own (``parameters.toml`` ``block``): the elastic model takes T_w of PenstockTurbine too.
+A model also takes the parameters shared with it (``parameters.toml`` ``shared_with``): the
+Waterway the rated point, tunnel and tank of ElasticPenstockTurbine."""
 
 FEEDTHROUGH: dict[str, dict[str, tuple[str, ...]]] = {
     "PenstockTurbine": {"torque": ("speed", "opening"), "flow": (), "head": ("speed", "opening")},
@@ -207,8 +257,18 @@ FEEDTHROUGH: dict[str, dict[str, tuple[str, ...]]] = {
         "flow": ("speed", "opening"),
         "head": ("speed", "opening"),
         "tank_level": (),
+        "inlet_flow": (),
     },
     "LoadSchedule": {"load_torque": ()},
+    # the level (and the rigid tunnel's flow) are states; the throttle and the elastic
+    # tunnel make the manifold head answer the outflow at once
+    "Waterway": {
+        "manifold_head": tuple(n for n, *_ in INPUTS["Waterway"]),
+        "tank_level": (),
+        "tunnel_flow": tuple(n for n, *_ in INPUTS["Waterway"]),
+        "tank_flow": tuple(n for n, *_ in INPUTS["Waterway"]),
+        "outflow": tuple(n for n, *_ in INPUTS["Waterway"]),
+    },
 }
 """The inputs each output depends on directly (docs/model.md, Causality): an empty tuple is an
 output of the states alone. The native FMUs declare it in their ModelStructure; the pythonfmu
@@ -256,8 +316,11 @@ def catalogue_variables(block: str) -> list[Variable]:
     from .physics.parameters import catalogue
 
     out = []
-    owners = CATALOGUE_BLOCKS.get(block, (block,))
-    ordered = [p for owner in owners for p in catalogue().values() if p.block == owner]
+    owners = CATALOGUE_BLOCKS.get(block)
+    if owners is None:  # its own and those shared with it, in catalogue order
+        ordered = [p for p in catalogue().values() if p.block == block or block in p.shared_with]
+    else:
+        ordered = [p for owner in owners for p in catalogue().values() if p.block == owner]
     for p in ordered:
         out.append(
             Variable(
@@ -279,8 +342,9 @@ def catalogue_variables(block: str) -> list[Variable]:
 def block_parameters(block: str) -> list[Variable]:
     """The parameters of ``block`` beyond the catalogue: ``formulation``, ``substep`` and the
     block's own (GovernorServo: ``mode``, ``closure_law``; Shafting: ``start_on_rated_orbit``;
-    ElasticPenstockTurbine: ``surge_tank``, ``moc_step``); LoadSchedule has only its own,
-    ``initial`` and ``changes``."""
+    ElasticPenstockTurbine: ``surge_tank``, ``moc_step``; Waterway: ``surge_tank``,
+    ``elastic_tunnel``, ``outlets``); LoadSchedule has only its own, ``initial`` and
+    ``changes``."""
     if block == "LoadSchedule":
         return [
             Variable("initial", "Real", "parameter", LOAD_INITIAL_DESCRIPTION, "pu", 0.0),
@@ -325,6 +389,24 @@ def block_parameters(block: str) -> list[Variable]:
                 0.0,
                 min=moc.min,
                 max=moc.max,
+            ),
+        ]
+    if block == "Waterway":
+        outlets = fmu_parameters()["outlets"]
+        out += [
+            Variable("surge_tank", "Boolean", "parameter", WATERWAY_TANK_DESCRIPTION, start=True),
+            Variable(
+                "elastic_tunnel", "Boolean", "parameter", ELASTIC_TUNNEL_DESCRIPTION, start=False
+            ),
+            Variable(
+                "outlets",
+                "Real",
+                "parameter",
+                OUTLETS_DESCRIPTION,
+                "1",
+                1.0,
+                min=outlets.min,
+                max=outlets.max,
             ),
         ]
     return out

@@ -96,6 +96,7 @@ class PenstockTurbineCore(_Core):
     T_w: float
     speed: float
     opening: float
+    inlet_head: float
 
     def _reset(self) -> None:
         # the surface cluster integrates from the rated point (Eq. 1): the region state starts
@@ -130,7 +131,7 @@ class PenstockTurbineCore(_Core):
     def do_step(self, current_time: float, step_size: float) -> bool:
         t_end = current_time + step_size
         try:
-            self._model.step(self.speed, self.opening, step_size, self.substep)
+            self._model.step(self.speed, self.opening, step_size, self.substep, self.inlet_head)
         except ModelRangeError as exc:
             self.log_error(f"PenstockTurbine: {exc} in the step to t = {t_end:.6g} s")
             return False

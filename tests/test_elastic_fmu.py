@@ -36,7 +36,7 @@ def test_fmu_validates_and_declares_the_penstock_turbine_interface(built_fmus):
     v = {x.name: x for x in md.modelVariables}
     r = {x.name: x for x in rigid.modelVariables}
     # every variable of the rigid FMU, with its causality, unit and (for inputs and outputs)
-    # description; the only extra output is the surge tank's level
+    # description; the only extra outputs are the surge tank's level and the inlet's flow
     for name, var in r.items():
         assert (v[name].causality, v[name].unit) == (var.causality, var.unit), name
         if var.causality in ("input", "output"):
@@ -44,7 +44,10 @@ def test_fmu_validates_and_declares_the_penstock_turbine_interface(built_fmus):
     ins = {n for n, x in v.items() if x.causality == "input"}
     outs = {n for n, x in v.items() if x.causality == "output"}
     assert ins == {n for n, x in r.items() if x.causality == "input"}
-    assert outs - {n for n, x in r.items() if x.causality == "output"} == {"tank_level"}
+    assert outs - {n for n, x in r.items() if x.causality == "output"} == {
+        "tank_level",
+        "inlet_flow",
+    }
     for p in catalogue().values():
         if p.block in ("PenstockTurbine", "ElasticPenstockTurbine"):
             assert v[p.name].causality == "parameter" and v[p.name].unit == p.unit, p.name

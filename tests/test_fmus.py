@@ -78,7 +78,7 @@ def test_python_module_names_are_unique_across_fmus(built_fmus):
     for path in built_fmus.values():
         with zipfile.ZipFile(path) as zf:
             modules.append(zf.read("resources/slavemodule.txt").decode().strip())
-    assert len(set(modules)) == len(built_fmus) == 4  # the three blocks and the elastic one
+    assert len(set(modules)) == len(built_fmus) == 5  # the three blocks, elastic, Waterway
 
 
 def _inputs(names, values, stop):

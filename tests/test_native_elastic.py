@@ -52,6 +52,7 @@ def k(tmp_path_factory):
     lib.hc_elastic_size.restype = ctypes.c_size_t
     lib.hc_elastic_tank_level.restype = D
     lib.hc_tank_junction_step.restype = D
+    lib.hc_elastic_inlet_flow.restype = D
     lib.hc_load_value.restype = D
     return lib
 
@@ -214,7 +215,7 @@ def test_model_walk_is_bit_identical(k, waterway, formulation):
     assert_same(m, ref)
     assert k.hc_elastic_tank_level(ctypes.byref(m)) == ref.tank_level
     rated = 1.0 if formulation == "per-unit" else 0.0
-    rng = np.random.default_rng(17)
+    rng, inlets = np.random.default_rng(17), np.random.default_rng(18)
     speed, opening, t = rated, rated, 0.5
     bounds = (0.05, 1.2) if formulation == "per-unit" else (-0.4, 1.0)  # e_qh > 0, all regions
     out, err = (D * 3)(), HcError()
@@ -232,11 +233,14 @@ def test_model_walk_is_bit_identical(k, waterway, formulation):
             assert tuple(out) == expected
         switched += ref.offset != before
         h = float(rng.choice([0.01, 0.004, 0.0125, 0.03]))
+        inlet = float(1.0 + inlets.normal(0, 0.01))  # the head of a plant's manifold
         ref.time = m.time = t
-        ref.step(speed, opening, h)
-        assert (
-            k.hc_elastic_step(ctypes.byref(m), D(speed), D(opening), D(h), ctypes.byref(err)) == 0
+        ref.step(speed, opening, h, inlet_head=inlet)
+        code = k.hc_elastic_step(
+            ctypes.byref(m), D(speed), D(opening), D(h), D(inlet), ctypes.byref(err)
         )
+        assert code == 0
+        assert k.hc_elastic_inlet_flow(ctypes.byref(m)) == ref.inlet_flow
         t = t + h
         assert_same(m, ref)
         assert k.hc_elastic_tank_level(ctypes.byref(m)) == ref.tank_level
@@ -263,7 +267,9 @@ def test_level_limit_stops_where_python_does(k, limits, law, words):
     t = 0.0
     for _ in range(1000):
         ref.time = m.time = t
-        c_code = k.hc_elastic_step(ctypes.byref(m), D(1.0), D(law(t)), D(0.03), ctypes.byref(err))
+        c_code = k.hc_elastic_step(
+            ctypes.byref(m), D(1.0), D(law(t)), D(0.03), D(1.0), ctypes.byref(err)
+        )
         try:
             ref.step(1.0, law(t), 0.03)
         except surge_tank.SurgeTankLevelError as exc:

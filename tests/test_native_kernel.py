@@ -21,7 +21,7 @@ from native_support import HcError, HcTurbine, compile_kernel
 
 from hydrocosim.fmus import interface
 from hydrocosim.fmus.physics import governor as gov
-from hydrocosim.fmus.physics import initial_state, turbine
+from hydrocosim.fmus.physics import initial_state, penstock, turbine
 from hydrocosim.fmus.physics import shaft_forces as sf
 from hydrocosim.fmus.physics.blocks import ORBIT_SUBSTEP, PenstockTurbineModel, ShaftingBlock
 from hydrocosim.fmus.physics.errors import ModelRangeError
@@ -268,10 +268,9 @@ def test_turbine_regions_torque_and_offset_are_bit_identical(k):
                 for b in range(3):
                     ref = turbine.region_change_offset(0.003, x, a, b, form)
                     assert call(k.hc_region_change_offset, 0.003, x, a, b, pu) == ref
-            ref = penstock_flow_derivative = __import__(
-                "hydrocosim.fmus.physics.penstock", fromlist=["flow_derivative"]
-            ).flow_derivative(h.value, 0.8, form)
-            assert call(k.hc_flow_derivative, h.value, 0.8, pu) == penstock_flow_derivative
+            for inlet in (1.0, 1.0 + 0.07 * x, 0.93):  # a reservoir, a plant's manifold
+                ref = penstock.flow_derivative(h.value, 0.8, form, inlet)
+                assert call(k.hc_flow_derivative, h.value, 0.8, pu, inlet) == ref
 
 
 @pytest.mark.parametrize("formulation", ["deviation", "per-unit"])
@@ -282,7 +281,7 @@ def test_penstock_turbine_block_with_region_switches_is_bit_identical(k, formula
     ref = PenstockTurbineModel(2.0, formulation)
     c, err = HcTurbine(), HcError()
     assert call(k.hc_turbine_init, ctypes.byref(c), 2.0, int(pu), ctypes.byref(err)) == 0
-    rng = np.random.default_rng(11)
+    rng, inlets = np.random.default_rng(11), np.random.default_rng(12)
     opening = 1.0 if pu else 0.0
     speed = 1.0 if pu else 0.0
     out = (D * 3)()
@@ -297,11 +296,19 @@ def test_penstock_turbine_block_with_region_switches_is_bit_identical(k, formula
         )
         assert tuple(out) == m_ref and c.offset == ref.offset
         switched += ref.offset != before
-        ref.step(speed, opening, 0.01, 0.005)
-        assert (
-            call(k.hc_turbine_step, ctypes.byref(c), speed, opening, 0.01, 0.005, ctypes.byref(err))
-            == 0
+        inlet = float(1.0 + inlets.normal(0, 0.02))  # the head of a plant's manifold
+        ref.step(speed, opening, 0.01, 0.005, inlet)
+        code = call(
+            k.hc_turbine_step,
+            ctypes.byref(c),
+            speed,
+            opening,
+            0.01,
+            0.005,
+            inlet,
+            ctypes.byref(err),
         )
+        assert code == 0
         assert c.flow == ref.flow
     assert switched > 10  # the walk did cross the region limits
 

@@ -46,6 +46,7 @@ KERNEL_SOURCES = (
     "hc_shaft.c",
     "hc_orbit.c",
     "hc_elastic.c",
+    "hc_waterway.c",
     "hc_load.c",
     "fmu.h",
     "fmu_instance.c",
@@ -87,11 +88,12 @@ NATIVE_MODELS: dict[str, NativeModel] = {
         NativeModel("Shafting", "shafting.c"),
         NativeModel("ElasticPenstockTurbine", "elastic_penstock_turbine.c"),
         NativeModel("LoadSchedule", "load_schedule.c"),
+        NativeModel("Waterway", "waterway.c"),
     )
 }
 """The native FMUs by name: the three blocks, ``ElasticPenstockTurbine`` (the PenstockTurbine
-block with the elastic waterway) and ``LoadSchedule`` (the load torque source of SSP
-packages)."""
+block with the elastic waterway), ``LoadSchedule`` (the load torque source of SSP packages)
+and ``Waterway`` (a plant's tunnel, surge tank and manifold)."""
 
 
 class NativeBuildError(RuntimeError):

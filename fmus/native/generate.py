@@ -54,11 +54,11 @@ LOG_CATEGORIES = (
 
 def shell_core(block: str) -> type:
     """The shell core class the pythonfmu FMUs of ``block`` run: ``<block>Core`` of
-    :mod:`hydrocosim.fmus.shells`, :mod:`~hydrocosim.fmus.elastic_shell` or
-    :mod:`~hydrocosim.fmus.load_schedule_shell`."""
-    from .. import elastic_shell, load_schedule_shell, shells
+    :mod:`hydrocosim.fmus.shells`, :mod:`~hydrocosim.fmus.elastic_shell`,
+    :mod:`~hydrocosim.fmus.load_schedule_shell` or :mod:`~hydrocosim.fmus.waterway_shell`."""
+    from .. import elastic_shell, load_schedule_shell, shells, waterway_shell
 
-    for module in (shells, elastic_shell, load_schedule_shell):
+    for module in (shells, elastic_shell, load_schedule_shell, waterway_shell):
         core = getattr(module, f"{block}Core", None)
         if core is not None:
             return core

@@ -64,7 +64,9 @@ class PenstockTurbineModel(TorqueRegionState):
     """Block A: rigid penstock and surface-cluster turbine.
 
     State: flow q (or Q). Discrete state: the torque offset D and the active opening region.
-    Inputs: speed x (X), opening y (Y). Outputs: torque, flow, head (direct feedthrough).
+    Inputs: speed x (X), opening y (Y) and the per-unit head at the penstock inlet (1: a
+    reservoir at the rated head). Outputs: torque, flow, head (direct feedthrough from speed
+    and opening; the inlet head acts on the flow's derivative only).
     """
 
     def __init__(self, T_w: float, formulation: Formulation = DEVIATION):
@@ -78,9 +80,16 @@ class PenstockTurbineModel(TorqueRegionState):
         """Relative head h (H) from the repaired Eq. 3."""
         return turbine.turbine_head(flow, speed, opening, self.formulation)
 
-    def flow_derivative(self, flow: float, speed: float, opening: float) -> float:
-        """dq/dt = -h/T_w (Eq. 4/8)."""
-        return penstock.flow_derivative(self.head(flow, speed, opening), self.T_w, self.formulation)
+    def flow_derivative(
+        self,
+        flow: float,
+        speed: float,
+        opening: float,
+        inlet_head: float = penstock.RESERVOIR_INLET_HEAD,
+    ) -> float:
+        """dq/dt = (h_in - h)/T_w (Eq. 4/8; h_in = 0 from a reservoir)."""
+        head = self.head(flow, speed, opening)
+        return penstock.flow_derivative(head, self.T_w, self.formulation, inlet_head)
 
     def outputs(self, speed: float, opening: float) -> tuple[float, float, float]:
         """(torque, flow, head) at the current state for the given inputs."""
@@ -89,11 +98,18 @@ class PenstockTurbineModel(TorqueRegionState):
         m = turbine.turbine_torque(speed, opening, h, self.offset, self.formulation)
         return m, self.flow, h
 
-    def step(self, speed: float, opening: float, dt: float, substep: float) -> None:
+    def step(
+        self,
+        speed: float,
+        opening: float,
+        dt: float,
+        substep: float,
+        inlet_head: float = penstock.RESERVOIR_INLET_HEAD,
+    ) -> None:
         """Advance the flow over ``dt`` with the inputs held."""
         self.update_region(speed, opening)
         [self.flow] = rk4_integrate(
-            lambda _t, s: (self.flow_derivative(s[0], speed, opening),),
+            lambda _t, s: (self.flow_derivative(s[0], speed, opening, inlet_head),),
             0.0,
             [self.flow],
             dt,

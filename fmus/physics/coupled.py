@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from typing import Protocol
 
 import numpy as np
 
-from . import turbine
+from . import penstock, turbine
 from .blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
 from .formulation import Formulation, rated_value
 from .governor import ClosureLaw
@@ -80,8 +81,14 @@ class CoupledSystem:
         """Guide-vane opening at t (servo state or closure law)."""
         return self.governor.opening_at(t, s[2])
 
-    def evaluate(self, t: float, s: Sequence[float]) -> tuple[list[float], dict[str, float]]:
-        """Derivatives and the outputs of the three blocks at (t, s)."""
+    output_names = OUTPUTS
+    """Names of the outputs of :meth:`evaluate` (the co-simulation's result columns)."""
+
+    def evaluate(
+        self, t: float, s: Sequence[float], inlet_head: float = penstock.RESERVOIR_INLET_HEAD
+    ) -> tuple[list[float], dict[str, float]]:
+        """Derivatives and the outputs of the three blocks at (t, s); ``inlet_head`` is the
+        per-unit head at the penstock inlet (1: the reservoir, a plant's manifold head)."""
         q, z, y = s[0], s[1], s[2]
         shaft = s[3:9]
         speed = shaft[0]
@@ -90,7 +97,7 @@ class CoupledSystem:
         torque = turbine.turbine_torque(
             speed, opening, head, self.offset, self.formulation, self.region
         )
-        dq = self.turbine.flow_derivative(q, speed, opening)
+        dq = self.turbine.flow_derivative(q, speed, opening, inlet_head)
         sm = self.shafting.model
         qpu, hpu = self.shafting.per_unit(q), self.shafting.per_unit(head)
         load = self.load(t)
@@ -134,6 +141,30 @@ class CoupledSystem:
         limit = turbine.REGION_LIMITS[limit_index]
         return lambda t, s: self.opening(t, s) - limit
 
+    def breakpoints(self) -> set[float]:
+        """Times where the right-hand side is not smooth: load and closure-law breakpoints."""
+        points = set(self.load_breakpoints)
+        if self.governor.law is not None:
+            points.update(self.governor.law.times)
+        return points
+
+    def region_events(self) -> list[Callable[[float, Sequence[float]], float]]:
+        """The region-switch events (opening through 0.6, 0.85)."""
+        return [self.region_event(0), self.region_event(1)]
+
+    def standstill_events(self) -> list[Callable[[float, Sequence[float]], float]]:
+        """Event function of the standstill stop: the shaft speed omega."""
+        return [lambda t, s: self.shafting.model.omega(s[3])]
+
+    @property
+    def discrete_state(self) -> tuple:
+        """The turbine's torque offset D and active region."""
+        return self.offset, self.region
+
+    @discrete_state.setter
+    def discrete_state(self, value: tuple) -> None:
+        self.offset, self.region = value
+
     def switch_region(self, t: float, s: Sequence[float]) -> None:
         """At a region-switch event or a restart: bring the region and offset D up to date.
 
@@ -142,48 +173,73 @@ class CoupledSystem:
         """
         dt = 1e-9
         ds = self.rhs(t, s)
-        ahead = self.opening(t + dt, [si + dt * di for si, di in zip(s, ds, strict=True)])
-        new_region = turbine.opening_region(ahead)
+        ahead = [si + dt * di for si, di in zip(s, ds, strict=True)]
+        self.switch_to(self.opening_region(t + dt, ahead), s[3])
+
+    def opening_region(self, t: float, s: Sequence[float]) -> int:
+        """The region of Eq. 2 of the opening at (t, s)."""
+        return turbine.opening_region(self.opening(t, s))
+
+    def switch_to(self, new_region: int, speed: float) -> None:
+        """Enter ``new_region`` at ``speed``: D changes so the torque stays continuous."""
         if new_region != self.region:
             self.offset = turbine.region_change_offset(
-                self.offset, s[3], self.region, new_region, self.formulation
+                self.offset, speed, self.region, new_region, self.formulation
             )
             self.region = new_region
+
+
+class MonolithicSystem(Protocol):
+    """What :func:`integrate_monolithic` needs of a coupled model: one unit
+    (:class:`CoupledSystem`) or a plant (:class:`~hydrocosim.fmus.physics.plant.PlantSystem`)."""
+
+    output_names: Sequence[str]
+    discrete_state: tuple
+
+    def initial_state(self) -> list[float]: ...
+    def rhs(self, t: float, s: Sequence[float]) -> list[float]: ...
+    def evaluate(self, t: float, s: Sequence[float]) -> tuple[list[float], dict[str, float]]: ...
+    def breakpoints(self) -> set[float]: ...
+    def region_events(self) -> list[Callable[[float, Sequence[float]], float]]: ...
+    def standstill_events(self) -> list[Callable[[float, Sequence[float]], float]]: ...
+    def switch_region(self, t: float, s: Sequence[float]) -> None: ...
 
 
 class MonolithicSolution:
     """Dense solution of the coupled system: :meth:`outputs` at any times in [0, t_end]."""
 
     def __init__(
-        self, system: CoupledSystem, segments: list[tuple[float, float, Callable, float, int]]
+        self, system: MonolithicSystem, segments: list[tuple[float, float, Callable, tuple]]
     ):
         self.system = system
         self.segments = segments
-        """(t_start, t_end, dense interpolant, offset D, region) per integration segment."""
+        """(t_start, t_end, dense interpolant, discrete state) per integration segment."""
         self.t_end = segments[-1][1]
 
     def outputs(self, times: np.ndarray) -> dict[str, np.ndarray]:
-        """The outputs of :data:`OUTPUTS` and ``time`` at ``times`` (increasing) [s]."""
+        """The outputs of the system's ``output_names`` and ``time`` at ``times``
+        (increasing) [s]."""
         system = self.system
+        names = system.output_names
         times = np.asarray(times, dtype=float)
-        out = {name: np.empty(len(times)) for name in OUTPUTS}
-        saved = system.offset, system.region
+        out = {name: np.empty(len(times)) for name in names}
+        saved = system.discrete_state
         seg = 0
         for i, t in enumerate(times):
             while seg < len(self.segments) - 1 and t > self.segments[seg][1]:
                 seg += 1
-            _, _, dense, offset, region = self.segments[seg]
-            system.offset, system.region = offset, region
+            _, _, dense, discrete = self.segments[seg]
+            system.discrete_state = discrete
             _, values = system.evaluate(float(t), dense(t))
-            for name in OUTPUTS:
+            for name in names:
                 out[name][i] = values[name]
-        system.offset, system.region = saved
+        system.discrete_state = saved
         out["time"] = times
         return out
 
 
 def integrate_monolithic(
-    system: CoupledSystem,
+    system: MonolithicSystem,
     t_end: float,
     rtol: float = 1e-10,
     atol: float = 1e-13,
@@ -195,22 +251,22 @@ def integrate_monolithic(
 
     The integration restarts at every load and closure-law breakpoint (discontinuities of the
     right-hand side) and at every turbine region-switch event, where D is updated. With
-    ``stop_at_standstill`` it ends where the shaft speed omega reaches 0
+    ``stop_at_standstill`` it ends where the shaft speed omega (of any unit) reaches 0
     (:attr:`MonolithicSolution.t_end` is then that time).
     """
     from scipy.integrate import solve_ivp
 
-    points = set(system.load_breakpoints)
-    if system.governor.law is not None:
-        points.update(system.governor.law.times)
-    breaks = sorted(b for b in points if 0.0 < b < t_end)
-    events = [system.region_event(0), system.region_event(1)]
+    breaks = sorted(b for b in system.breakpoints() if 0.0 < b < t_end)
+    events = system.region_events()
+    standstill = range(len(events), len(events))
     if stop_at_standstill:
-        events.append(lambda t, s: system.shafting.model.omega(s[3]))
+        stops = system.standstill_events()
+        standstill = range(len(events), len(events) + len(stops))
+        events += stops
     for ev in events:
         ev.terminal = True  # type: ignore[attr-defined]
 
-    segments: list[tuple[float, float, Callable, float, int]] = []
+    segments: list[tuple[float, float, Callable, tuple]] = []
     t0, s0 = 0.0, system.initial_state()
     edges = [*breaks, t_end]
     while t0 < t_end - 1e-12:
@@ -231,10 +287,10 @@ def integrate_monolithic(
             raise ArithmeticError(
                 f"monolithic solver failed at t = {sol.t[-1]:.6g} s: {sol.message}"
             )
-        segments.append((t0, float(sol.t[-1]), sol.sol, system.offset, system.region))
+        segments.append((t0, float(sol.t[-1]), sol.sol, system.discrete_state))
         t_stop = float(sol.t[-1])
         s0 = list(sol.y[:, -1])
-        if stop_at_standstill and sol.status == 1 and len(sol.t_events[2]):
+        if sol.status == 1 and any(len(sol.t_events[i]) for i in standstill):
             break
         if sol.status == 1:  # region-switch event: new D, then step just past the event
             system.switch_region(t_stop, s0)
@@ -249,7 +305,7 @@ def integrate_monolithic(
                     atol=atol,
                     dense_output=True,
                 )
-                segments.append((t_stop, t_nudge, nudge.sol, system.offset, system.region))
+                segments.append((t_stop, t_nudge, nudge.sol, system.discrete_state))
                 s0 = list(nudge.y[:, -1])
                 t_stop = t_nudge
         t0 = t_stop
@@ -257,7 +313,7 @@ def integrate_monolithic(
 
 
 def solve_monolithic(
-    system: CoupledSystem, t_end: float, output_times: np.ndarray, **options: float | str
+    system: MonolithicSystem, t_end: float, output_times: np.ndarray, **options: float | str
 ) -> dict[str, np.ndarray]:
     """:func:`integrate_monolithic`, then the outputs on ``output_times``."""
     return integrate_monolithic(system, t_end, **options).outputs(output_times)  # type: ignore[arg-type]

@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import moc, surge_tank, turbine
+from . import moc, penstock, surge_tank, turbine
 from .blocks import TorqueRegionState
 from .errors import ModelRangeError
 from .formulation import DEVIATION, Formulation
@@ -268,12 +268,9 @@ class ElasticPenstockTurbineModel(TorqueRegionState):
 
     def _incoming(self) -> float:
         """C+ value reaching the turbine now, interpolated between t_k and t_k + dt [m]."""
-        r = min(max((self.time - self.level_time) / self.dt, 0.0), 1.0)
-        if r == 0.0:
-            return self.c_plus
-        Ha, Qa = float(self.H[-2]), float(self.Q[-2])
-        c_next = Ha + self.B * Qa - self.R * Qa * abs(Qa)
-        return (1.0 - r) * self.c_plus + r * c_next
+        return moc.incoming_c_plus(
+            self.c_plus, self.H, self.Q, self.B, self.R, self.time, self.level_time, self.dt
+        )
 
     def outputs(self, speed: float, opening: float) -> tuple[float, float, float]:
         """(torque, flow, head) now for the given inputs."""
@@ -283,14 +280,29 @@ class ElasticPenstockTurbineModel(TorqueRegionState):
         m = turbine.turbine_torque(speed, opening, h, self.offset, self.formulation)
         return m, q, h
 
-    def _advance_level(self, speed: float, opening: float) -> None:
+    def upstream_level(self, inlet_head: float = penstock.RESERVOIR_INLET_HEAD) -> float:
+        """Head upstream of the penstock (or of the tunnel with a surge tank) [m] for the
+        per-unit inlet head ``inlet_head``: the reservoir level plus (inlet_head - 1) H_r, so
+        that 1 is this block's own reservoir, which makes the rated point steady."""
+        return self.params.reservoir_level + (inlet_head - 1.0) * self.params.H_r
+
+    @property
+    def inlet_flow(self) -> float:
+        """Flow q (Q) at the penstock inlet, node 0, at the last MOC time level [pu]: what the
+        penstock draws from a plant's manifold (:mod:`.waterway`)."""
+        return self._relative(self.H[0], self.Q[0])[1]
+
+    def _advance_level(self, speed: float, opening: float, inlet_head: float) -> None:
         """One MOC step from t_k to t_k + dt with the inputs held."""
         tank_params, new_tank = self._tank_params, self.tank
+        level = self.upstream_level(inlet_head)
+        if tank_params is not None and level != tank_params.reservoir_level:
+            tank_params = replace(tank_params, reservoir_level=level)
 
         def upstream(c_minus: float) -> tuple[float, float]:
             nonlocal new_tank
             if tank_params is None:
-                return moc.reservoir_boundary(c_minus, self.B, self.params.reservoir_level)
+                return moc.reservoir_boundary(c_minus, self.B, level)
             assert new_tank is not None
             new_tank, inflow = surge_tank.tank_junction_step(
                 new_tank, c_minus, self.B, self.dt, tank_params
@@ -314,16 +326,24 @@ class ElasticPenstockTurbineModel(TorqueRegionState):
         self.H, self.Q, self.c_plus, self.tank = H, Q, c_plus, new_tank
         self.level_index += 1
 
-    def step(self, speed: float, opening: float, dt: float, substep: float = 0.0) -> None:
+    def step(
+        self,
+        speed: float,
+        opening: float,
+        dt: float,
+        substep: float = 0.0,
+        inlet_head: float = penstock.RESERVOIR_INLET_HEAD,
+    ) -> None:
         """Advance to ``time + dt`` with the inputs held: every MOC level up to that time.
 
         ``substep`` is not used (the MOC step is L_p/(N_p a_p)); it keeps the rigid block's
         signature. A communication step need not be a multiple of the MOC step: the outputs
-        in between are interpolated (:meth:`outputs`).
+        in between are interpolated (:meth:`outputs`). ``inlet_head`` is the per-unit head at
+        the inlet (:meth:`upstream_level`; 1: this block's reservoir).
         """
         self.update_region(speed, opening)
         t_end = self.time + dt
-        levels = math.floor((t_end - self.start_time) / self.dt + 1e-9)
+        levels = moc.levels_due(t_end, self.start_time, self.dt)
         while self.level_index < levels:
-            self._advance_level(speed, opening)
+            self._advance_level(speed, opening, inlet_head)
         self.time = t_end

@@ -292,3 +292,23 @@ def moc_step(
     c_plus = float(cp[-1])
     Hn[-1], Qn[-1] = downstream(c_plus)
     return Hn, Qn, c_plus
+
+
+def levels_due(t_end: float, start_time: float, dt: float) -> int:
+    """Index of the last MOC time level t_k = start_time + k dt reached at ``t_end`` [s] (a
+    level within 1e-9 steps of ``t_end`` counts as reached)."""
+    return math.floor((t_end - start_time) / dt + 1e-9)
+
+
+def incoming_c_plus(
+    c_plus: float, H: Array, Q: Array, B: float, R: float, time: float, level_time: float, dt: float
+) -> float:
+    """C+ value reaching the last node at ``time`` in [t_k, t_k + dt], interpolated between the
+    value that reached it at t_k (``c_plus``) and the one that reaches it at t_k + dt (from
+    node N-1 at t_k) [m]: the downstream boundary's outputs between two levels."""
+    r = min(max((time - level_time) / dt, 0.0), 1.0)
+    if r == 0.0:
+        return c_plus
+    Ha, Qa = float(H[-2]), float(Q[-2])
+    c_next = Ha + B * Qa - R * Qa * abs(Qa)
+    return (1.0 - r) * c_plus + r * c_next

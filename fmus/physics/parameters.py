@@ -20,9 +20,10 @@ from pathlib import Path
 
 CATALOGUE_FILE = Path(__file__).with_name("parameters.toml")
 
-BLOCKS = ("PenstockTurbine", "GovernorServo", "Shafting", "ElasticPenstockTurbine")
-"""Owners of catalogue parameters: the three blocks, and the elastic waterway's own
-parameters (geometry of penstock, tunnel and surge tank)."""
+BLOCKS = ("PenstockTurbine", "GovernorServo", "Shafting", "ElasticPenstockTurbine", "Waterway")
+"""Owners of catalogue parameters: the three blocks, the elastic waterway's own parameters
+(geometry of penstock, tunnel and surge tank) and a plant's Waterway (its elastic tunnel; it
+shares the rated point, tunnel and tank of ``ElasticPenstockTurbine``)."""
 
 BLOCK_VARIANTS: dict[str, tuple[str, ...]] = {"PenstockTurbine": ("ElasticPenstockTurbine",)}
 """Catalogue blocks whose parameters an FMU in a block's place may take besides the block's
@@ -58,6 +59,8 @@ class Parameter:
     """The lower bound itself is outside the range (a mass, a clearance: > 0)."""
     max_exclusive: bool = False
     """The upper bound itself is outside the range."""
+    shared_with: tuple[str, ...] = ()
+    """Other blocks whose FMUs take the parameter too (the Waterway: the tunnel and tank)."""
 
     def range_text(self) -> str:
         """The range as ``(0, 100] s``."""
@@ -104,6 +107,7 @@ def _parameter(name: str, entry: Mapping, block: str = "") -> Parameter:
         max=bound("max"),
         min_exclusive=bool(entry.get("min_exclusive", False)),
         max_exclusive=bool(entry.get("max_exclusive", False)),
+        shared_with=tuple(entry.get("shared_with", ())),
     )
 
 
@@ -164,5 +168,7 @@ def parameter_values(
     if block is not None:
         if block not in BLOCKS:
             raise ParameterError(f"unknown block {block!r}; expected one of {', '.join(BLOCKS)}")
-        values = {n: v for n, v in values.items() if cat[n].block == block}
+        values = {
+            n: v for n, v in values.items() if cat[n].block == block or block in cat[n].shared_with
+        }
     return values

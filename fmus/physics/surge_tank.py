@@ -16,7 +16,8 @@ Tank of area A_s and level z, fed by Q_s = Q_t - Q_p (Q_p: penstock inflow), wit
 
     A_s dz/dt = Q_s,   H_j = z + k_s Q_s |Q_s|
 
-The penstock's C- characteristic closes the junction: H_j = C_M + B Q_p.
+The penstock's C- characteristic closes the junction: H_j = C_M + B Q_p (in a plant's
+:mod:`.waterway` the manifold's outflow, the sum of the penstock flows, closes it instead).
 One step of dt (the MOC step) integrates both equations by the trapezoidal rule, with the
 tunnel friction linearised about the old flow (|Q_t| Q_t'); the junction then reduces to one
 monotone equation k_s x|x| + c x = d for the new tank flow x, solved in closed form. The
@@ -124,6 +125,47 @@ def _signed_quadratic_root(k: float, c: float, d: float) -> float:
     return 2.0 * d / (c + math.sqrt(c * c + 4.0 * k * abs(d)))
 
 
+def junction_head(level: float, tank_flow: float, params: SurgeTankParameters) -> float:
+    """Head H_j = z + k_s Q_s|Q_s| at the tank's junction [m] (k_s = 0: the level)."""
+    return level + params.throttle_loss * tank_flow * abs(tank_flow)
+
+
+def tunnel_tank_derivatives(
+    tunnel_flow: float, level: float, outflow: float, params: SurgeTankParameters
+) -> tuple[float, float]:
+    """(dQ_t/dt [m^3/s^2], dz/dt [m/s]) of the rigid tunnel and the tank feeding the outflow
+    Q_out [m^3/s] of a plant's manifold (the ODE form of the module's equations, used by the
+    :mod:`.waterway` block and the monolithic plant; Q_s = Q_t - Q_out)."""
+    tank_flow = tunnel_flow - outflow
+    head = junction_head(level, tank_flow, params)
+    loss = params.tunnel_loss * tunnel_flow * abs(tunnel_flow)
+    return (params.reservoir_level - head - loss) / params.tunnel_inertance, (
+        tank_flow / params.tank_area
+    )
+
+
+def tank_step(
+    state: SurgeTankState, b0: float, b1: float, dt: float, params: SurgeTankParameters
+) -> tuple[float, float, float]:
+    """The tank and its throttle over one step ``dt`` (trapezoidal rule) at a junction whose
+    net inflow at the new time level is linear in the junction head, Q_s' = b0 - b1 H_j'
+    (b1 > 0: the tunnel's and the outflow's relations; dt = 0: the junction now).
+
+    Returns (Q_s' [m^3/s], H_j' [m], z' [m]): H_j' = z' + k_s Q_s'|Q_s'| with
+    z' = z + dt (Q_s + Q_s')/(2 A_s), solved in closed form for Q_s'.
+    """
+    beta = 0.5 * dt / params.tank_area
+    # H_j' = z + beta (Q_s + Q_s') + k_s Q_s'|Q_s'| with H_j' = (b0 - Q_s')/b1
+    tank_flow = _signed_quadratic_root(
+        params.throttle_loss,
+        beta + 1.0 / b1,
+        b0 / b1 - state.level - beta * state.tank_flow,
+    )
+    head = (b0 - tank_flow) / b1
+    level = state.level + beta * (state.tank_flow + tank_flow)
+    return tank_flow, head, level
+
+
 def tank_junction_step(
     state: SurgeTankState, c_minus: float, B: float, dt: float, params: SurgeTankParameters
 ) -> tuple[SurgeTankState, float]:
@@ -153,17 +195,7 @@ def tank_junction_step(
     a0 = (state.tunnel_flow + alpha * (old_rhs + params.reservoir_level)) / lin
     a1 = alpha / lin
     # Q_s' = Q_t' - (H_j' - C_M)/B = b0 - b1 H_j'
-    b0 = a0 + c_minus / B
-    b1 = a1 + 1.0 / B
-    beta = 0.5 * dt / params.tank_area
-    # H_j' = z + beta (Q_s + Q_s') + k_s Q_s'|Q_s'| with H_j' = (b0 - Q_s')/b1
-    tank_flow = _signed_quadratic_root(
-        params.throttle_loss,
-        beta + 1.0 / b1,
-        b0 / b1 - state.level - beta * state.tank_flow,
-    )
-    head = (b0 - tank_flow) / b1
-    level = state.level + beta * (state.tank_flow + tank_flow)
+    tank_flow, head, level = tank_step(state, a0 + c_minus / B, a1 + 1.0 / B, dt, params)
     tunnel_flow = a0 - a1 * head
     inflow = (head - c_minus) / B
     return SurgeTankState(tunnel_flow, level, tank_flow, head), inflow

@@ -52,6 +52,9 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
         case VR_tank_level:
             *value = hc_elastic_tank_level(&m->elastic);
             return OK;
+        case VR_inlet_flow:
+            *value = hc_elastic_inlet_flow(&m->elastic);
+            return OK;
         default:
             hc_log(S, Error, "ElasticPenstockTurbine: %u is not an output", vr);
             return Error;
@@ -74,7 +77,8 @@ Status model_do_step(Instance *S, double t, double h)
     HcError err;
     int code;
     m->elastic.time = t; /* the model's clock follows the master's */
-    code = hc_elastic_step(&m->elastic, S->reals[VR_speed], S->reals[VR_opening], h, &err);
+    code = hc_elastic_step(&m->elastic, S->reals[VR_speed], S->reals[VR_opening], h,
+                           S->reals[VR_inlet_head], &err);
     if (code == HC_RANGE) { /* the shell returns False: Discard */
         hc_log(S, Error, "ElasticPenstockTurbine: %s in the step to t = %.6g s", err.message,
                t + h);

@@ -73,6 +73,40 @@ static double friction_coefficient(double f, double length, double diameter, dou
     return f * length / (2.0 * HC_GRAVITY * diameter * area * area);
 }
 
+/* levels_due: the last MOC level k reached at t_end */
+double hc_moc_levels_due(double t_end, double start_time, double dt)
+{
+    return floor((t_end - start_time) / dt + 1e-9);
+}
+
+/* incoming_c_plus: C+ at the last node (N) at time, between the levels t_k and t_k + dt */
+double hc_moc_incoming_c_plus(double c_plus, const double *H, const double *Q, int n, double B,
+                              double R, double time, double level_time, double dt)
+{
+    double r = (time - level_time) / dt, Ha, Qa, c_next;
+    if (0.0 > r) r = 0.0; /* min(max(r, 0.0), 1.0) as Python's (NaN stays NaN) */
+    if (1.0 < r) r = 1.0;
+    if (r == 0.0) return c_plus;
+    Ha = H[n - 1];
+    Qa = Q[n - 1];
+    c_next = Ha + B * Qa - R * Qa * fabs(Qa);
+    return (1.0 - r) * c_plus + r * c_next;
+}
+
+/* interior_nodes: C+ from node i-1, C- from node i+1, nodes 1 ... n-1 */
+void hc_moc_interior_nodes(const double *H, const double *Q, int n, double B, double R,
+                           double *Hn, double *Qn)
+{
+    int i;
+    for (i = 1; i < n; ++i) {
+        double Qa = Q[i - 1], Qb = Q[i + 1];
+        double cp = H[i - 1] + B * Qa - R * Qa * fabs(Qa);
+        double cm = H[i + 1] - B * Qb + R * Qb * fabs(Qb);
+        Hn[i] = 0.5 * (cp + cm);
+        Qn[i] = (cp - cm) / (2.0 * B);
+    }
+}
+
 /* ---- surge_tank.py ---------------------------------------------------------------------- */
 
 void hc_tank_steady_state(const HcTankParameters *p, double flow, HcTankState *out)
@@ -90,6 +124,35 @@ static double signed_quadratic_root(double k, double c, double d)
     return 2.0 * d / (c + sqrt(c * c + 4.0 * k * fabs(d)));
 }
 
+/* junction_head: H_j = z + k_s Q_s|Q_s| */
+double hc_tank_junction_head(double level, double tank_flow, const HcTankParameters *p)
+{
+    return level + p->throttle_loss * tank_flow * fabs(tank_flow);
+}
+
+/* tunnel_tank_derivatives: the rigid tunnel and the tank feeding a manifold's outflow */
+void hc_tunnel_tank_derivatives(double tunnel_flow, double level, double outflow,
+                                const HcTankParameters *p, double out[2])
+{
+    double tank_flow = tunnel_flow - outflow;
+    double head = hc_tank_junction_head(level, tank_flow, p);
+    double loss = p->tunnel_loss * tunnel_flow * fabs(tunnel_flow);
+    out[0] = (p->reservoir_level - head - loss) / p->tunnel_inertance;
+    out[1] = tank_flow / p->tank_area;
+}
+
+/* tank_step: (Q_s', H_j', z') at a junction whose net inflow is Q_s' = b0 - b1 H_j' */
+void hc_tank_step(const HcTankState *s, double b0, double b1, double dt,
+                  const HcTankParameters *p, double out[3])
+{
+    double beta = 0.5 * dt / p->tank_area;
+    double tank_flow = signed_quadratic_root(p->throttle_loss, beta + 1.0 / b1,
+                                             b0 / b1 - s->level - beta * s->tank_flow);
+    out[0] = tank_flow;
+    out[1] = (b0 - tank_flow) / b1;                      /* head */
+    out[2] = s->level + beta * (s->tank_flow + tank_flow); /* level */
+}
+
 double hc_tank_junction_step(const HcTankState *s, double c_minus, double B, double dt,
                              const HcTankParameters *p, HcTankState *out)
 {
@@ -99,20 +162,14 @@ double hc_tank_junction_step(const HcTankState *s, double c_minus, double B, dou
                      p->tunnel_loss * s->tunnel_flow * fabs(s->tunnel_flow);
     double a0 = (s->tunnel_flow + alpha * (old_rhs + p->reservoir_level)) / lin; /* Q_t' = */
     double a1 = alpha / lin;                                                    /* a0 - a1 H_j' */
-    double b0 = a0 + c_minus / B; /* Q_s' = b0 - b1 H_j' */
-    double b1 = a1 + 1.0 / B;
-    double beta = 0.5 * dt / p->tank_area;
-    double tank_flow = signed_quadratic_root(p->throttle_loss, beta + 1.0 / b1,
-                                             b0 / b1 - s->level - beta * s->tank_flow);
-    double head = (b0 - tank_flow) / b1;
-    double level = s->level + beta * (s->tank_flow + tank_flow);
-    double tunnel_flow = a0 - a1 * head;
-    double inflow = (head - c_minus) / B;
-    out->tunnel_flow = tunnel_flow;
-    out->level = level;
-    out->tank_flow = tank_flow;
+    double tank[3], head;
+    hc_tank_step(s, a0 + c_minus / B, a1 + 1.0 / B, dt, p, tank); /* Q_s' = b0 - b1 H_j' */
+    head = tank[1];
+    out->tunnel_flow = a0 - a1 * head;
+    out->level = tank[2];
+    out->tank_flow = tank[0];
     out->junction_head = head;
-    return inflow;
+    return (head - c_minus) / B;
 }
 
 int hc_tank_check_level(double level, double time, const HcTankParameters *p, HcError *err)
@@ -257,14 +314,21 @@ static double level_time(const HcElastic *m)
 /* _incoming: the C+ value reaching the turbine now, interpolated between t_k and t_k + dt */
 static double incoming(const HcElastic *m)
 {
-    double r = (m->time - level_time(m)) / m->dt, Ha, Qa, c_next;
-    if (0.0 > r) r = 0.0; /* min(max(r, 0.0), 1.0) as Python's (NaN stays NaN) */
-    if (1.0 < r) r = 1.0;
-    if (r == 0.0) return m->c_plus;
-    Ha = m->H[m->N_p - 1];
-    Qa = m->Q[m->N_p - 1];
-    c_next = Ha + m->B * Qa - m->R * Qa * fabs(Qa);
-    return (1.0 - r) * m->c_plus + r * c_next;
+    return hc_moc_incoming_c_plus(m->c_plus, m->H, m->Q, m->N_p, m->B, m->R, m->time,
+                                  level_time(m), m->dt);
+}
+
+/* upstream_level: the reservoir level plus (inlet_head - 1) H_r */
+double hc_elastic_upstream_level(const HcElastic *m, double inlet_head)
+{
+    return m->reservoir_level + (inlet_head - 1.0) * m->H_r;
+}
+
+/* inlet_flow: q (Q) at node 0 at the last MOC level */
+double hc_elastic_inlet_flow(const HcElastic *m)
+{
+    double q = m->Q[0] / m->Q_r;
+    return m->per_unit ? q : q - 1.0;
 }
 
 int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3], HcError *err)
@@ -288,27 +352,25 @@ int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3]
 
 /* _advance_level via moc.moc_step: characteristics, interior nodes, the upstream boundary
    (reservoir or tank junction), the turbine node; then the checks; then the new level */
-int hc_elastic_advance_level(HcElastic *m, double speed, double opening, HcError *err)
+int hc_elastic_advance_level(HcElastic *m, double speed, double opening, double inlet_head,
+                             HcError *err)
 {
     const int n = m->N_p;
     const double B = m->B, R = m->R, *H = m->H, *Q = m->Q;
     double *Hn = m->H_next, *Qn = m->Q_next, cm0, cp_last, node[2], t_new;
+    double level = hc_elastic_upstream_level(m, inlet_head);
     HcTankState tank = m->tank;
+    HcTankParameters tank_params = m->tank_params;
     int i;
-    for (i = 1; i < n; ++i) { /* interior_nodes: C+ from node i-1, C- from node i+1 */
-        double Qa = Q[i - 1], Qb = Q[i + 1];
-        double cp = H[i - 1] + B * Qa - R * Qa * fabs(Qa);
-        double cm = H[i + 1] - B * Qb + R * Qb * fabs(Qb);
-        Hn[i] = 0.5 * (cp + cm);
-        Qn[i] = (cp - cm) / (2.0 * B);
-    }
+    tank_params.reservoir_level = level;
+    hc_moc_interior_nodes(H, Q, n, B, R, Hn, Qn);
     cm0 = H[1] - B * Q[1] + R * Q[1] * fabs(Q[1]);
     if (m->surge_tank) {
-        Qn[0] = hc_tank_junction_step(&m->tank, cm0, B, m->dt, &m->tank_params, &tank);
+        Qn[0] = hc_tank_junction_step(&m->tank, cm0, B, m->dt, &tank_params, &tank);
         Hn[0] = tank.junction_head;
     } else { /* reservoir_boundary */
-        Hn[0] = m->reservoir_level;
-        Qn[0] = (m->reservoir_level - cm0) / B;
+        Hn[0] = level;
+        Qn[0] = (level - cm0) / B;
     }
     cp_last = H[n - 1] + B * Q[n - 1] - R * Q[n - 1] * fabs(Q[n - 1]);
     if (hc_moc_turbine_boundary(cp_last, B, speed, opening, m->H_r, m->Q_r, m->per_unit, node,
@@ -320,7 +382,7 @@ int hc_elastic_advance_level(HcElastic *m, double speed, double opening, HcError
     for (i = 0; i <= n; ++i)
         if (!(isfinite(Hn[i]) && isfinite(Qn[i])))
             return hc_fail(err, "non-finite head or flow in the penstock at t = %.6g s", t_new);
-    if (m->surge_tank && hc_tank_check_level(tank.level, t_new, &m->tank_params, err))
+    if (m->surge_tank && hc_tank_check_level(tank.level, t_new, &tank_params, err))
         return HC_RANGE;
     memcpy(m->H, Hn, (size_t)(n + 1) * sizeof(double));
     memcpy(m->Q, Qn, (size_t)(n + 1) * sizeof(double));
@@ -330,18 +392,20 @@ int hc_elastic_advance_level(HcElastic *m, double speed, double opening, HcError
     return HC_OK;
 }
 
-int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, HcError *err)
+int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, double inlet_head,
+                    HcError *err)
 {
     double t_end, levels;
     int code;
     hc_turbine_update_region(&m->region, speed, opening);
     t_end = m->time + dt;
-    levels = floor((t_end - m->start_time) / m->dt + 1e-9);
+    levels = hc_moc_levels_due(t_end, m->start_time, m->dt);
     if (levels - (double)m->level_index > 1e9) /* Python would loop for hours: refused */
         return hc_invalid(err, "a step of %.6g s is %.6g MOC steps of %.6g s: too many", dt,
                           levels - (double)m->level_index, m->dt);
     while ((double)m->level_index < levels)
-        if ((code = hc_elastic_advance_level(m, speed, opening, err)) != HC_OK) return code;
+        if ((code = hc_elastic_advance_level(m, speed, opening, inlet_head, err)) != HC_OK)
+            return code;
     m->time = t_end;
     return HC_OK;
 }

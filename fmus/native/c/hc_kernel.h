@@ -4,7 +4,7 @@
  * This is the second (and last) implementation of the model equations; the first, readable one
  * is the Python of fmus/physics/ (turbine.py, penstock.py, governor.py, shaft_forces.py,
  * shafting.py, initial_state.py, integrators.py, blocks.py, moc.py, surge_tank.py, elastic.py,
- * load_schedule.py). Each function names its Python counterpart, and every floating-point
+ * waterway.py, load_schedule.py). Each function names its Python counterpart, and every floating-point
  * expression is written in the order Python evaluates it (left to right, the same intermediate
  * products), so that with -ffp-contract=off and without -ffast-math the results agree with
  * Python to the last bit or two (math.hypot is CPython's own and may differ from the C
@@ -85,7 +85,8 @@ HC_API double hc_turbine_torque(double speed, double opening, double head, doubl
                                 int per_unit, int region);
 HC_API double hc_region_change_offset(double offset, double speed, int old_region,
                                       int new_region, int per_unit);
-HC_API double hc_flow_derivative(double head, double T_w, int per_unit);
+/* inlet_head: per-unit head at the penstock inlet, 1 from a reservoir */
+HC_API double hc_flow_derivative(double head, double T_w, int per_unit, double inlet_head);
 
 /* blocks.PenstockTurbineModel */
 typedef struct {
@@ -100,7 +101,7 @@ HC_API void hc_turbine_update_region(HcTurbine *m, double speed, double opening)
 HC_API int hc_turbine_outputs(HcTurbine *m, double speed, double opening, double out[3],
                               HcError *err);
 HC_API int hc_turbine_step(HcTurbine *m, double speed, double opening, double dt,
-                           double substep, HcError *err);
+                           double substep, double inlet_head, HcError *err);
 
 /* ---- governor.py ---------------------------------------------------------------------- */
 HC_API double hc_pid_output(double x, double z, double acceleration, double k_p, double k_i,
@@ -225,6 +226,16 @@ HC_API int hc_shaft_step(const HcShaft *m, double state[6], double torque, doubl
 /* check_grid: the MOC step L/(N a) into *dt after checking the grid (time_step 0: derived) */
 HC_API int hc_moc_check_grid(double length, double wave_speed, double reaches, double time_step,
                              double *dt, HcError *err);
+/* levels_due: the last MOC level reached at t_end (a whole number, as a double) */
+HC_API double hc_moc_levels_due(double t_end, double start_time, double dt);
+/* incoming_c_plus: the C+ value at the last node (n) at time, interpolated between the level
+   t_k (c_plus) and t_k + dt (from node n-1 at t_k) */
+HC_API double hc_moc_incoming_c_plus(double c_plus, const double *H, const double *Q, int n,
+                                     double B, double R, double time, double level_time,
+                                     double dt);
+/* interior_nodes: the new heads and flows of nodes 1 ... n-1 into Hn, Qn */
+HC_API void hc_moc_interior_nodes(const double *H, const double *Q, int n, double B, double R,
+                                  double *Hn, double *Qn);
 /* turbine_boundary: (H, Q) of the turbine node from the C+ value arriving there */
 HC_API int hc_moc_turbine_boundary(double c_plus, double B, double speed, double opening,
                                    double rated_head, double rated_flow, int per_unit,
@@ -238,6 +249,14 @@ typedef struct { /* surge_tank.SurgeTankState */
     double tunnel_flow, level, tank_flow, junction_head;
 } HcTankState;
 HC_API void hc_tank_steady_state(const HcTankParameters *p, double flow, HcTankState *out);
+/* junction_head: z + k_s Q_s|Q_s| */
+HC_API double hc_tank_junction_head(double level, double tank_flow, const HcTankParameters *p);
+/* tunnel_tank_derivatives: (dQ_t/dt, dz/dt) of the rigid tunnel and tank, outflow given */
+HC_API void hc_tunnel_tank_derivatives(double tunnel_flow, double level, double outflow,
+                                       const HcTankParameters *p, double out[2]);
+/* tank_step: (Q_s', H_j', z') over dt at a junction of net inflow Q_s' = b0 - b1 H_j' */
+HC_API void hc_tank_step(const HcTankState *s, double b0, double b1, double dt,
+                         const HcTankParameters *p, double out[3]);
 /* tank_junction_step: the new state into *out, the penstock inflow Q_p returned */
 HC_API double hc_tank_junction_step(const HcTankState *s, double c_minus, double B, double dt,
                                     const HcTankParameters *p, HcTankState *out);
@@ -284,11 +303,57 @@ HC_API int hc_elastic_outputs(HcElastic *m, double speed, double opening, double
                               HcError *err);
 /* tank_level: the tank's level, the reservoir level without a tank [m] */
 HC_API double hc_elastic_tank_level(const HcElastic *m);
+/* upstream_level: the head upstream [m] for the per-unit inlet head (1: the reservoir) */
+HC_API double hc_elastic_upstream_level(const HcElastic *m, double inlet_head);
+/* inlet_flow: q (Q) at the penstock inlet (node 0) at the last MOC level */
+HC_API double hc_elastic_inlet_flow(const HcElastic *m);
 /* one MOC level from t_k to t_k + dt with the inputs held (nothing changes on failure) */
-HC_API int hc_elastic_advance_level(HcElastic *m, double speed, double opening, HcError *err);
+HC_API int hc_elastic_advance_level(HcElastic *m, double speed, double opening,
+                                    double inlet_head, HcError *err);
 /* step(): every MOC level up to m->time + dt, then m->time = m->time + dt; on failure the
    levels before the failing one stay done and m->time is unchanged, as in Python */
-HC_API int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, HcError *err);
+HC_API int hc_elastic_step(HcElastic *m, double speed, double opening, double dt,
+                           double inlet_head, HcError *err);
+
+/* ---- waterway.WaterwayModel: a plant's tunnel, surge tank and manifold ---------------- */
+#define HC_WATERWAY_N_PARAMETERS 11
+/* the catalogue parameters of the Waterway in order (waterway.PARAMETER_NAMES):
+   hc_waterway_init takes the values in this order */
+#define HC_WATERWAY_PARAMETER_NAMES "H_r Q_r L_t D_t f_t A_s k_s z_max z_min a_t N_t"
+#define HC_WATERWAY_MAX_OUTLETS 8 /* waterway.MAX_OUTLETS: the flow inputs */
+typedef struct {
+    /* WaterwayParameters */
+    double H_r, Q_r, L_t, D_t, f_t, A_s, k_s, z_max, z_min, a_t;
+    int N_t, outlets, surge_tank, elastic_tunnel, per_unit;
+    /* derived; the elastic tunnel's MOC step, impedance and reach resistance */
+    double tunnel_area, dt, B, R;
+    HcTankParameters tank_params;
+    /* state: the master's time, the tunnel and tank (at the last MOC level k, at
+       t_k = start_time + k dt, with the elastic tunnel's nodes and the C+ value that reached
+       the junction there) */
+    double start_time, time;
+    long long level_index;
+    double c_plus;
+    HcTankState tank;
+    double H[HC_MOC_MAX_REACHES + 1], Q[HC_MOC_MAX_REACHES + 1];
+    double H_next[HC_MOC_MAX_REACHES + 1], Q_next[HC_MOC_MAX_REACHES + 1]; /* scratch */
+} HcWaterway;
+HC_API const char *hc_waterway_parameter_names(void);
+HC_API size_t hc_waterway_size(void);
+/* WaterwayParameters.from_mapping + the model: the checks of the Python reference in its
+   order (HC_INVALID with its message), the formulation after them; the rated steady state */
+HC_API int hc_waterway_init(HcWaterway *m, const double values[HC_WATERWAY_N_PARAMETERS],
+                            double outlets, int surge_tank, int elastic_tunnel,
+                            const char *formulation, double start_time, HcError *err);
+/* manifold_outflow over the outlets [m^3/s] */
+HC_API double hc_waterway_outflow(const HcWaterway *m,
+                                  const double flows[HC_WATERWAY_MAX_OUTLETS]);
+/* outputs(): manifold head [pu], tank level [m], tunnel flow, tank flow, outflow [m^3/s] */
+HC_API void hc_waterway_outputs(const HcWaterway *m, const double flows[HC_WATERWAY_MAX_OUTLETS],
+                                double out[5]);
+/* step(): to m->time + dt with the flows held (substep: the rigid tunnel's RK4 substep) */
+HC_API int hc_waterway_step(HcWaterway *m, const double flows[HC_WATERWAY_MAX_OUTLETS],
+                            double dt, double substep, HcError *err);
 
 /* ---- load_schedule.LoadTable ---------------------------------------------------------- */
 #define HC_LOAD_MAX_CHANGES 1024 /* fixed capacity: an FMU state is a plain copy */

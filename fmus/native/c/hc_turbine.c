@@ -74,10 +74,11 @@ double hc_region_change_offset(double offset, double speed, int old_region, int 
     return offset;
 }
 
-/* penstock.flow_derivative: h = -T_w dq/dt (Eq. 4) */
-double hc_flow_derivative(double head, double T_w, int per_unit)
+/* penstock.flow_derivative: T_w dq/dt = h_in - h (Eq. 4); inlet_head per unit, 1 from a
+   reservoir (h - 0.0 and H - 1.0: the paper's expressions to the bit) */
+double hc_flow_derivative(double head, double T_w, int per_unit, double inlet_head)
 {
-    double h = per_unit ? head - 1.0 : head;
+    double h = per_unit ? head - inlet_head : head - (inlet_head - 1.0);
     return -h / T_w;
 }
 
@@ -128,7 +129,7 @@ int hc_turbine_outputs(HcTurbine *m, double speed, double opening, double out[3]
 
 typedef struct {
     const HcTurbine *m;
-    double speed, opening;
+    double speed, opening, inlet_head;
 } FlowRhs;
 
 static int flow_rhs(const void *ctx, double t, const double *y, double *dydt, HcError *err)
@@ -137,13 +138,13 @@ static int flow_rhs(const void *ctx, double t, const double *y, double *dydt, Hc
     double head = 0.0;
     (void)t;
     if (hc_turbine_head(y[0], c->speed, c->opening, c->m->per_unit, &head, err)) return HC_RANGE;
-    dydt[0] = hc_flow_derivative(head, c->m->T_w, c->m->per_unit);
+    dydt[0] = hc_flow_derivative(head, c->m->T_w, c->m->per_unit, c->inlet_head);
     return HC_OK;
 }
 
 /* step: the region is brought up to date first, then the flow integrated (kept on failure) */
 int hc_turbine_step(HcTurbine *m, double speed, double opening, double dt, double substep,
-                    HcError *err)
+                    double inlet_head, HcError *err)
 {
     FlowRhs ctx;
     double y[1];
@@ -152,6 +153,7 @@ int hc_turbine_step(HcTurbine *m, double speed, double opening, double dt, doubl
     ctx.m = m;
     ctx.speed = speed;
     ctx.opening = opening;
+    ctx.inlet_head = inlet_head;
     y[0] = m->flow;
     code = hc_rk4_integrate(flow_rhs, &ctx, 0.0, y, 1, dt, substep, err);
     if (code) return code;

@@ -67,7 +67,7 @@ Status model_do_step(Instance *S, double t, double h)
     char buf[32];
     HcError err;
     int code = hc_turbine_step(&m->turbine, S->reals[VR_speed], S->reals[VR_opening], h,
-                               S->reals[VR_substep], &err);
+                               S->reals[VR_substep], S->reals[VR_inlet_head], &err);
     if (code == HC_RANGE) { /* the shell returns False: Discard */
         hc_log(S, Error, "PenstockTurbine: %s in the step to t = %.6g s", err.message, t_end);
         return Discard;
