@@ -87,15 +87,16 @@ def unit_connections() -> list[Connection]:
     return [Connection.parse(s, t) for s, t in pairs]
 
 
-def standstill_stop() -> ThresholdStop:
-    """Stop condition: the unit has come to rest, ``Shafting.omega <= 0``.
+def standstill_stop(block: str = SHAFTING) -> ThresholdStop:
+    """Stop condition: the unit has come to rest, ``Shafting.omega <= 0`` (``block``: the
+    Shafting's name, ``unit1.Shafting`` in a plant).
 
     The surface-cluster torque of Eq. 28 and the oil film (sigma ~ omega) are written for
     forward rotation, so past standstill the model has left its range (the orbit then grows
     until the seal clearance).
     """
     return ThresholdStop(
-        SHAFTING,
+        block,
         "omega",
         0.0,
         reason="unit at standstill ({ref} = {value:.3g} rad/s) at t = {time:.6g} s",

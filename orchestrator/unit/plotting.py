@@ -316,22 +316,25 @@ def plot_spectrogram(
     return fig
 
 
-def save_run_plots(frame: pd.DataFrame, scenario: Scenario, out_dir: Path) -> dict[str, Path]:
+def save_run_plots(
+    frame: pd.DataFrame, scenario: Scenario, out_dir: Path, prefix: str = ""
+) -> dict[str, Path]:
     """Write ``timeseries.png`` and ``displacements.png`` of one run into ``out_dir``, and for
     a closure law also ``orbits.png`` and ``spectrogram.png`` (marked with the shaft's forward
-    critical speeds, :func:`hydrocosim.unit.rotor.critical_speeds`)."""
+    critical speeds, :func:`hydrocosim.unit.rotor.critical_speeds`); ``prefix`` starts each
+    file name and key (a plant's unit: ``unit1-timeseries.png``)."""
     title = printable(  # control characters of a case shown as escapes, not glyphs
         f"case {scenario.scenario.case} ({scenario.scenario.parameter_set}, "
         f"{scenario.scenario.formulation})"
     )
     out_dir = Path(out_dir)
     files = {
-        "plot_timeseries": save_figure(
+        f"plot_{prefix}timeseries": save_figure(
             plot_time_series(frame, scenario.scenario.formulation, title),
-            out_dir / "timeseries.png",
+            out_dir / f"{prefix}timeseries.png",
         ),
-        "plot_displacements": save_figure(
-            plot_displacements(frame, title), out_dir / "displacements.png"
+        f"plot_{prefix}displacements": save_figure(
+            plot_displacements(frame, title), out_dir / f"{prefix}displacements.png"
         ),
     }
     if scenario.is_closure_law and "Shafting.x1" in frame.columns and len(frame) > 16:
@@ -341,13 +344,13 @@ def save_run_plots(frame: pd.DataFrame, scenario: Scenario, out_dir: Path) -> di
         critical = scenario_critical_speeds(scenario)
         t_close = scenario.governor.closure_law().closing_time()
         windows = orbit_windows(frame, formulation, t_close, critical)
-        files["plot_orbits"] = save_figure(
-            plot_orbits(frame, windows, f"Orbits, {title}"), out_dir / "orbits.png"
+        files[f"plot_{prefix}orbits"] = save_figure(
+            plot_orbits(frame, windows, f"Orbits, {title}"), out_dir / f"{prefix}orbits.png"
         )
         values = parameter_values(scenario.scenario.parameter_set, scenario_overrides(scenario))
         omega_r = values["omega_r"]
-        files["plot_spectrogram"] = save_figure(
+        files[f"plot_{prefix}spectrogram"] = save_figure(
             plot_spectrogram(frame, formulation, omega_r, critical, f"Spectrogram of x1, {title}"),
-            out_dir / "spectrogram.png",
+            out_dir / f"{prefix}spectrogram.png",
         )
     return files

@@ -100,13 +100,17 @@ class RunOutput:
 
 
 def block_parameters(
-    scenario: Scenario, models: Mapping[str, ModelInfo], scenario_file: Path | str | None
+    scenario: Scenario,
+    models: Mapping[str, ModelInfo],
+    scenario_file: Path | str | None,
+    optional: frozenset[str] = frozenset(),
 ) -> dict[str, dict[str, ParameterValue]]:
     """Parameters to set in each block: the parameter set with ``[parameters]`` overrides,
     the formulation, and the governor mode and closure law.
 
     Every catalogue parameter of a block must exist in its FMU (:class:`ModelError`); every
-    override must be a parameter of at least one FMU (:class:`ScenarioError`).
+    override must be a parameter of at least one FMU (:class:`ScenarioError`), but for the
+    ``optional`` ones, which the FMUs may lack (they are then not set).
     """
     file = _name(scenario_file)
     fmu_params = {b: set(m.names("parameter")) for b, m in models.items()}
@@ -121,6 +125,8 @@ def block_parameters(
                 f"set through {MANAGED_PARAMETERS[name]}, not [parameters]",
             )
         owners = [b for b, names in fmu_params.items() if name in names]
+        if not owners and name in optional:
+            continue
         if not owners:
             known = sorted(set().union(*fmu_params.values()) - set(MANAGED_PARAMETERS))
             raise ScenarioError(
@@ -190,19 +196,22 @@ def _name(scenario_file: Path | str | None) -> str:
     return "<scenario>" if scenario_file is None else str(scenario_file)
 
 
-def build_execution(
+def load_unit(
     scenario: Scenario,
     scenario_file: Path | None,
     fmu_paths: Mapping[str, Path],
-    progress: ProgressCallback | None = None,
     factory: SimulatorFactory = FMUSimulator,
-) -> Execution:
-    """The execution of one scenario (simulators loaded, nothing instantiated yet).
+    prefix: str = "",
+    optional: frozenset[str] = frozenset(),
+) -> tuple[dict[str, Simulator], dict[str, dict[str, ParameterValue]]]:
+    """The simulators of one unit's blocks (named ``<prefix>.<Block>`` with a prefix, as the
+    units of a plant) and their parameters, after checking the FMUs' interfaces, the unit's
+    connections and parameters, before anything is instantiated.
 
-    The FMUs' interfaces are checked here, before anything is instantiated: a block that lacks
-    a documented variable, or declares it with another causality or unit, is refused
-    (:class:`InvalidConnectionError`). An FMU named in the scenario's ``[fmus]`` that cannot be
-    used is a :class:`ScenarioError` on that field.
+    A block that lacks a documented variable, or declares it with another causality or unit,
+    is refused (:class:`InvalidConnectionError`). An FMU named in the scenario's ``[fmus]``
+    that cannot be used is a :class:`ScenarioError` on that field. ``optional`` are
+    ``[parameters]`` names the unit's FMUs may lack (a plant's Waterway parameters).
     """
     file = _name(scenario_file)
     given_files = scenario.fmus.files()
@@ -215,7 +224,7 @@ def build_execution(
     sims: dict[str, Simulator] = {}
     for b in BLOCKS:
         try:
-            sims[b] = factory(b, Path(fmu_paths[b]))
+            sims[b] = factory(f"{prefix}.{b}" if prefix else b, Path(fmu_paths[b]))
         except ModelError as exc:
             raise given(b, exc, "an FMI 2.0 or 3.0 co-simulation FMU") from None
     models = {b: s.model for b, s in sims.items()}
@@ -230,19 +239,29 @@ def build_execution(
     check_interface(models, UNIT_INTERFACE, sources=sources)
     check_connections(models, unit_connections(), [VariableRef(*LOAD_TORQUE_INPUT)])
     try:
-        params = block_parameters(scenario, models, scenario_file)
+        params = block_parameters(scenario, models, scenario_file, optional)
     except ModelError as exc:
         culprit = next((b for b in given_files if f"block {b} " in str(exc)), None)
         raise (
             given(culprit, exc, f"an FMU with the parameters of {culprit}") if culprit else exc
         ) from None
-    c = scenario.coupling
-    variables = (
-        [VariableRef.parse(v) for v in scenario.output.variables]
-        if scenario.output.variables
-        else None
-    )
-    for ref in variables or []:  # before anything is instantiated, naming the field
+    if prefix:
+        return {s.name: s for s in sims.values()}, {f"{prefix}.{b}": v for b, v in params.items()}
+    return sims, params
+
+
+def check_output_variables(
+    scenario: Scenario, scenario_file: Path | None, models: Mapping[str, ModelInfo]
+) -> list[VariableRef] | None:
+    """The ``[output] variables`` as references to real outputs of the blocks (``None``:
+    every output), or a :class:`ScenarioError` on that field before anything is
+    instantiated. A name is read with the longest block name it starts with
+    (``unit1.Shafting.speed``: block ``unit1.Shafting``)."""
+    if not scenario.output.variables:
+        return None
+    refs = []
+    for text in scenario.output.variables:
+        ref = VariableRef.parse_among(text, models)
         model = models.get(ref.block)
         outputs = [n for n in model.names("output") if model.variables[n].is_real] if model else []
         if ref.variable not in outputs:
@@ -252,10 +271,28 @@ def build_execution(
                 else f"the blocks are {', '.join(models)}"
             )
             raise ScenarioError(
-                file,
+                _name(scenario_file),
                 "output.variables",
                 f"expected outputs of the blocks, got {str(ref)!r} ({where})",
             )
+        refs.append(ref)
+    return refs
+
+
+def build_execution(
+    scenario: Scenario,
+    scenario_file: Path | None,
+    fmu_paths: Mapping[str, Path],
+    progress: ProgressCallback | None = None,
+    factory: SimulatorFactory = FMUSimulator,
+) -> Execution:
+    """The execution of one scenario (simulators loaded, nothing instantiated yet), after the
+    checks of :func:`load_unit` and :func:`check_output_variables`."""
+    sims, params = load_unit(scenario, scenario_file, fmu_paths, factory)
+    variables = check_output_variables(
+        scenario, scenario_file, {b: s.model for b, s in sims.items()}
+    )
+    c = scenario.coupling
     return Execution(
         sims,
         unit_connections(),
@@ -432,12 +469,11 @@ def run_scenario(
             result, meta = run_monolithic(scenario, scenario_file, name)
         else:
             try:
-                paths = resolve_fmu_paths(scenario, scenario_file, fmu_paths)
-                execution = build_execution(scenario, scenario_file, paths, progress, factory)
+                execution = _execution(scenario, scenario_file, fmu_paths, progress, factory)
             except ScenarioError as exc:  # an override is blamed on where it came from
                 raise blame(exc, origins_of(overrides)) from None
             result = execution.run()
-        summary = summarize(
+        summary = _summarize(scenario)(
             result.frame,
             scenario,
             result.complete,
@@ -455,6 +491,36 @@ def run_scenario(
             writer.close()
     pending.reraise()
     return out
+
+
+def _execution(
+    scenario: Scenario,
+    scenario_file: Path | None,
+    fmu_paths: Mapping[str, Path] | None,
+    progress: ProgressCallback | None,
+    factory: SimulatorFactory,
+) -> Execution:
+    """The execution of a unit's scenario, or of a plant's (:mod:`.plant`)."""
+    from .plant_scenario import PlantScenario
+
+    if isinstance(scenario, PlantScenario):
+        from .plant import build_plant_execution
+
+        return build_plant_execution(scenario, scenario_file, fmu_paths, progress, factory)
+    paths = resolve_fmu_paths(scenario, scenario_file, fmu_paths)
+    return build_execution(scenario, scenario_file, paths, progress, factory)
+
+
+def _summarize(scenario: Scenario) -> Callable[..., dict[str, Any]]:
+    """:func:`~.summary.summarize`, or for a plant
+    :func:`~.plant_summary.summarize_plant`."""
+    from .plant_scenario import PlantScenario
+
+    if isinstance(scenario, PlantScenario):
+        from .plant_summary import summarize_plant
+
+        return summarize_plant
+    return summarize
 
 
 def commit_run_files(
@@ -489,7 +555,14 @@ def write_run_files(
     files = dict(results_io.write_results(folder, frame, meta))
     files["summary"] = results_io.write_json(folder / "summary.json", summary)
     if plots and scenario is not None and len(frame):
-        from .plotting import save_run_plots
+        from .plant_scenario import PlantScenario
 
-        files.update(save_run_plots(frame, scenario, folder))
+        if isinstance(scenario, PlantScenario):
+            from .plant_summary import save_plant_plots
+
+            files.update(save_plant_plots(frame, scenario, folder))
+        else:
+            from .plotting import save_run_plots
+
+            files.update(save_run_plots(frame, scenario, folder))
     return files

@@ -475,12 +475,23 @@ class Scenario(_Section):
         return validate_scenario(data)
 
 
-_FIELD_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
+_FIELD_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?)*")
+
+
+def _location(loc: Sequence[Any]) -> str:
+    """A pydantic location as a field path; a plant's units counted from 1 (``units[2].load``)."""
+    parts: list[str] = []
+    for p in loc:
+        if isinstance(p, int) and parts and parts[-1] == "units":
+            parts[-1] = f"units[{p + 1}]"
+        else:
+            parts.append(str(p))
+    return ".".join(parts)
 
 
 def _format_error(exc: ValidationError) -> tuple[str, str]:
     err = exc.errors()[0]
-    loc = ".".join(str(p) for p in err["loc"])
+    loc = _location(err["loc"])
     msg = err["msg"].removeprefix("Value error, ")
     field, sep, rest = msg.partition("::")
     if sep and _FIELD_PATH.fullmatch(field):  # a model-level check naming its own field
@@ -568,8 +579,13 @@ def validate_scenario(
 ) -> Scenario:
     """A :class:`Scenario` from raw (TOML-like) data; :class:`ScenarioError` naming ``name``
     and the field on any problem (or the override the field came from, per ``origins``)."""
+    cls: type[Scenario] = Scenario
+    if isinstance(data, Mapping) and ("units" in data or "waterway" in data):
+        from .plant_scenario import PlantScenario  # a plant (docs/plant.md)
+
+        cls = PlantScenario
     try:
-        return Scenario.model_validate(data)
+        return cls.model_validate(data)
     except ValidationError as exc:
         field, msg = _format_error(exc)
         raise blame(ScenarioError(name, field, msg), origins or {}) from None

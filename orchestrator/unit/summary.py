@@ -300,4 +300,8 @@ def record(summary: dict[str, Any]) -> dict[str, Any]:
     rec = {k: summary.get(k) for k in RECORD_KEYS}
     rec["scenario"] = summary.get("scenario")
     rec["error"] = summary.get("error")
+    if summary.get("units"):  # a plant: its units' records and the Waterway (docs/plant.md)
+        from .plant_summary import plant_record
+
+        rec.update(plant_record(summary, record))
     return rec
