@@ -66,6 +66,10 @@ def _fmt(v: Any, spec: str = ".4f") -> str:
 
 def format_summary(s: dict[str, Any]) -> str:
     """Human-readable lines of a run summary, with the paper's values where given."""
+    if s.get("units"):  # a plant: each unit's lines and the Waterway's
+        from .unit.plant_summary import format_plant_summary
+
+        return format_plant_summary(s, format_summary)
     p = s.get("paper", {})
 
     def vs(key: str, pkey: str | None = None, spec: str = ".4f") -> str:

@@ -34,10 +34,10 @@ from ..cosim.simulators import FMUSimulator, Simulator
 from ..cosim.stopping import StopCondition
 from ..errors import HydrocosimError, ScenarioError
 from ..signals import Pending
-from ..unit.interface import DERIVATIVE_OUTPUTS, standstill_stop
-from ..unit.runner import RunOutput, commit_run_files
+from ..unit.interface import DERIVATIVE_OUTPUTS, SHAFTING, standstill_stop
+from ..unit.plant_scenario import PlantScenario
+from ..unit.runner import RunOutput, commit_run_files, summarizer
 from ..unit.scenario import Scenario, validate_scenario
-from ..unit.summary import summarize
 from .ssp import (
     ANNOTATION_TYPE,
     COUPLING_ANNOTATION_TYPE,
@@ -162,12 +162,12 @@ def ssp_execution(
                     if not (c.source.block == component and str(c.target) == target)
                 ]
             algorithm = make_algorithm(
-                coupling["scheme"], order, coupling["extrapolation"], DERIVATIVE_OUTPUTS
+                coupling["scheme"], order, coupling["extrapolation"], _derivatives(scenario)
             )
         if scenario.load.changes and not system.master_inputs:  # an earlier export
             manipulators.append(LoadJumps(scenario.load.schedule()))
         if scenario.scenario.stop_at_standstill:
-            stops.append(standstill_stop())
+            stops += [standstill_stop(f"{p}{SHAFTING}") for p in _prefixes(scenario)]
     return Execution(
         sims,
         connections,
@@ -183,6 +183,22 @@ def ssp_execution(
     )
 
 
+def _prefixes(scenario: Scenario) -> list[str]:
+    """The block-name prefixes of the units: ``[""]``, or ``["unit1.", ...]`` of a plant."""
+    if isinstance(scenario, PlantScenario):
+        return [f"{n}." for n in scenario.unit_names]
+    return [""]
+
+
+def _derivatives(scenario: Scenario) -> dict[VariableRef, str]:
+    """The unit's derivative pairs, under every unit's prefix."""
+    return {
+        VariableRef(f"{p}{r.block}", r.variable): d
+        for p in _prefixes(scenario)
+        for r, d in DERIVATIVE_OUTPUTS.items()
+    }
+
+
 def _master_input(system: SspSystem, component: str, target: str, path: Path) -> Manipulator:
     """The manipulator of a master input: the schedule of the LoadSchedule component's own
     parameters (the LoadSchedule FMU computes the same function)."""
@@ -191,7 +207,7 @@ def _master_input(system: SspSystem, component: str, target: str, path: Path) ->
     if comp is None:
         raise ScenarioError(str(path), field, f"expected a component, got {component!r}")
     try:
-        ref = VariableRef.parse(target)
+        ref = VariableRef.parse_among(target, system.components)
         table = LoadTable.parse(
             float(comp.parameters.get("initial", 0.0)), str(comp.parameters.get("changes", ""))
         )
@@ -202,7 +218,13 @@ def _master_input(system: SspSystem, component: str, target: str, path: Path) ->
     return ScheduleManipulator(ref, table)
 
 
-HYDROCOSIM_MODELS = ("PenstockTurbine", "GovernorServo", "Shafting", "ElasticPenstockTurbine")
+HYDROCOSIM_MODELS = (
+    "PenstockTurbine",
+    "GovernorServo",
+    "Shafting",
+    "ElasticPenstockTurbine",
+    "Waterway",
+)
 """Models whose parameters the catalogue's ranges describe."""
 
 
@@ -316,7 +338,7 @@ def run_ssp(
             "error": result.message,
         }
         if scenario is not None:
-            summary = summarize(
+            summary = summarizer(scenario)(
                 result.frame,
                 scenario,
                 result.complete,

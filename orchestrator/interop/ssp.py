@@ -37,12 +37,12 @@ from xml.etree import ElementTree as ET
 
 from hydrocosim.fmus.interface import UNITS
 
-from ..cosim.connections import Connection
+from ..cosim.connections import Connection, VariableRef
 from ..cosim.model import read_model_info
 from ..cosim.simulators import ParameterValue
 from ..errors import ModelError, ScenarioError
 from ..unit.interface import BLOCKS, SHAFTING, unit_connections
-from ..unit.scenario import Scenario, ScenarioLike, resolve_scenario
+from ..unit.scenario import LoadConfig, Scenario, ScenarioLike, resolve_scenario
 
 SSD_FILE = "SystemStructure.ssd"
 PARAMETER_SET = "hydrocosim"
@@ -138,12 +138,7 @@ def system_from_scenario(
         if LOAD_SCHEDULE not in fmu_paths:
             raise ModelError("the load has changes: a LoadSchedule FMU is needed")
         models[LOAD_SCHEDULE] = read_model_info(Path(fmu_paths[LOAD_SCHEDULE]))
-        from hydrocosim.fmus.physics.load_schedule import LoadChange, LoadTable
-
-        table = LoadTable(
-            load.initial, tuple(LoadChange(c.time, c.value, c.ramp) for c in load.changes)
-        )
-        params[LOAD_SCHEDULE] = {"initial": table.initial, "changes": table.to_text()}
+        params[LOAD_SCHEDULE] = load_schedule_parameters(load)
         connections.append(
             Connection.parse(f"{LOAD_SCHEDULE}.load_torque", f"{SHAFTING}.load_torque")
         )
@@ -182,6 +177,16 @@ def system_from_scenario(
         description="Penstock+turbine, governor+servo and shafting of a hydropower unit "
         "(hydrocosim, docs/model.md)",
     )
+
+
+def load_schedule_parameters(load: LoadConfig) -> dict[str, ParameterValue]:
+    """The LoadSchedule component's parameters for a scenario's ``[load]``."""
+    from hydrocosim.fmus.physics.load_schedule import LoadChange, LoadTable
+
+    table = LoadTable(
+        load.initial, tuple(LoadChange(c.time, c.value, c.ramp) for c in load.changes)
+    )
+    return {"initial": table.initial, "changes": table.to_text()}
 
 
 # -- writing ---------------------------------------------------------------------------------
@@ -332,6 +337,7 @@ def write_ssp(system: SspSystem, fmu_files: Mapping[str, Path], out: Path | str)
     from ..results import atomic_write
 
     def write(p: Path) -> None:
+        written: set[str] = set()  # components may share an FMU (the units of a plant)
         with zipfile.ZipFile(p, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr(_zip_info(SSD_FILE), _xml_bytes(ssd_xml(system)))
             for comp in system.components.values():
@@ -340,6 +346,9 @@ def write_ssp(system: SspSystem, fmu_files: Mapping[str, Path], out: Path | str)
                         _zip_info(f"resources/{comp.name}.ssv"),
                         _xml_bytes(_parameter_set_xml(comp.parameters)),
                     )
+                if comp.source in written:
+                    continue
+                written.add(comp.source)
                 with (
                     Path(fmu_files[comp.name]).open("rb") as src,
                     z.open(_zip_info(comp.source), "w") as dst,
@@ -373,6 +382,13 @@ def export_ssp(
     given += [base / f for f in scenario.fmus.files().values()]
     inputs = ([scenario_file] if scenario_file is not None else []) + given
     check_output_file(Path(out), out_option, inputs=inputs)
+    from ..unit.plant_scenario import PlantScenario
+
+    if isinstance(scenario, PlantScenario):  # the units and the Waterway (docs/plant.md)
+        from .plant_ssp import system_from_plant
+
+        plant, files = system_from_plant(scenario, scenario_file, fmu_paths)
+        return write_ssp(plant, files, out)
     paths: dict[str, Path] = dict(resolve_fmu_paths(scenario, scenario_file, fmu_paths))
     if scenario.load.changes:
         schedule = (fmu_paths or {}).get(LOAD_SCHEDULE)
@@ -571,10 +587,10 @@ def read_ssp(path: Path | str) -> SspSystem:
         for element in (ends[0], ends[2]):
             if element not in components:
                 raise _bad(path, field, f"expected a component of the system, got {element!r}")
-        try:
-            connections.append(Connection.parse(f"{ends[0]}.{ends[1]}", f"{ends[2]}.{ends[3]}"))
-        except ValueError as exc:
-            raise _bad(path, field, str(exc)) from None
+        if not ends[1] or not ends[3]:
+            raise _bad(path, field, "expected a startConnector and an endConnector")
+        # by attribute: a component's name may hold dots (a plant's unit1.Shafting)
+        connections.append(Connection(VariableRef(ends[0], ends[1]), VariableRef(ends[2], ends[3])))
     system = SspSystem(root.get("name", path.stem), components, connections)
     system.system_name = system_el.get("name", system.system_name)
     system.description = system_el.get("description", "")

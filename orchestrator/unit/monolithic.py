@@ -12,10 +12,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hydrocosim.fmus.physics.coupled import CoupledSystem, MonolithicSolution, integrate_monolithic
+from hydrocosim.fmus.physics.coupled import (
+    CoupledSystem,
+    MonolithicSolution,
+    MonolithicSystem,
+    integrate_monolithic,
+)
 from hydrocosim.fmus.physics.parameters import ParameterError, catalogue, parameter_values
+from hydrocosim.fmus.physics.plant import WATERWAY_OUTPUTS, PlantSystem
+from hydrocosim.fmus.physics.waterway import WaterwayParameters
 
 from ..errors import ScenarioError
+from .plant_scenario import WATERWAY, PlantScenario
 from .scenario import Scenario
 
 #: Solver settings of the reference (docs/model.md, Numerical properties: agrees with DOP853 at
@@ -70,11 +78,46 @@ def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> Couple
     )
 
 
+def plant_system(scenario: PlantScenario, scenario_file: Path | str = "") -> PlantSystem:
+    """A plant's units (each as :func:`coupled_system`) and its Waterway as one
+    :class:`~hydrocosim.fmus.physics.plant.PlantSystem`: the reference has the rigid tunnel
+    with a surge tank only (:class:`ScenarioError` on ``waterway.tunnel`` otherwise)."""
+    file = str(scenario_file)
+    units = []
+    for k, unit in enumerate(scenario.unit_scenarios(), start=1):
+        try:
+            units.append(coupled_system(unit, scenario_file))
+        except ScenarioError as exc:
+            raise ScenarioError(file, f"units[{k}].{exc.field}", exc.expected) from None
+    w = scenario.waterway
+    if w is None:
+        return PlantSystem(units, scenario.unit_names)
+    if w.tunnel != "rigid":
+        raise ScenarioError(
+            file,
+            "waterway.tunnel",
+            f"the monolithic reference has the rigid tunnel only, got {w.tunnel!r}; run the "
+            f"elastic tunnel as a co-simulation",
+        )
+    values = parameter_values(
+        scenario.scenario.parameter_set, scenario.waterway_overrides(), block=WATERWAY
+    )
+    try:
+        params = WaterwayParameters.from_mapping(values, scenario.outlets, w.surge_tank, False)
+    except ValueError as exc:
+        raise ScenarioError(file, "waterway", str(exc)) from None
+    return PlantSystem(units, scenario.unit_names, params)
+
+
 def reference_solution(
     scenario: Scenario, scenario_file: Path | str = "", **options: float | str
 ) -> MonolithicSolution:
-    """Dense monolithic solution of the scenario over [0, end_time]."""
-    system = coupled_system(scenario, scenario_file)
+    """Dense monolithic solution of the scenario (a unit's or a plant's) over [0, end_time]."""
+    system: MonolithicSystem = (
+        plant_system(scenario, scenario_file)
+        if isinstance(scenario, PlantScenario)
+        else coupled_system(scenario, scenario_file)
+    )
     settings: dict[str, Any] = {**REFERENCE_OPTIONS, **options}
     return integrate_monolithic(
         system,
@@ -102,3 +145,11 @@ def monolithic_frame(
     values = solution.outputs(grid)
     columns = ["time", *(scenario.output.variables or [n for n in values if n != "time"])]
     return pd.DataFrame({c: values[c] for c in columns})
+
+
+def monolithic_columns(scenario: Scenario) -> list[str]:
+    """The result columns of the scenario's monolithic reference (without ``time``)."""
+    if not isinstance(scenario, PlantScenario):
+        return list(CoupledSystem.output_names)
+    columns = [f"{n}.{c}" for n in scenario.unit_names for c in CoupledSystem.output_names]
+    return columns + (list(WATERWAY_OUTPUTS) if scenario.waterway is not None else [])

@@ -172,6 +172,36 @@ def plant_table(records: Sequence[dict[str, Any]]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def format_plant_summary(summary: dict[str, Any], format_unit) -> str:
+    """Human-readable lines of a plant's summary: the plant, then each unit's lines as
+    ``format_unit`` writes a unit's (indented), then the Waterway's surges."""
+    s = summary
+    state = "complete" if s["complete"] else f"INCOMPLETE: {s.get('error')}"
+    if s.get("end_reason"):
+        state += f", ended early: {s['end_reason']}"
+    lines = [
+        f"plant {s['case']} ({s['parameter_set']}, {s['formulation']}, "
+        f"{len(s[UNITS_KEY])} units): {state}"
+    ]
+    for name, unit in s[UNITS_KEY].items():
+        body = format_unit({**unit, "complete": True, "end_reason": None}).splitlines()[1:]
+        lines.append(f"  {name}:")
+        lines += [f"  {line}" for line in body]
+    w = s.get(WATERWAY)
+    if w:
+
+        def f(key: str, spec: str = ".3f") -> str:
+            return "n/a" if w.get(key) is None else format(w[key], spec)
+
+        lines.append(
+            f"  waterway: tank level {f('tank_level_start', '.2f')} m at the start, upsurge "
+            f"{f('upsurge')} m at {f('upsurge_time', '.2f')} s, downsurge {f('downsurge')} m "
+            f"at {f('downsurge_time', '.2f')} s; manifold head {f('manifold_head_min', '.4f')}"
+            f" ... {f('manifold_head_max', '.4f')}"
+        )
+    return "\n".join(lines)
+
+
 def plant_record(summary: dict[str, Any], unit_record) -> dict[str, Any]:
     """The ``--json`` additions of a plant's record: the formulation, the units' records
     (``unit``, their governor ``mode``, speed and head minima besides the unit keys) and the

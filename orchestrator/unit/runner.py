@@ -361,15 +361,13 @@ def run_monolithic(
     """The scenario solved by the monolithic reference (:mod:`hydrocosim.unit.monolithic`), as a
     :class:`RunResult` with the co-simulation's columns, and its metadata (naming the scenario
     ``name``, by default the file's name)."""
-    from hydrocosim.fmus.physics.coupled import OUTPUTS
-
-    from .monolithic import REFERENCE_OPTIONS, monolithic_frame
+    from .monolithic import REFERENCE_OPTIONS, monolithic_columns, monolithic_frame
 
     try:
         frame = monolithic_frame(scenario, _name(scenario_file))
         error = None
     except ArithmeticError as exc:  # solver failure or a shaft-model singularity
-        frame = pd.DataFrame(columns=["time", *OUTPUTS])
+        frame = pd.DataFrame(columns=["time", *monolithic_columns(scenario)])
         error = FMUError("monolithic", float("nan"), str(exc))
     n = round(scenario.scenario.end_time / scenario.coupling.step)
     t_last = float(frame["time"].iloc[-1]) if len(frame) else 0.0
@@ -473,7 +471,7 @@ def run_scenario(
             except ScenarioError as exc:  # an override is blamed on where it came from
                 raise blame(exc, origins_of(overrides)) from None
             result = execution.run()
-        summary = _summarize(scenario)(
+        summary = summarizer(scenario)(
             result.frame,
             scenario,
             result.complete,
@@ -511,7 +509,7 @@ def _execution(
     return build_execution(scenario, scenario_file, paths, progress, factory)
 
 
-def _summarize(scenario: Scenario) -> Callable[..., dict[str, Any]]:
+def summarizer(scenario: Scenario) -> Callable[..., dict[str, Any]]:
     """:func:`~.summary.summarize`, or for a plant
     :func:`~.plant_summary.summarize_plant`."""
     from .plant_scenario import PlantScenario

@@ -5,7 +5,8 @@ monolithic reference (same physics, one ODE, DOP853 at tight tolerance) on the r
 grid, estimates the observed order of convergence per scheme, and times each run.
 
 Errors are absolute maxima and RMS over the run: speed [pu], head [pu], torque [pu] and rotor
-displacement max(|dx1|, |dy1|) [m]. Relative errors (``*_error_rel``) divide by the largest
+displacement max(|dx1|, |dy1|) [m]; for a plant the largest over its units, and the surge-tank
+level [m]. Relative errors (``*_error_rel``) divide by the largest
 per-unit value of the reference (1 + deviation in the deviation formulation), i.e. they are
 relative to the quantity itself; ``*_error_rel_excursion`` divide by the peak-to-peak range of
 the reference, the stricter scale for a small transient.
@@ -41,6 +42,8 @@ SIGNALS = {
     "head": "PenstockTurbine.head",
     "torque": "PenstockTurbine.torque",
 }
+TANK_LEVEL = "Waterway.tank_level"
+"""A plant's surge-tank level [m], compared too."""
 
 
 @dataclass
@@ -66,6 +69,8 @@ class StepRow:
     wall_s: float
     """Wall time of the co-simulation run [s]."""
     complete: bool
+    tank_level_error_max: float | None = None
+    """A plant's surge-tank level error [m] (None for a unit)."""
 
 
 def parse_steps(text: str) -> list[float]:
@@ -104,26 +109,46 @@ def observed_order(
     return float(np.polyfit(x, y, 1)[0])
 
 
-def _errors(frame: pd.DataFrame, ref: dict[str, np.ndarray], rated: float) -> dict[str, float]:
+def _errors(
+    frame: pd.DataFrame, ref: dict[str, np.ndarray], rated: float, prefixes: Sequence[str] = ("",)
+) -> dict[str, float]:
     """Errors of a run against the reference on the same times; ``rated`` is 0 (deviation) or
-    1 (per-unit), to form per-unit values."""
+    1 (per-unit), to form per-unit values. ``prefixes`` name the units (``unit1.`` ...: the
+    largest error over a plant's units)."""
     out: dict[str, float] = {}
-    for key, col in SIGNALS.items():
-        d = frame[col].to_numpy() - ref[col][: len(frame)]
+    n = len(frame)
+    for key, signal in SIGNALS.items():
+        cols = [f"{p}{signal}" for p in prefixes]
+        d = np.array([frame[c].to_numpy() - ref[c][:n] for c in cols])
         out[f"{key}_error_max"] = float(np.max(np.abs(d)))
-        out[f"{key}_error_rms"] = float(np.sqrt(np.mean(d * d)))
+        out[f"{key}_error_rms"] = float(np.sqrt(np.max(np.mean(d * d, axis=1))))
         if key != "torque":
-            per_unit = ref[col] + (1.0 - rated)
-            out[f"{key}_error_rel"] = out[f"{key}_error_max"] / float(np.max(np.abs(per_unit)))
-            out[f"{key}_error_rel_excursion"] = out[f"{key}_error_max"] / (
-                float(np.ptp(ref[col])) or 1.0
-            )
-    dx = frame["Shafting.x1"].to_numpy() - ref["Shafting.x1"][: len(frame)]
-    dy = frame["Shafting.y1"].to_numpy() - ref["Shafting.y1"][: len(frame)]
-    dmax = np.maximum(np.abs(dx), np.abs(dy))
+            per_unit = max(float(np.max(np.abs(ref[c] + (1.0 - rated)))) for c in cols)
+            excursion = max(float(np.ptp(ref[c])) for c in cols)
+            out[f"{key}_error_rel"] = out[f"{key}_error_max"] / per_unit
+            out[f"{key}_error_rel_excursion"] = out[f"{key}_error_max"] / (excursion or 1.0)
+    dmax = np.zeros(0)
+    for p in prefixes:
+        dx = frame[f"{p}Shafting.x1"].to_numpy() - ref[f"{p}Shafting.x1"][:n]
+        dy = frame[f"{p}Shafting.y1"].to_numpy() - ref[f"{p}Shafting.y1"][:n]
+        rms = float(np.sqrt(np.mean(0.5 * (dx * dx + dy * dy))))
+        out["displacement_error_rms"] = max(out.get("displacement_error_rms", 0.0), rms)
+        dmax = np.concatenate([dmax, np.maximum(np.abs(dx), np.abs(dy))])
     out["displacement_error_max"] = float(dmax.max())
-    out["displacement_error_rms"] = float(np.sqrt(np.mean(0.5 * (dx * dx + dy * dy))))
+    if TANK_LEVEL in frame.columns and TANK_LEVEL in ref:
+        out["tank_level_error_max"] = float(
+            np.max(np.abs(frame[TANK_LEVEL].to_numpy() - ref[TANK_LEVEL][:n]))
+        )
     return out
+
+
+def _prefixes(scenario: Scenario) -> list[str]:
+    """The units' column prefixes: ``[""]`` for a unit, ``["unit1.", ...]`` for a plant."""
+    from .plant_scenario import PlantScenario
+
+    if isinstance(scenario, PlantScenario):
+        return [f"{n}." for n in scenario.unit_names]
+    return [""]
 
 
 def run_study(
@@ -186,7 +211,7 @@ def run_study(
             # compare where both exist (a standstill stop may end either a little earlier)
             frame = frame[frame["time"] <= reference.t_end + 1e-12]
             ref = reference.outputs(frame["time"].to_numpy())
-            errs = _errors(frame, ref, rated)
+            errs = _errors(frame, ref, rated, _prefixes(scenario))
             rows.append(
                 StepRow(scheme=name, step=step, wall_s=wall, complete=run.result.complete, **errs)
             )

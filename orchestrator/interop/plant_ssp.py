@@ -1,0 +1,111 @@
+"""SSP 1.0 packages of a plant (docs/plant.md, docs/interop.md): every unit's three blocks under
+its name (``unit1.PenstockTurbine``, ...), a ``<unit>.LoadSchedule`` for each unit whose load
+changes, and the ``Waterway``, with the plant's connections, parameters and transfer order, as
+the plant's run has them (:func:`~hydrocosim.unit.plant.build_plant_execution`). Each FMU file
+goes into the package once, whatever the number of units that run it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+from ..cosim.connections import Connection, VariableRef
+from ..cosim.simulators import ParameterValue
+from ..errors import ModelError
+from ..unit.interface import LOAD_TORQUE_INPUT
+from ..unit.plant_scenario import PlantScenario
+from .ssp import LOAD_SCHEDULE, SspComponent, SspSystem, load_schedule_fmu, load_schedule_parameters
+
+
+def _sources(files: Mapping[str, Path]) -> dict[str, str]:
+    """A package member per component: ``resources/<FMU file name>``, one per distinct file
+    (a second file of the same name gets ``-2``, ...)."""
+    by_file: dict[Path, str] = {}
+    taken: set[str] = set()
+    out = {}
+    for name, path in files.items():
+        key = Path(path).resolve()
+        if key not in by_file:
+            stem, k = Path(path).stem, 1
+            member = f"resources/{stem}.fmu"
+            while member in taken:
+                k += 1
+                member = f"resources/{stem}-{k}.fmu"
+            taken.add(member)
+            by_file[key] = member
+        out[name] = by_file[key]
+    return out
+
+
+def system_from_plant(
+    scenario: PlantScenario,
+    scenario_file: Path | None,
+    fmu_paths: Mapping[str, Path] | None = None,
+) -> tuple[SspSystem, dict[str, Path]]:
+    """The plant's system and the FMU file of each component."""
+    from ..unit.plant import build_plant_execution
+
+    execution = build_plant_execution(scenario, scenario_file, fmu_paths)
+    files: dict[str, Path] = {
+        n: Path(getattr(s, "path", n)) for n, s in execution.simulators.items()
+    }
+    models = {n: s.model for n, s in execution.simulators.items()}
+    params: dict[str, dict[str, ParameterValue]] = {
+        n: dict(execution.parameters.get(n, {})) for n in execution.simulators
+    }
+    connections = list(execution.connections)
+    master_inputs: list[tuple[str, str]] = []
+    sources: list[str] = []
+    for name, unit in zip(scenario.unit_names, scenario.unit_scenarios(), strict=True):
+        shafting = f"{name}.{LOAD_TORQUE_INPUT[0]}"
+        if not unit.load.changes:
+            params[shafting][LOAD_TORQUE_INPUT[1]] = float(unit.load.initial)
+            continue
+        source = f"{name}.{LOAD_SCHEDULE}"
+        given = (fmu_paths or {}).get(LOAD_SCHEDULE)
+        files[source] = Path(given) if given else load_schedule_fmu(unit)
+        from ..cosim.model import read_model_info
+
+        models[source] = read_model_info(files[source])
+        params[source] = load_schedule_parameters(unit.load)
+        target = VariableRef(shafting, LOAD_TORQUE_INPUT[1])
+        connections.append(Connection(VariableRef(source, "load_torque"), target))
+        master_inputs.append((source, str(target)))
+        sources.append(source)
+    connected = {(c.target.block, c.target.variable) for c in connections}
+    member = _sources(files)
+    components = {}
+    for name in [*sources, *execution.simulators]:  # load sources first: any order serves them
+        model = models[name]
+        connectors = [
+            (v.name, v.causality, v.unit)
+            for v in model.variables.values()
+            if v.is_real
+            and (
+                v.causality == "output" or (v.causality == "input" and (name, v.name) in connected)
+            )
+        ]
+        components[name] = SspComponent(name, member[name], params.get(name, {}), connectors)
+    if not components:
+        raise ModelError("a plant without blocks")
+    system = SspSystem(
+        f"hydrocosim-{scenario.scenario.case}",
+        components,
+        connections,
+        0.0,
+        scenario.scenario.end_time,
+        scenario.coupling.step,
+        scenario.model_dump(mode="json"),
+        coupling={
+            "scheme": scenario.coupling.scheme,
+            "order": list(execution.algorithm.order),
+            "extrapolation": scenario.coupling.extrapolation,
+        },
+        master_inputs=master_inputs,
+        system_name="HydropowerPlant",
+        description=f"{scenario.outlets} hydropower units"
+        + (" on one waterway" if scenario.waterway is not None else "")
+        + " (hydrocosim, docs/plant.md)",
+    )
+    return system, files
