@@ -21,10 +21,12 @@ from ..cosim.connections import Connection, VariableRef, check_interface
 from ..cosim.execution import Execution, ProgressCallback
 from ..cosim.model import ModelInfo
 from ..cosim.observers import TimeSeriesObserver
+from ..cosim.ordering import transfer_order
 from ..cosim.simulators import ParameterValue, Simulator
 from ..errors import InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
 from .fmu_sets import built_fmus, resolve_fmu_paths
 from .interface import (
+    BLOCKS,
     DERIVATIVE_OUTPUTS,
     LOAD_TORQUE_INPUT,
     PENSTOCK_TURBINE,
@@ -154,23 +156,6 @@ def check_rated_point(scenario: PlantScenario, units: list[Scenario], file: str)
                 )
 
 
-def transfer_order(models: Mapping[str, ModelInfo], connections: list[Connection]) -> list[str]:
-    """The blocks in transfer order from their declared output dependencies."""
-    # TODO(portable): hydrocosim.cosim.ordering.transfer_order once it is on main
-    listed = [n for n in models if n == WATERWAY]
-    for n in models:
-        if n != WATERWAY:
-            listed.append(n)
-    order = []
-    for n in listed:
-        if n.endswith(".GovernorServo"):
-            continue
-        order.append(n)
-        if n.endswith(f".{SHAFTING}"):
-            order.append(n.removesuffix(f".{SHAFTING}") + ".GovernorServo")
-    return order
-
-
 def build_plant_execution(
     scenario: PlantScenario,
     scenario_file: Path | None,
@@ -234,7 +219,9 @@ def build_plant_execution(
     models = {n: s.model for n, s in sims.items()}
     variables = check_output_variables(scenario, scenario_file, models)
     c = scenario.coupling
-    order = transfer_order(models, connections)
+    # ties in the order of the units' blocks, as a unit alone lists them, the Waterway last
+    listed = [f"{n}.{b}" for n in names for b in BLOCKS] + [WATERWAY]
+    order = transfer_order(models, connections, listed)
     return Execution(
         sims,
         connections,

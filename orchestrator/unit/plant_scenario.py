@@ -134,6 +134,11 @@ class PlantScenario(Scenario):
                 f"waterway.outlets::expected one outlet per unit ({len(self.units)} units), got "
                 f"{w.outlets}: {more} outlets than units"
             )
+        if self.coupling.order is not None:
+            raise ValueError(
+                "coupling.order::a plant's transfer order comes from its FMUs' declared "
+                "dependencies; leave it out"
+            )
         waterway_only = set(WATERWAY_OWN)
         for name in self.parameters:
             if name in waterway_only:
@@ -159,7 +164,7 @@ class PlantScenario(Scenario):
         data: dict[str, Any] = {
             "scenario": info,
             "parameters": {**self.parameters, **unit.parameters},
-            "coupling": self.coupling.model_dump(exclude={"order"}),
+            "coupling": self.coupling.model_dump(exclude={"order"}, exclude_unset=True),
             "load": (unit.load or self.load).model_dump(exclude_unset=True),
             "governor": (unit.governor or self.governor).model_dump(exclude_unset=True),
             "fmus": (unit.fmus or self.fmus).model_dump(exclude_unset=True),

@@ -27,9 +27,11 @@ from .. import results as results_io
 from ..cosim.algorithms import make_algorithm
 from ..cosim.connections import VariableRef, check_connections, check_interface
 from ..cosim.execution import Execution, ProgressCallback, RunResult
+from ..cosim.fmu_simulator import FMUSimulator
 from ..cosim.model import ModelInfo
 from ..cosim.observers import TimeSeriesObserver
-from ..cosim.simulators import FMUSimulator, ParameterValue, Simulator
+from ..cosim.ordering import transfer_order
+from ..cosim.simulator import ParameterValue, Simulator
 from ..errors import FMUError, InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
 from ..signals import Pending, deferred_interrupts
 from .fmu_sets import resolve_fmu_paths
@@ -287,16 +289,18 @@ def build_execution(
     factory: SimulatorFactory = FMUSimulator,
 ) -> Execution:
     """The execution of one scenario (simulators loaded, nothing instantiated yet), after the
-    checks of :func:`load_unit` and :func:`check_output_variables`."""
+    checks of :func:`load_unit` and :func:`check_output_variables`. The blocks transfer in
+    ``[coupling] order``, by default in the order of their FMUs' declared direct feedthrough
+    (:func:`~hydrocosim.cosim.ordering.transfer_order`; an algebraic loop is refused)."""
     sims, params = load_unit(scenario, scenario_file, fmu_paths, factory)
-    variables = check_output_variables(
-        scenario, scenario_file, {b: s.model for b, s in sims.items()}
-    )
+    models = {b: s.model for b, s in sims.items()}
+    variables = check_output_variables(scenario, scenario_file, models)
     c = scenario.coupling
+    order = c.order or transfer_order(models, unit_connections(), BLOCKS)
     return Execution(
         sims,
         unit_connections(),
-        make_algorithm(c.scheme, c.order, c.extrapolation, DERIVATIVE_OUTPUTS),
+        make_algorithm(c.scheme, order, c.extrapolation, DERIVATIVE_OUTPUTS),
         start=0.0,
         stop=scenario.scenario.end_time,
         step=c.step,
