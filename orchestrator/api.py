@@ -179,6 +179,13 @@ class SuiteResult:
         return waterway_table(self.summaries)
 
     @property
+    def plants(self) -> pd.DataFrame:
+        """Plants of several units: a row per unit, with the surge tank (empty without)."""
+        from .unit.plant_summary import plant_table
+
+        return plant_table(self.records)
+
+    @property
     def exit_code(self) -> int:
         """0 all complete, 1 a run stopped early, 2 bad input in a scenario."""
         from .unit.suite import suite_exit_code

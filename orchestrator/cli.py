@@ -288,6 +288,10 @@ def cmd_suite(args: argparse.Namespace) -> int:
             "differences in percentage points):"
         )
         _say(suite_module.format_table(waterways))
+    plants = result.plants
+    if not plants.empty:
+        _say("\nPlants (a row per unit; rises in % of rated; surges of the tank in m):")
+        _say(suite_module.format_table(plants))
     for s in summaries:
         if s.get("error"):
             _say("\n" + _error_line(s))

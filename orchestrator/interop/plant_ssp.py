@@ -59,8 +59,7 @@ def system_from_plant(
     sources: list[str] = []
     for name, unit in zip(scenario.unit_names, scenario.unit_scenarios(), strict=True):
         shafting = f"{name}.{LOAD_TORQUE_INPUT[0]}"
-        if not unit.load.changes:
-            params[shafting][LOAD_TORQUE_INPUT[1]] = float(unit.load.initial)
+        if not unit.load.changes:  # the input's start value, as the plant's run sets it
             continue
         source = f"{name}.{LOAD_SCHEDULE}"
         given = (fmu_paths or {}).get(LOAD_SCHEDULE)

@@ -23,7 +23,7 @@ from hydrocosim.fmus.physics.plant import WATERWAY_OUTPUTS, PlantSystem
 from hydrocosim.fmus.physics.waterway import WaterwayParameters
 
 from ..errors import ScenarioError
-from .plant_scenario import WATERWAY, PlantScenario
+from .plant_scenario import PlantScenario
 from .scenario import Scenario
 
 #: Solver settings of the reference (docs/model.md, Numerical properties: agrees with DOP853 at
@@ -99,10 +99,8 @@ def plant_system(scenario: PlantScenario, scenario_file: Path | str = "") -> Pla
             f"the monolithic reference has the rigid tunnel only, got {w.tunnel!r}; run the "
             f"elastic tunnel as a co-simulation",
         )
-    values = parameter_values(
-        scenario.scenario.parameter_set, scenario.waterway_overrides(), block=WATERWAY
-    )
     try:
+        values = scenario.waterway_values()
         params = WaterwayParameters.from_mapping(values, scenario.outlets, w.surge_tank, False)
     except ValueError as exc:
         raise ScenarioError(file, "waterway", str(exc)) from None

@@ -4,9 +4,10 @@ Each unit is its three FMUs under the unit's name (``unit1.PenstockTurbine``,
 ``unit1.GovernorServo``, ``unit1.Shafting``), loaded and checked as a unit alone
 (:func:`~hydrocosim.unit.runner.load_unit`); the Waterway is one more FMU. The plant is data
 for the master: the units' connections under their prefixes, the Waterway's (each unit's
-penstock flow to an outlet, the manifold head to each unit's ``inlet_head``), one load-torque
-manipulator and one standstill stop per unit, and the transfer order computed from the FMUs'
-declared output dependencies. Nothing here is specific to a number of units.
+penstock flow to an outlet, the manifold head to each unit's ``inlet_head``), a load-torque
+manipulator per unit whose load changes (a constant load is the input's start value), a
+standstill stop per unit, and the transfer order computed from the FMUs' declared output
+dependencies. Nothing here is specific to a number of units.
 """
 
 from __future__ import annotations
@@ -114,14 +115,13 @@ def waterway_fmu_path(
 def waterway_parameters(
     scenario: PlantScenario, model: ModelInfo, scenario_file: Path | None
 ) -> dict[str, ParameterValue]:
-    """The Waterway's parameters: its catalogue values of the plant's parameter set with the
-    plant's ``[parameters]``, the formulation, the substep, and ``[waterway]``'s own."""
+    """The Waterway's parameters: its catalogue values
+    (:meth:`~hydrocosim.unit.plant_scenario.PlantScenario.waterway_values`), the formulation,
+    the substep, and ``[waterway]``'s own."""
     assert scenario.waterway is not None
     file = str(scenario_file) if scenario_file is not None else "<scenario>"
     try:
-        values = parameter_values(
-            scenario.scenario.parameter_set, scenario.waterway_overrides(), block=WATERWAY
-        )
+        values = scenario.waterway_values()
     except ParameterError as exc:
         raise ScenarioError(file, "parameters", str(exc)) from None
     names = set(model.names("parameter"))
@@ -187,8 +187,12 @@ def build_plant_execution(
         sims.update(unit_sims)
         params.update(unit_params)
         connections += prefixed(name, unit_connections())
-        load_input = VariableRef(f"{name}.{LOAD_TORQUE_INPUT[0]}", LOAD_TORQUE_INPUT[1])
-        manipulators.append(LoadTorqueManipulator(unit.load.schedule(), load_input))
+        shafting = f"{name}.{LOAD_TORQUE_INPUT[0]}"
+        if unit.load.changes:
+            load_input = VariableRef(shafting, LOAD_TORQUE_INPUT[1])
+            manipulators.append(LoadTorqueManipulator(unit.load.schedule(), load_input))
+        else:  # a constant load is the input's start value: nothing to drive at each step
+            params[shafting][LOAD_TORQUE_INPUT[1]] = float(unit.load.initial)
         derivatives.update(
             {VariableRef(f"{name}.{r.block}", r.variable): d for r, d in DERIVATIVE_OUTPUTS.items()}
         )

@@ -12,12 +12,13 @@ unit of a plant means exactly what the same unit alone means.
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from hydrocosim.fmus.physics.parameters import catalogue, parameter_set_names
+from hydrocosim.fmus.physics.parameters import catalogue, parameter_set_names, parameter_values
 from hydrocosim.fmus.physics.waterway import MAX_OUTLETS
 
 from ..errors import ScenarioError
@@ -90,6 +91,11 @@ class WaterwayConfig(_Section):
     fmu: str | None = Field(None, min_length=1)
     """A kind (``pythonfmu``, ``native``) or an FMU file for the Waterway; default the plant's
     ``[fmus] kind``."""
+    scale_to_units: bool = False
+    """Size the parameter set's tunnel and tank (one unit's) for the N units by similarity:
+    tunnel and tank areas times N, friction and throttle such that the head losses at N times
+    the flow stay (D_t sqrt(N), f_t sqrt(N), A_s N, k_s/N^2). N identical units then behave as
+    one unit behind the unscaled waterway."""
 
     @model_validator(mode="after")
     def _tank_or_elastic(self) -> WaterwayConfig:
@@ -190,6 +196,21 @@ class PlantScenario(Scenario):
         those it has)."""
         cat = catalogue()
         return {n: float(v) for n, v in self.parameters.items() if n in cat}
+
+    def waterway_values(self) -> dict[str, float]:
+        """The Waterway's catalogue values: the plant's parameter set with its
+        ``[parameters]``, scaled for the units with ``[waterway] scale_to_units``
+        (:class:`~hydrocosim.fmus.physics.parameters.ParameterError` for an unknown name)."""
+        values = parameter_values(
+            self.scenario.parameter_set, self.waterway_overrides(), block=WATERWAY
+        )
+        if self.waterway is not None and self.waterway.scale_to_units:
+            n = float(self.outlets)
+            values["D_t"] *= math.sqrt(n)
+            values["f_t"] *= math.sqrt(n)
+            values["A_s"] *= n
+            values["k_s"] /= n * n
+        return values
 
 
 def _unit_field(field: str) -> str:

@@ -39,27 +39,42 @@ def unit_frame(frame: pd.DataFrame, prefix: str) -> pd.DataFrame:
 
 
 def waterway_metrics(frame: pd.DataFrame) -> dict[str, Any]:
-    """The Waterway's metrics: the tank level's maximum and minimum [m] with their times, the
-    upsurge and downsurge [m] above and below the level at the start, the manifold head's
-    extremes [pu] and the tunnel flow's [m^3/s]."""
+    """The Waterway's metrics: the surge tank's level at the start, its highest and lowest
+    level [m] with their times, the upsurge and downsurge [m] above and below the start (a
+    note where an extreme lies at the end of the run: the mass oscillation is slower than the
+    run), the manifold head's extremes [pu] and the tunnel flow's [m^3/s]."""
     t = frame["time"].to_numpy()
     out: dict[str, Any] = {}
-    for name in WATERWAY_COLUMNS[:3]:
+    column = f"{WATERWAY}.tank_level"
+    if column not in frame.columns or not t.size:
+        return out
+    z = frame[column].to_numpy()
+    high, t_high = metrics.peak(t, z)
+    low, t_low = metrics.peak(t, -z)
+    out.update(
+        tank_level_initial=_num(z[0]),
+        tank_level_max=_num(high),
+        tank_level_max_time=_num(t_high),
+        tank_level_min=_num(-low),
+        tank_level_min_time=_num(t_low),
+        tank_upsurge_m=_num(high - z[0]),
+        tank_downsurge_m=_num(z[0] + low),
+        tank_level_note=None,
+    )
+    ends = [name for name, when in (("upsurge", t_high), ("downsurge", t_low)) if when == t[-1]]
+    if ends and t.size > 1:
+        out["tank_level_note"] = (
+            f"the level is still {'rising' if ends[0] == 'upsurge' else 'falling'} at the end of "
+            f"the run (t = {t[-1]:g} s): the {ends[0]} peak comes later"
+        )
+    for name in ("manifold_head", "tunnel_flow"):
         col = f"{WATERWAY}.{name}"
-        if col not in frame.columns or not t.size:
-            continue
-        x = frame[col].to_numpy()
-        high, high_t = metrics.peak(t, x)
-        low, low_t = metrics.peak(t, -x)
-        out[f"{name}_max"], out[f"{name}_max_time"] = _num(high), _num(high_t)
-        out[f"{name}_min"], out[f"{name}_min_time"] = _num(-low), _num(low_t)
-    if "tank_level_max" in out:
-        start = float(frame[f"{WATERWAY}.tank_level"].iloc[0])
-        out["tank_level_start"] = start
-        out["upsurge"] = _num(out["tank_level_max"] - start)
-        out["upsurge_time"] = out["tank_level_max_time"]
-        out["downsurge"] = _num(start - out["tank_level_min"])
-        out["downsurge_time"] = out["tank_level_min_time"]
+        if col in frame.columns:
+            x = frame[col].to_numpy()
+            value, when = metrics.peak(t, x)
+            lowest, lowest_t = metrics.peak(t, -x)
+            out[f"{name}_max"], out[f"{name}_max_time"] = _num(value), _num(when)
+            out[f"{name}_min"], out[f"{name}_min_time"] = _num(-lowest), _num(lowest_t)
     return out
 
 
@@ -162,10 +177,10 @@ def plant_table(records: Sequence[dict[str, Any]]) -> pd.DataFrame:
                     else 100.0 * (u["head_max"] - rated),
                     "rotor_mm": u.get("rotor_amplitude_max"),
                     "verdict": u.get("guarantee_pass"),
-                    "upsurge_m": tank.get("upsurge"),
-                    "t_upsurge": tank.get("upsurge_time"),
-                    "downsurge_m": tank.get("downsurge"),
-                    "t_downsurge": tank.get("downsurge_time"),
+                    "upsurge_m": tank.get("tank_upsurge_m"),
+                    "t_upsurge": tank.get("tank_level_max_time"),
+                    "downsurge_m": tank.get("tank_downsurge_m"),
+                    "t_downsurge": tank.get("tank_level_min_time"),
                     "complete": rec.get("complete"),
                 }
             )
@@ -194,11 +209,13 @@ def format_plant_summary(summary: dict[str, Any], format_unit) -> str:
             return "n/a" if w.get(key) is None else format(w[key], spec)
 
         lines.append(
-            f"  waterway: tank level {f('tank_level_start', '.2f')} m at the start, upsurge "
-            f"{f('upsurge')} m at {f('upsurge_time', '.2f')} s, downsurge {f('downsurge')} m "
-            f"at {f('downsurge_time', '.2f')} s; manifold head {f('manifold_head_min', '.4f')}"
-            f" ... {f('manifold_head_max', '.4f')}"
+            f"  waterway: tank level {f('tank_level_initial', '.2f')} m at the start, upsurge "
+            f"{f('tank_upsurge_m')} m at {f('tank_level_max_time', '.2f')} s, downsurge "
+            f"{f('tank_downsurge_m')} m at {f('tank_level_min_time', '.2f')} s; manifold head "
+            f"{f('manifold_head_min', '.4f')} ... {f('manifold_head_max', '.4f')}"
         )
+        if w.get("tank_level_note"):
+            lines.append(f"  waterway: {w['tank_level_note']}")
     return "\n".join(lines)
 
 

@@ -241,6 +241,8 @@ def load_table(summaries: Sequence[dict[str, Any]]) -> pd.DataFrame:
     for s in summaries:
         if s.get("closing_time") is not None or s.get("case") is None or "paper" not in s:
             continue
+        if s.get("units"):  # a plant: its own table (plant_table)
+            continue
         if s.get("bad_input"):
             continue
         p = s.get("paper", {})
@@ -381,7 +383,7 @@ def records(summaries: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return [record(s) for s in summaries]
 
 
-TABLE_FILES = ("closure.csv", "load.csv", "rejections.csv", "waterways.csv")
+TABLE_FILES = ("closure.csv", "load.csv", "rejections.csv", "waterways.csv", "plants.csv")
 """The tables of the suite folder (besides its ``*.png`` figures)."""
 
 
@@ -392,8 +394,9 @@ def _table_csv(table: pd.DataFrame, path: Path) -> None:
 def write_outputs(
     summaries: Sequence[dict[str, Any]], out_dir: Path, plots: bool = True
 ) -> dict[str, Path]:
-    """Write the suite tables (``closure.csv``, ``load.csv``, ``rejections.csv``, and
-    ``waterways.csv`` when cases ran with both waterways) and figures (``comparison.png``,
+    """Write the suite tables (``closure.csv``, ``load.csv``, ``rejections.csv``,
+    ``waterways.csv`` when cases ran with both waterways, ``plants.csv`` when plants ran) and
+    figures (``comparison.png``,
     ``rejections.png``) into ``out_dir``, as a whole
     (:class:`~hydrocosim.results.ResultFolder`); returns the files by name."""
     from ..results import ResultFolder
@@ -418,6 +421,11 @@ def _write_tables(
     )
     for name, table in (("closure.csv", closure), ("load.csv", load), ("rejections.csv", windows)):
         files[name] = atomic_write(out_dir / name, partial(_table_csv, table))
+    from .plant_summary import plant_table
+
+    plants = plant_table(records(summaries))
+    if not plants.empty:  # plants of several units (docs/plant.md)
+        files["plants.csv"] = atomic_write(out_dir / "plants.csv", partial(_table_csv, plants))
     waterways = waterway_table(summaries)
     if not waterways.empty:  # both waterways were run
         files["waterways.csv"] = atomic_write(
