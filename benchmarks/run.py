@@ -12,6 +12,7 @@
     per-run overhead over a bare ``hydrocosim.run`` (benchmarks/studies.py).
 (f) the native FMUs: the load step with them against the monolithic solver, its real-time
     factor, and libcosim against our master on the same native FMUs (benchmarks/native.py).
+(g) a plant of four units (13 native FMUs) against the unit alone (benchmarks/plant_bench.py).
 
 Ratios are of figures measured in this one run. See benchmarks/README.md.
 
@@ -40,6 +41,7 @@ sys.path.insert(0, str(HERE))
 import loadstep  # noqa: E402
 import native_bench  # noqa: E402
 import overhead  # noqa: E402
+import plant_bench  # noqa: E402
 import studies  # noqa: E402
 import suite_bench  # noqa: E402
 from framework import Context, Row, Section, fmt  # noqa: E402
@@ -60,6 +62,7 @@ REQUIRED_KEYS = (
     "study_runs_per_s_1",
     "study_runs_per_s_2",
     "study_overhead",
+    "plant4_vs_unit_ratio",
 )
 """JSON keys always written (null if not measured)."""
 
@@ -106,6 +109,7 @@ SECTIONS: tuple[Section, ...] = (
     loadstep.SECTION,
     suite_bench.SECTION,
     native_bench.SECTION,
+    plant_bench.SECTION,
     suite_bench.MEMORY,
     studies.SECTION,
 )

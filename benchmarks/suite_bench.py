@@ -1,6 +1,7 @@
-"""(c) The paper suite, ``hydrocosim suite scenarios/``, in a fresh process, serially and on
-every core (plots included, as the command does by default); and (d) the peak memory of the
-processes measured by the sections before it."""
+"""(c) The paper suite, ``hydrocosim suite scenarios/`` without the plants of
+``scenarios/plant`` (section (g)), in a fresh process, serially and on every core (plots
+included, as the command does by default); and (d) the peak memory of the processes measured by
+the sections before it."""
 
 from __future__ import annotations
 
@@ -10,15 +11,19 @@ from typing import Any
 
 from framework import CLI, ROOT, Context, Row, Section, Target, fmt, peak_rss
 
+PAPER = [p for p in sorted((ROOT / "scenarios").iterdir()) if p.is_dir() and p.name != "plant"]
+"""The folders of the paper's cases (a unit each)."""
+
 
 def suite(jobs: int, out: Path) -> dict[str, Any]:
-    """``hydrocosim suite scenarios/ --jobs N`` in a fresh process (plots included)."""
+    """``hydrocosim suite scenarios/<the paper's folders> --jobs N`` in a fresh process (plots
+    included)."""
     cmd = [
         sys.executable,
         "-c",
         CLI,
         "suite",
-        str(ROOT / "scenarios"),
+        *map(str, PAPER),
         "--out",
         str(out),
         "--jobs",
@@ -26,7 +31,7 @@ def suite(jobs: int, out: Path) -> dict[str, Any]:
         "--no-progress",
     ]
     result = peak_rss(cmd)
-    result["cases"] = len(list((ROOT / "scenarios").rglob("*.toml")))
+    result["cases"] = sum(len(list(p.rglob("*.toml"))) for p in PAPER)
     return result
 
 

@@ -103,6 +103,32 @@ class HcElastic(ctypes.Structure):
     )
 
 
+class HcWaterway(ctypes.Structure):
+    """The kernel's HcWaterway (waterway.WaterwayModel)."""
+
+    _fields_ = (
+        *((name, D) for name in ("H_r", "Q_r", "L_t", "D_t", "f_t", "A_s", "k_s", "z_max")),
+        ("z_min", D),
+        ("a_t", D),
+        *((name, ctypes.c_int) for name in ("N_t", "outlets", "surge_tank", "elastic_tunnel")),
+        ("per_unit", ctypes.c_int),
+        ("tunnel_area", D),
+        ("dt", D),
+        ("B", D),
+        ("R", D),
+        ("tank_params", HcTankParameters),
+        ("start_time", D),
+        ("time", D),
+        ("level_index", ctypes.c_longlong),
+        ("c_plus", D),
+        ("tank", HcTankState),
+        ("H", D * (MOC_MAX_REACHES + 1)),
+        ("Q", D * (MOC_MAX_REACHES + 1)),
+        ("H_next", D * (MOC_MAX_REACHES + 1)),
+        ("Q_next", D * (MOC_MAX_REACHES + 1)),
+    )
+
+
 def fmi_headers() -> Path:
     """fmpy's folder of the FMI 2.0 and 3.0 headers."""
     from hydrocosim.fmus.native.build import fmi_header_dir

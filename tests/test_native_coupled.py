@@ -303,11 +303,13 @@ def test_every_record_of_the_paper_suite_is_the_pythonfmu_one(tmp_path, native_f
     from hydrocosim.unit.scenario import load_scenario
 
     records, codes = {}, {}
+    # the paper's cases (the plants of scenarios/plant: tests/test_plant_runs.py)
+    folders = [str(p) for p in sorted(SCENARIOS.iterdir()) if p.is_dir() and p.name != "plant"]
     for kind in ("pythonfmu", "native"):
         codes[kind] = main(
             [
                 "suite",
-                str(SCENARIOS),
+                *folders,
                 "--fmus",
                 kind,
                 "--jobs",

@@ -172,7 +172,7 @@ def test_elastic_tunnel_without_a_tank_answers_with_joukowsky():
 
 def test_level_limits_end_the_model_range():
     model = waterway(1, A_s=20.0, z_max=63.0)
-    with pytest.raises(surge_tank.SurgeTankLevelError, match="overflows at t = .*z_max = 63 m"):
+    with pytest.raises(surge_tank.SurgeTankLevelError, match=r"overflows at t = .*z_max = 63 m"):
         run(model, [0.0], 0.01, 2000)
 
 

@@ -35,7 +35,8 @@ def test_scenario_runs(path, scheme):
     assert frame["time"].iloc[-1] == SHORT and len(frame) == steps + 1
     assert np.isfinite(frame.to_numpy()).all()
     rated = 1.0 if out.scenario.scenario.formulation == "per-unit" else 0.0
-    assert frame["Shafting.speed"].iloc[0] == pytest.approx(rated)
+    speeds = [c for c in frame.columns if c.endswith("Shafting.speed")]  # a plant: every unit's
+    assert speeds and all(frame[c].iloc[0] == pytest.approx(rated) for c in speeds)
     assert 1e-4 < out.summary["rotor_amplitude_max"] < 1.0  # mm: on the rated orbit
 
 

@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from ..cosim.algorithms import CouplingAlgorithm, check_outputs_finite
-from ..cosim.connections import Connection
+from ..cosim.connections import Connection, VariableRef
 from ..cosim.manipulators import Manipulator
 from ..cosim.simulator import Simulator
 from .ssp import PARAMETER_SET, SspSystem, read_ssp
@@ -113,8 +113,9 @@ def _plan(ssp: Path | str, stop: float | None) -> tuple[SspSystem, float, float,
 
 
 def _outputs(system, variables: Iterable[str] | None) -> list[tuple[str, str]]:
-    if variables is not None:
-        return [tuple(v.split(".", 1)) for v in variables]  # type: ignore[misc]
+    if variables is not None:  # a component's name may hold dots (a plant's unit1.Shafting)
+        refs = [VariableRef.parse_among(v, system.components) for v in variables]
+        return [(r.block, r.variable) for r in refs]
     return [
         (c.name, name)
         for c in system.components.values()

@@ -156,6 +156,18 @@ def check_rated_point(scenario: PlantScenario, units: list[Scenario], file: str)
                 )
 
 
+def _unit_error(
+    exc: ScenarioError, k: int, fields: set[str], parameters: Mapping[str, object]
+) -> ScenarioError:
+    """``exc`` of unit ``k``'s scenario, its field named in the unit's table where the unit set
+    it (``units[2].parameters.Q_r``, ``units[2].fmus.PenstockTurbine``)."""
+    section, _, rest = exc.field.partition(".")
+    own = rest in parameters if section == "parameters" else section in fields
+    if not own:
+        return exc
+    return type(exc)(exc.file, f"units[{k}].{exc.field}", exc.expected)
+
+
 def build_plant_execution(
     scenario: PlantScenario,
     scenario_file: Path | None,
@@ -179,11 +191,16 @@ def build_plant_execution(
     manipulators = []
     derivatives: dict[VariableRef, str] = {}
     stops = []
+    if scenario.waterway is not None:
+        check_rated_point(scenario, units, file)
     for k, (name, unit) in enumerate(zip(names, units, strict=True)):
         own = scenario.units[k].parameters
         optional = frozenset(n for n in scenario.parameters if n in waterway_names and n not in own)
-        paths = resolve_fmu_paths(unit, scenario_file, fmu_paths)
-        unit_sims, unit_params = load_unit(unit, scenario_file, paths, make, name, optional)
+        try:
+            paths = resolve_fmu_paths(unit, scenario_file, fmu_paths)
+            unit_sims, unit_params = load_unit(unit, scenario_file, paths, make, name, optional)
+        except ScenarioError as exc:  # a unit's own field: named as the unit's
+            raise _unit_error(exc, k + 1, scenario.units[k].model_fields_set, own) from None
         sims.update(unit_sims)
         params.update(unit_params)
         connections += prefixed(name, unit_connections())
@@ -199,7 +216,6 @@ def build_plant_execution(
         if scenario.scenario.stop_at_standstill:
             stops.append(standstill_stop(f"{name}.{SHAFTING}"))
     if scenario.waterway is not None:
-        check_rated_point(scenario, units, file)
         penstocks = {
             f"{n}.{PENSTOCK_TURBINE}": sims[f"{n}.{PENSTOCK_TURBINE}"].model for n in names
         }

@@ -176,6 +176,7 @@ class PlantScenario(Scenario):
             "fmus": (unit.fmus or self.fmus).model_dump(exclude_unset=True),
             "guarantee": self.guarantee.model_dump(),
             "metrics": self.metrics.model_dump(),
+            "paper": self.paper.model_dump(exclude_unset=True),
         }
         if self.output.interval is not None:
             data["output"] = {"interval": self.output.interval}
