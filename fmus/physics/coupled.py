@@ -193,8 +193,10 @@ class MonolithicSystem(Protocol):
     """What :func:`integrate_monolithic` needs of a coupled model: one unit
     (:class:`CoupledSystem`) or a plant (:class:`~hydrocosim.fmus.physics.plant.PlantSystem`)."""
 
-    output_names: Sequence[str]
     discrete_state: tuple
+
+    @property
+    def output_names(self) -> Sequence[str]: ...
 
     def initial_state(self) -> list[float]: ...
     def rhs(self, t: float, s: Sequence[float]) -> list[float]: ...
