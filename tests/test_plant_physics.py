@@ -9,7 +9,7 @@ import random
 import numpy as np
 import pytest
 
-from hydrocosim.fmus.physics import penstock, surge_tank
+from hydrocosim.fmus.physics import penstock, surge_tank, turbine
 from hydrocosim.fmus.physics.coupled import CoupledSystem, integrate_monolithic
 from hydrocosim.fmus.physics.elastic import ElasticPenstockParameters, ElasticPenstockTurbineModel
 from hydrocosim.fmus.physics.governor import ClosureLaw
@@ -69,8 +69,10 @@ def test_a_higher_inlet_head_accelerates_the_column():
 
 
 def test_elastic_penstock_inlet_head_of_one_is_its_reservoir():
-    params = ElasticPenstockParameters.from_mapping(parameter_values("fit5-elastic"))
-    model = ElasticPenstockTurbineModel(params, "per-unit")
+    values = parameter_values("fit5-elastic")
+    params = ElasticPenstockParameters.from_mapping(values)
+    runner = turbine.SurfaceCluster.from_mapping(values)
+    model = ElasticPenstockTurbineModel(params, runner, "per-unit")
     assert model.upstream_level(1.0) == params.reservoir_level
     assert model.upstream_level() == params.reservoir_level
     # a manifold head 2 % above rated: the inlet node answers at once, the turbine after L/a

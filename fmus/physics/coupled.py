@@ -57,7 +57,9 @@ class CoupledSystem:
         """``load`` gives the load torque m_g(t) (M_g) [pu]; ``load_breakpoints`` are the times
         where it is not smooth (steps, ends of ramps), where the integration restarts."""
         self.formulation = formulation
-        self.turbine = PenstockTurbineModel(values["T_w"], formulation)
+        self.runner = turbine.SurfaceCluster.from_mapping(values)
+        """The runner's coefficients of Eq. 2 (catalogue values, as the FMU takes them)."""
+        self.turbine = PenstockTurbineModel(values["T_w"], self.runner, formulation)
         self.governor = GovernorServoModel(
             values["k_p"],
             values["k_i"],
@@ -71,7 +73,7 @@ class CoupledSystem:
         self.load = load
         self.load_breakpoints = tuple(load_breakpoints)
         self.offset = 0.0
-        self.region = turbine.opening_region(rated_value(formulation))
+        self.region = turbine.opening_region(self.runner, rated_value(formulation))
 
     def initial_state(self) -> list[float]:
         """Rated steady state: (q, z, y) = rated and the shaft on its rated orbit."""
@@ -95,7 +97,7 @@ class CoupledSystem:
         opening = self.governor.opening_at(t, y)
         head = self.turbine.head(q, speed, opening)
         torque = turbine.turbine_torque(
-            speed, opening, head, self.offset, self.formulation, self.region
+            self.runner, speed, opening, head, self.offset, self.formulation, self.region
         )
         dq = self.turbine.flow_derivative(q, speed, opening, inlet_head)
         sm = self.shafting.model
@@ -137,8 +139,8 @@ class CoupledSystem:
         return deriv
 
     def region_event(self, limit_index: int) -> Callable[[float, Sequence[float]], float]:
-        """Event function: opening minus a region limit (0.6 or 0.85)."""
-        limit = turbine.REGION_LIMITS[limit_index]
+        """Event function: opening minus a region limit (y_b1 or y_b2, paper 0.6 or 0.85)."""
+        limit = self.runner.region_limits[limit_index]
         return lambda t, s: self.opening(t, s) - limit
 
     def breakpoints(self) -> set[float]:
@@ -149,7 +151,7 @@ class CoupledSystem:
         return points
 
     def region_events(self) -> list[Callable[[float, Sequence[float]], float]]:
-        """The region-switch events (opening through 0.6, 0.85)."""
+        """The region-switch events (opening through y_b1 and y_b2)."""
         return [self.region_event(0), self.region_event(1)]
 
     def standstill_events(self) -> list[Callable[[float, Sequence[float]], float]]:
@@ -178,13 +180,13 @@ class CoupledSystem:
 
     def opening_region(self, t: float, s: Sequence[float]) -> int:
         """The region of Eq. 2 of the opening at (t, s)."""
-        return turbine.opening_region(self.opening(t, s))
+        return turbine.opening_region(self.runner, self.opening(t, s))
 
     def switch_to(self, new_region: int, speed: float) -> None:
         """Enter ``new_region`` at ``speed``: D changes so the torque stays continuous."""
         if new_region != self.region:
             self.offset = turbine.region_change_offset(
-                self.offset, speed, self.region, new_region, self.formulation
+                self.runner, self.offset, speed, self.region, new_region, self.formulation
             )
             self.region = new_region
 
