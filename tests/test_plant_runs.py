@@ -309,3 +309,20 @@ def test_steps_on_a_plant_file_converge_at_each_schemes_order(tmp_path, native_f
         assert all(b > a for a, b in itertools.pairwise(tank)), scheme  # shrinks too
     assert (tmp_path / "steps" / "steps.csv").read_text().count("\n") == 17
     assert max(r.speed_error_max for r in study.rows if r.step == 0.005) < 1e-3
+
+
+@pytest.mark.parametrize("kind", ["pythonfmu", "native"])
+def test_fmi3_plant_is_the_fmi2_plant(tmp_path, built_fmus, built_fmus3, native_fmus, kind):
+    """The FMI 3.0 FMUs of a plant (the Waterway's pythonfmu3 shell, the native FMI 3.0 glue)
+    give the FMI 2.0 plant's results bit for bit."""
+    from hydrocosim.fmus.native import ensure_native_fmus
+
+    fmi3 = built_fmus3 if kind == "pythonfmu" else ensure_native_fmus(fmi_version=3)
+    fmi2 = built_fmus if kind == "pythonfmu" else native_fmus
+    path = plant_file(tmp_path, "fmi3", [REJECTED, ""], "[parameters]\nk_s = 1.7e-3\n[waterway]\n")
+    a = run_scenario(path, write=False, fmu_paths=fmi2).frame
+    b = run_scenario(path, write=False, fmu_paths=fmi3).frame
+    assert read_model_description(str(fmi3["Waterway"])).fmiVersion == "3.0"
+    assert list(a.columns) == list(b.columns)
+    for c in a.columns:
+        assert np.array_equal(a[c].to_numpy(), b[c].to_numpy()), c

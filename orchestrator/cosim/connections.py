@@ -39,8 +39,8 @@ class VariableRef:
     @classmethod
     def parse_among(cls, text: str, blocks: Iterable[str]) -> VariableRef:
         """``"Block.variable"`` → :class:`VariableRef` for block names that may hold dots
-        (``"unit1.Shafting.speed"`` with a block ``unit1.Shafting``): the longest of ``blocks``
-        that ``text`` starts with, followed by a dot; :meth:`parse` if none."""
+        (``"group1.Mass1.x"`` with a block ``group1.Mass1``): the longest of ``blocks`` that
+        ``text`` starts with, followed by a dot; :meth:`parse` if none."""
         names = sorted((b for b in blocks if text.startswith(b + ".")), key=len, reverse=True)
         if names and len(text) > len(names[0]) + 1:
             return cls(names[0], text[len(names[0]) + 1 :])
