@@ -1,7 +1,8 @@
 """hydrocosim: transient co-simulation of a hydropower unit.
 
 The Python API is what the command line does, as functions (:mod:`hydrocosim.api`):
-:func:`run`, :func:`suite`, :func:`steps`, :func:`export` and :func:`build`; scenarios come from
+:func:`run`, :func:`suite`, :func:`steps`, :func:`export`, :func:`build` and :func:`turbine_fit`
+(the surface-cluster turbine of a runner's characteristic); scenarios come from
 files or are built in code (:class:`Scenario`); :func:`rotor_analysis` is the shaft's Campbell
 diagram, critical speeds and stability (``hydrocosim rotor``). Subpackages:
 
@@ -29,7 +30,7 @@ from .errors import (
 from .fmus.version import __version__
 
 if TYPE_CHECKING:
-    from .api import StepStudy, SuiteResult, build, export, run, steps, suite
+    from .api import StepStudy, SuiteResult, build, export, run, steps, suite, turbine_fit
     from .studies import Calibrate, Optimize, Sweep
     from .unit.rotor import RotorAnalysis, rotor_analysis
     from .unit.runner import RunOutput
@@ -37,7 +38,8 @@ if TYPE_CHECKING:
 
 _LAZY = {
     **dict.fromkeys(
-        ("StepStudy", "SuiteResult", "build", "export", "run", "steps", "suite"), "api"
+        ("StepStudy", "SuiteResult", "build", "export", "run", "steps", "suite", "turbine_fit"),
+        "api",
     ),
     **dict.fromkeys(("Calibrate", "Optimize", "Sweep"), "studies"),
     **dict.fromkeys(("RotorAnalysis", "rotor_analysis"), "unit.rotor"),
@@ -88,4 +90,5 @@ __all__ = [
     "run",
     "steps",
     "suite",
+    "turbine_fit",
 ]

@@ -1,4 +1,5 @@
-"""The Python API: what the ``hydrocosim`` command line does, as functions.
+"""The Python API: what the ``hydrocosim`` command line does, as functions (:func:`run`,
+:func:`suite`, :func:`steps`, :func:`export`, :func:`build`, :func:`turbine_fit`).
 
 Each function takes a scenario file or a :class:`~hydrocosim.unit.scenario.Scenario` built in
 code, applies overrides given as keywords, and returns a result object. Nothing is written to
@@ -22,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
@@ -30,6 +31,9 @@ from .cosim.execution import ProgressCallback
 from .errors import ModelError, ScenarioError
 from .unit.runner import RunOutput, run_scenario
 from .unit.scenario import ScenarioLike
+
+if TYPE_CHECKING:
+    from .unit.turbine_report import FitOutput
 
 SHORT_OVERRIDES: dict[str, str] = {
     "step": "coupling.step",
@@ -55,7 +59,7 @@ def dotted_overrides(
     explicit mapping of dotted names, each remembering where it came from (a bad value is
     blamed on ``keyword argument: T_w``, not on the scenario file); :class:`ScenarioError`
     for an unknown keyword."""
-    from hydrocosim.fmus.physics.parameters import catalogue
+    from hydrocosim.fmus.physics.parameters import catalogue, is_parameter_set_file
 
     from .unit.scenario import Overrides
 
@@ -64,7 +68,10 @@ def dotted_overrides(
         out.origins.setdefault(key, ("overrides", key))
     names = catalogue()
     for key, value in keywords.items():
-        if key in SHORT_OVERRIDES:
+        if key == "parameter_set" and is_parameter_set_file(str(value)):
+            # a set file relative to the current folder, as --parameter-set
+            out.set(SHORT_OVERRIDES[key], str(Path(value).absolute()), "keyword argument", key)
+        elif key in SHORT_OVERRIDES:
             out.set(SHORT_OVERRIDES[key], value, "keyword argument", key)
         elif key in names or key in FMU_PARAMETERS:
             out.set(f"parameters.{key}", value, "keyword argument", key)
@@ -365,3 +372,62 @@ def build(
         except NativeBuildError as exc:
             raise ModelError(f"cannot build the native FMUs: {exc}") from None
     raise ScenarioError("build", "kind", f"expected 'pythonfmu' or 'native', got {kind!r}")
+
+
+def turbine_fit(
+    characteristic: Path | str | pd.DataFrame,
+    output: Path | str | None = None,
+    *,
+    regions: tuple[float, float] | str = "auto:3",
+    rated: Path | str | None = None,
+    base: str = "table1",
+    description: str | None = None,
+    report: Path | str | None = None,
+    plots: bool = True,
+) -> FitOutput:
+    """Fit the surface-cluster turbine (the coefficients of Eq. 2) to a runner's
+    characteristic, the paper's method (docs/turbine.md): ``hydrocosim turbine fit``.
+
+    ``characteristic`` is a CSV file, per unit of the rated point (``opening, speed, head,
+    flow, torque``) or unit quantities (``opening, n11, Q11, M11`` with ``D``, ``n_r``, ``H_r``
+    in ``rated``, default the ``.toml`` of the same name beside it), or a per-unit DataFrame.
+    ``regions`` is ``(y_b1, y_b2)``, ``"0.6,0.85"`` or ``"auto:3"`` (chosen by the fit). With
+    ``output`` (``*.toml``) the parameter set file is written (on top of the bundled set
+    ``base``) and the report into ``report`` (default the folder ``<output stem>-fit`` beside
+    it); nothing is written otherwise. Bad input is a :class:`ScenarioError` (exit 2) naming
+    the file, the row and the column, or the keyword."""
+    from hydrocosim.fmus.physics.parameters import parameter_set_names
+
+    from .results import OutputError, check_output_file, check_output_folder
+    from .unit.runner_table import per_unit_table, read_runner_table
+    from .unit.turbine_fit import fit_surface_cluster, parse_regions
+    from .unit.turbine_report import FitOutput, write_report, write_text
+
+    if isinstance(regions, str):
+        try:
+            regions = parse_regions(regions)
+        except ValueError as exc:
+            raise ScenarioError("keyword argument", "regions", str(exc)) from None
+    if base not in parameter_set_names():
+        raise ScenarioError(
+            "keyword argument", "base", f"expected one of {', '.join(parameter_set_names())}"
+        )
+    inputs = [] if isinstance(characteristic, pd.DataFrame) else [Path(characteristic)]
+    out = None if output is None else Path(output)
+    folder = None if report is None else Path(report)
+    if out is not None:
+        if out.suffix.lower() != ".toml":
+            raise OutputError(str(out), "output", "expected a parameter set file name *.toml")
+        check_output_file(out, "output", inputs=inputs)
+        folder = folder or out.with_name(out.stem + "-fit")
+    if folder is not None:
+        check_output_folder(folder, "report", inputs=inputs if out is None else [*inputs, out])
+    if isinstance(characteristic, pd.DataFrame):
+        table = per_unit_table(characteristic)
+    else:
+        table = read_runner_table(characteristic, rated)
+    fit = fit_surface_cluster(table, regions)
+    if out is not None:
+        write_text(out, fit.parameter_set_text(base, description))
+    files = write_report(fit, folder, plots) if folder is not None else {}
+    return FitOutput(fit, out, files)

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from hydrocosim.fmus.physics.parameters import ParameterError, catalogue, parameter_values
+from hydrocosim.fmus.physics.parameters import ParameterError, parameter_values
 
 from ..cosim.algorithms import make_algorithm
 from ..cosim.connections import Connection, VariableRef, check_interface
@@ -141,11 +141,9 @@ def waterway_parameters(
 def check_rated_point(scenario: PlantScenario, units: list[Scenario], file: str) -> None:
     """Every unit on the waterway has the Waterway's rated head and flow (``ScenarioError``
     naming the unit's parameter otherwise)."""
-    cat = catalogue()
-    plant = parameter_values(scenario.scenario.parameter_set, scenario.waterway_overrides())
+    plant = scenario.model_values()
     for k, unit in enumerate(units, start=1):
-        overrides = {n: float(v) for n, v in unit.parameters.items() if n in cat}
-        values = parameter_values(unit.scenario.parameter_set, overrides)
+        values = unit.model_values()
         for name in RATED:
             if values[name] != plant[name]:
                 raise ScenarioError(

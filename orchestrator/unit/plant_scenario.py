@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from hydrocosim.fmus.physics.parameters import catalogue, parameter_set_names, parameter_values
+from hydrocosim.fmus.physics.parameters import catalogue, parameter_values
 from hydrocosim.fmus.physics.waterway import MAX_OUTLETS
 
 from ..errors import ScenarioError
@@ -28,6 +28,7 @@ from .scenario import (
     LoadConfig,
     ParameterEntry,
     Scenario,
+    ScenarioInfo,
     _Section,
     validate_scenario,
 )
@@ -47,7 +48,8 @@ class UnitConfig(_Section):
     name: str | None = None
     """The unit's name, the prefix of its blocks and result columns; default ``unit<k>``."""
     parameter_set: str | None = None
-    """Named parameter set of the unit; default the plant's ``[scenario] parameter_set``."""
+    """Named parameter set or parameter set file (relative to the scenario file) of the unit;
+    default the plant's ``[scenario] parameter_set``."""
     parameters: dict[str, ParameterEntry] = Field(default_factory=dict)
     """Overrides on top of the plant's ``[parameters]``."""
     load: LoadConfig | None = None
@@ -70,10 +72,8 @@ class UnitConfig(_Section):
     @field_validator("parameter_set")
     @classmethod
     def _known_set(cls, value: str | None) -> str | None:
-        names = parameter_set_names()
-        if value is not None and value not in names:
-            raise ValueError(f"expected one of {', '.join(names)}, got {value!r}")
-        return value
+        """A named set or a parameter set file, as ``[scenario] parameter_set``."""
+        return None if value is None else ScenarioInfo._known_set(value)
 
 
 class WaterwayConfig(_Section):

@@ -31,6 +31,7 @@ from hydrocosim.fmus.physics.parameters import (
     catalogue,
     fmu_parameters,
     is_parameter_set_file,
+    number_text,
     parameter_set_names,
     parameter_values,
     read_parameter_set_file,
@@ -383,7 +384,7 @@ class Scenario(_Section):
         if isinstance(substep, float) and substep > self.coupling.step * (1.0 + 1e-12):
             raise ValueError(
                 f"parameters.substep::expected a substep no longer than coupling.step = "
-                f"{self.coupling.step:g} s, got {substep:g} s"
+                f"{number_text(self.coupling.step)} s, got {number_text(substep)} s"
             )
         return self
 
@@ -714,9 +715,15 @@ def _resolve_set_file(data: dict[str, Any], folder: Path) -> None:
     """A parameter set file named in the scenario file is relative to its folder: made
     absolute in place (an override from the command line stays relative to the current
     folder)."""
-    info = data.get("scenario")
-    if not isinstance(info, dict):
-        return
-    value = info.get("parameter_set")
-    if isinstance(value, str) and is_parameter_set_file(value) and not Path(value).is_absolute():
-        info["parameter_set"] = str((folder / value).absolute())
+    units = data.get("units")  # a plant's units may name their own (docs/plant.md)
+    tables = [data.get("scenario"), *(units if isinstance(units, list) else [])]
+    for info in tables:
+        if not isinstance(info, dict):
+            continue
+        value = info.get("parameter_set")
+        if (
+            isinstance(value, str)
+            and is_parameter_set_file(value)
+            and not Path(value).is_absolute()
+        ):
+            info["parameter_set"] = str((folder / value).absolute())

@@ -5,6 +5,7 @@
  * non-finite state) is Discard with the reason logged where the shell returns False.
  */
 #include <math.h>
+#include <stdio.h>
 
 #include "fmu.h"
 #include "hc_kernel.h"
@@ -20,6 +21,31 @@ typedef struct {
 } Model;
 
 size_t model_data_size(void) { return sizeof(Model); }
+
+int model_check(const void *model, char *why, size_t size)
+{
+    const HcWaterway *w = &((const Model *)model)->waterway;
+    if (w->outlets < 1 || w->outlets > HC_WATERWAY_MAX_OUTLETS) {
+        snprintf(why, size, "%d outlets (1 to %d)", w->outlets, HC_WATERWAY_MAX_OUTLETS);
+        return 1;
+    }
+    if (w->elastic_tunnel && (w->N_t < 1 || w->N_t > HC_MOC_MAX_REACHES)) {
+        snprintf(why, size, "N_t = %d reaches (1 to %d)", w->N_t, HC_MOC_MAX_REACHES);
+        return 1;
+    }
+    if ((w->per_unit != HC_DEVIATION && w->per_unit != HC_PER_UNIT) ||
+        (w->surge_tank != 0 && w->surge_tank != 1) ||
+        (w->elastic_tunnel != 0 && w->elastic_tunnel != 1) ||
+        (!w->surge_tank && !w->elastic_tunnel)) {
+        snprintf(why, size, "a switch that is not 0 or 1, or a rigid tunnel without a tank");
+        return 1;
+    }
+    if (w->elastic_tunnel && (w->level_index < 0 || !(w->dt > 0.0 && isfinite(w->dt)))) {
+        snprintf(why, size, "MOC level %lld of step %g s", w->level_index, w->dt);
+        return 1;
+    }
+    return 0;
+}
 
 static void flows(const Instance *S, double out[HC_WATERWAY_MAX_OUTLETS])
 {
