@@ -63,6 +63,7 @@ REQUIRED_KEYS = (
     "study_runs_per_s_2",
     "study_overhead",
     "plant4_vs_unit_ratio",
+    "plant4_vs_plant1_ratio",
 )
 """JSON keys always written (null if not measured)."""
 
