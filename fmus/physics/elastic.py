@@ -25,7 +25,7 @@ import numpy as np
 
 from . import moc, penstock, surge_tank, turbine
 from .blocks import TorqueRegionState
-from .errors import ModelRangeError
+from .errors import ModelRangeError, check_non_negative, check_positive
 from .formulation import DEVIATION, Formulation
 from .surge_tank import SurgeTankParameters
 
@@ -45,16 +45,6 @@ PARAMETER_NAMES = (
     "z_max",
     "z_min",
 )
-
-
-def _positive(name: str, value: float, unit: str) -> None:
-    if not (value > 0.0 and math.isfinite(value)):
-        raise ValueError(f"{name} must be > 0 {unit}, got {value}")
-
-
-def _non_negative(name: str, value: float, unit: str) -> None:
-    if not (value >= 0.0 and math.isfinite(value)):
-        raise ValueError(f"{name} must be >= 0 {unit}, got {value}")
 
 
 @dataclass(frozen=True)
@@ -172,19 +162,19 @@ class ElasticPenstockParameters:
 
     def check(self) -> None:
         """Raise ``ValueError`` naming the first parameter out of its range."""
-        _positive("T_w", self.T_w, "s")
-        _positive("rated head H_r", self.H_r, "m")
-        _positive("rated flow Q_r", self.Q_r, "m^3/s")
-        _non_negative("friction factor f_p", self.f_p, "")
-        _non_negative("moc_step", self.moc_step, "s")
+        check_positive("T_w", self.T_w, "s")
+        check_positive("rated head H_r", self.H_r, "m")
+        check_positive("rated flow Q_r", self.Q_r, "m^3/s")
+        check_non_negative("friction factor f_p", self.f_p, "")
+        check_non_negative("moc_step", self.moc_step, "s")
         moc.check_grid(self.L_p, self.a_p, self.N_p, self.moc_step)
         if not self.surge_tank:
             return
-        _positive("tunnel length L_t", self.L_t, "m")
-        _positive("tunnel diameter D_t", self.D_t, "m")
-        _non_negative("tunnel friction factor f_t", self.f_t, "")
-        _positive("surge tank area A_s", self.A_s, "m^2")
-        _non_negative("throttle loss k_s", self.k_s, "s^2/m^5")
+        check_positive("tunnel length L_t", self.L_t, "m")
+        check_positive("tunnel diameter D_t", self.D_t, "m")
+        check_non_negative("tunnel friction factor f_t", self.f_t, "")
+        check_positive("surge tank area A_s", self.A_s, "m^2")
+        check_non_negative("throttle loss k_s", self.k_s, "s^2/m^5")
         level = surge_tank.steady_tank_state(self.tank(), self.Q_r).level
         if not self.z_min < level < self.z_max:
             raise ValueError(

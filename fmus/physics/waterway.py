@@ -54,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import moc, surge_tank
-from .errors import ModelRangeError
+from .errors import ModelRangeError, check_non_negative, check_positive
 from .formulation import DEVIATION, Formulation, check_formulation, to_per_unit
 from .integrators import rk4_integrate
 from .surge_tank import SurgeTankParameters, SurgeTankState
@@ -213,22 +213,13 @@ class WaterwayParameters:
 
     def check(self) -> None:
         """Raise ``ValueError`` naming the first parameter out of its range."""
-        for name, value, unit in (
-            ("rated head H_r", self.H_r, "m"),
-            ("rated flow Q_r", self.Q_r, "m^3/s"),
-            ("tunnel length L_t", self.L_t, "m"),
-            ("tunnel diameter D_t", self.D_t, "m"),
-        ):
-            _check(value > 0.0 and math.isfinite(value), f"{name} must be > 0 {unit}, got {value}")
-        _check(
-            self.f_t >= 0.0 and math.isfinite(self.f_t),
-            f"tunnel friction factor f_t must be >= 0, got {self.f_t}",
-        )
+        check_positive("rated head H_r", self.H_r, "m")
+        check_positive("rated flow Q_r", self.Q_r, "m^3/s")
+        check_positive("tunnel length L_t", self.L_t, "m")
+        check_positive("tunnel diameter D_t", self.D_t, "m")
+        check_non_negative("tunnel friction factor f_t", self.f_t, "")
         if self.elastic_tunnel:
-            _check(
-                self.a_t > 0.0 and math.isfinite(self.a_t),
-                f"tunnel wave speed a_t must be > 0 m/s, got {self.a_t}",
-            )
+            check_positive("tunnel wave speed a_t", self.a_t, "m/s")
         if not self.surge_tank:
             _check(
                 self.elastic_tunnel,
@@ -236,14 +227,8 @@ class WaterwayParameters:
                 "are one water column (set surge_tank = true or elastic_tunnel = true)",
             )
             return
-        _check(
-            self.A_s > 0.0 and math.isfinite(self.A_s),
-            f"surge tank area A_s must be > 0 m^2, got {self.A_s}",
-        )
-        _check(
-            self.k_s >= 0.0 and math.isfinite(self.k_s),
-            f"throttle loss k_s must be >= 0 s^2/m^5, got {self.k_s}",
-        )
+        check_positive("surge tank area A_s", self.A_s, "m^2")
+        check_non_negative("throttle loss k_s", self.k_s, "s^2/m^5")
         _check(
             self.z_min < self.H_r < self.z_max,
             f"the rated tank level {self.H_r:.4g} m must lie between the tunnel crown "

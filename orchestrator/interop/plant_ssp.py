@@ -15,7 +15,14 @@ from ..cosim.simulators import ParameterValue
 from ..errors import ModelError
 from ..unit.interface import LOAD_TORQUE_INPUT
 from ..unit.plant_scenario import PlantScenario
-from .ssp import LOAD_SCHEDULE, SspComponent, SspSystem, load_schedule_fmu, load_schedule_parameters
+from .ssp import (
+    LOAD_SCHEDULE,
+    SspComponent,
+    SspSystem,
+    component_connectors,
+    load_schedule_fmu,
+    load_schedule_parameters,
+)
 
 
 def _sources(files: Mapping[str, Path]) -> dict[str, str]:
@@ -76,15 +83,7 @@ def system_from_plant(
     member = _sources(files)
     components = {}
     for name in [*sources, *execution.simulators]:  # load sources first: any order serves them
-        model = models[name]
-        connectors = [
-            (v.name, v.causality, v.unit)
-            for v in model.variables.values()
-            if v.is_real
-            and (
-                v.causality == "output" or (v.causality == "input" and (name, v.name) in connected)
-            )
-        ]
+        connectors = component_connectors(name, models[name], connected)
         components[name] = SspComponent(name, member[name], params.get(name, {}), connectors)
     if not components:
         raise ModelError("a plant without blocks")

@@ -38,7 +38,7 @@ from xml.etree import ElementTree as ET
 from hydrocosim.fmus.interface import UNITS
 
 from ..cosim.connections import Connection, VariableRef
-from ..cosim.model import read_model_info
+from ..cosim.model import ModelInfo, read_model_info
 from ..cosim.ordering import transfer_order
 from ..cosim.simulator import ParameterValue
 from ..errors import ModelError, ScenarioError
@@ -152,15 +152,7 @@ def system_from_scenario(
     # the load source first, then the blocks (a source: any transfer order serves it)
     names = sorted(models, key=lambda n: n != LOAD_SCHEDULE)
     for name in names:
-        model = models[name]
-        connectors = [
-            (v.name, v.causality, v.unit)
-            for v in model.variables.values()
-            if v.is_real
-            and (
-                v.causality == "output" or (v.causality == "input" and (name, v.name) in connected)
-            )
-        ]
+        connectors = component_connectors(name, models[name], connected)
         components[name] = SspComponent(name, f"resources/{name}.fmu", params[name], connectors)
     return SspSystem(
         f"hydrocosim-{scenario.scenario.case}",
@@ -180,6 +172,19 @@ def system_from_scenario(
         description="Penstock+turbine, governor+servo and shafting of a hydropower unit "
         "(hydrocosim, docs/model.md)",
     )
+
+
+def component_connectors(
+    name: str, model: ModelInfo, connected: set[tuple[str, str]]
+) -> list[tuple[str, str, str | None]]:
+    """(name, kind, unit) of a component's connectors: every real output and the real inputs
+    that are connected (``connected``: (component, input) pairs)."""
+    return [
+        (v.name, v.causality, v.unit)
+        for v in model.variables.values()
+        if v.is_real
+        and (v.causality == "output" or (v.causality == "input" and (name, v.name) in connected))
+    ]
 
 
 def load_schedule_parameters(load: LoadConfig) -> dict[str, ParameterValue]:

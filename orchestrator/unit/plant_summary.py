@@ -16,13 +16,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
 from . import metrics
 from .plant_scenario import WATERWAY, PlantScenario
-from .summary import _num, summarize
+from .summary import _num, run_keys, summarize
 
 UNITS_KEY = "units"
 """Summary and record key of the units' summaries (records), by unit name (in order)."""
@@ -105,8 +104,6 @@ def summarize_plant(
     """The plant's summary: every unit's (:func:`~hydrocosim.unit.summary.summarize`; a stop
     at standstill counts for the unit that stood still), the Waterway's metrics and the
     contract keys over the units."""
-    info = scenario.scenario
-    t = frame["time"].to_numpy() if "time" in frame.columns else np.zeros(0)
     units: dict[str, dict[str, Any]] = {}
     for name, unit in zip(scenario.unit_names, scenario.unit_scenarios(), strict=True):
         own_stop = end_reason if end_reason and f"{name}." in end_reason else None
@@ -115,26 +112,16 @@ def summarize_plant(
         summary["unit"] = name
         units[name] = summary
     listed = list(units.values())
-    out: dict[str, Any] = {
-        "case": info.case,
-        "parameter_set": info.parameter_set,
-        "formulation": info.formulation,
-        "waterway": scenario.fmus.waterway,
-        "scenario": scenario_file,
-        "complete": bool(complete),
-        "error": error,
-        "end_reason": end_reason,
-        "end_time": info.end_time,
-        "last_time": float(t[-1]) if t.size else None,
-        "step": scenario.coupling.step,
-        "scheme": scenario.coupling.scheme,
-        "extrapolation": scenario.coupling.extrapolation,
-        "plant": {
-            "units": len(listed),
-            "tunnel": scenario.waterway.tunnel if scenario.waterway else None,
-            "surge_tank": scenario.waterway.surge_tank if scenario.waterway else None,
-        },
-    }
+    out = run_keys(frame, scenario, complete, error, scenario_file, end_reason)
+    out.update(
+        {
+            "plant": {
+                "units": len(listed),
+                "tunnel": scenario.waterway.tunnel if scenario.waterway else None,
+                "surge_tank": scenario.waterway.surge_tank if scenario.waterway else None,
+            },
+        }
+    )
     for key in ("speed_max", "head_max", "rotor_amplitude_max", "runner_amplitude_max"):
         value, when = _largest(listed, key)
         out[key] = value

@@ -84,6 +84,35 @@ def _amplitudes(
     }
 
 
+def run_keys(
+    frame: pd.DataFrame,
+    scenario: Scenario,
+    complete: bool,
+    error: str | None = None,
+    scenario_file: str | None = None,
+    end_reason: str | None = None,
+) -> dict[str, Any]:
+    """The keys of a run that are no metric: the case, its set and formulation, the scenario,
+    how the run ended, its span and its coupling (a unit's summary and a plant's begin so)."""
+    info = scenario.scenario
+    t = frame["time"].to_numpy() if "time" in frame.columns else np.zeros(0)
+    return {
+        "case": info.case,
+        "parameter_set": info.parameter_set,
+        "formulation": info.formulation,
+        "waterway": scenario.fmus.waterway,
+        "scenario": scenario_file,
+        "complete": bool(complete),
+        "error": error,
+        "end_reason": end_reason,
+        "end_time": info.end_time,
+        "last_time": float(t[-1]) if t.size else None,
+        "step": scenario.coupling.step,
+        "scheme": scenario.coupling.scheme,
+        "extrapolation": scenario.coupling.extrapolation,
+    }
+
+
 def summarize(
     frame: pd.DataFrame,
     scenario: Scenario,
@@ -99,22 +128,7 @@ def summarize(
     info = scenario.scenario
     rated = 1.0 if info.formulation == "per-unit" else 0.0
     t = frame["time"].to_numpy() if "time" in frame.columns else np.zeros(0)
-    t_last = float(t[-1]) if t.size else None
-    out: dict[str, Any] = {
-        "case": info.case,
-        "parameter_set": info.parameter_set,
-        "formulation": info.formulation,
-        "waterway": scenario.fmus.waterway,
-        "scenario": scenario_file,
-        "complete": bool(complete),
-        "error": error,
-        "end_reason": end_reason,
-        "end_time": info.end_time,
-        "last_time": t_last,
-        "step": scenario.coupling.step,
-        "scheme": scenario.coupling.scheme,
-        "extrapolation": scenario.coupling.extrapolation,
-    }
+    out = run_keys(frame, scenario, complete, error, scenario_file, end_reason)
     start, stop = None, None
     if scenario.is_closure_law:
         stop = scenario.governor.closure_law().closing_time()

@@ -68,7 +68,7 @@ int hc_moc_turbine_boundary(const HcSurfaceCluster *p, double c_plus, double B, 
 }
 
 /* friction_coefficient: f L/(2 g D A^2) */
-static double friction_coefficient(double f, double length, double diameter, double area)
+double hc_friction_coefficient(double f, double length, double diameter, double area)
 {
     return f * length / (2.0 * HC_GRAVITY * diameter * area * area);
 }
@@ -193,14 +193,14 @@ const char *hc_elastic_parameter_names(void) { return HC_ELASTIC_PARAMETER_NAMES
 
 size_t hc_elastic_size(void) { return sizeof(HcElastic); }
 
-static int positive(const char *name, double value, const char *unit, HcError *err)
+int hc_positive(const char *name, double value, const char *unit, HcError *err)
 {
     char buf[32];
     if (value > 0.0 && isfinite(value)) return HC_OK;
     return hc_invalid(err, "%s must be > 0 %s, got %s", name, unit, hc_repr(value, buf, 32));
 }
 
-static int non_negative(const char *name, double value, const char *unit, HcError *err)
+int hc_non_negative(const char *name, double value, const char *unit, HcError *err)
 {
     char buf[32];
     if (value >= 0.0 && isfinite(value)) return HC_OK;
@@ -241,27 +241,27 @@ int hc_elastic_init(HcElastic *m, const double v[HC_ELASTIC_N_PARAMETERS],
     m->surge_tank = surge_tank != 0;
     m->moc_step = moc_step;
     /* check() */
-    if (positive("T_w", m->T_w, "s", err) || positive("rated head H_r", m->H_r, "m", err) ||
-        positive("rated flow Q_r", m->Q_r, "m^3/s", err) ||
-        non_negative("friction factor f_p", m->f_p, "", err) ||
-        non_negative("moc_step", m->moc_step, "s", err) ||
+    if (hc_positive("T_w", m->T_w, "s", err) || hc_positive("rated head H_r", m->H_r, "m", err) ||
+        hc_positive("rated flow Q_r", m->Q_r, "m^3/s", err) ||
+        hc_non_negative("friction factor f_p", m->f_p, "", err) ||
+        hc_non_negative("moc_step", m->moc_step, "s", err) ||
         hc_moc_check_grid(m->L_p, m->a_p, (double)m->N_p, m->moc_step, &m->dt, err))
         return HC_INVALID;
     if (m->surge_tank &&
-        (positive("tunnel length L_t", m->L_t, "m", err) ||
-         positive("tunnel diameter D_t", m->D_t, "m", err) ||
-         non_negative("tunnel friction factor f_t", m->f_t, "", err) ||
-         positive("surge tank area A_s", m->A_s, "m^2", err) ||
-         non_negative("throttle loss k_s", m->k_s, "s^2/m^5", err)))
+        (hc_positive("tunnel length L_t", m->L_t, "m", err) ||
+         hc_positive("tunnel diameter D_t", m->D_t, "m", err) ||
+         hc_non_negative("tunnel friction factor f_t", m->f_t, "", err) ||
+         hc_positive("surge tank area A_s", m->A_s, "m^2", err) ||
+         hc_non_negative("throttle loss k_s", m->k_s, "s^2/m^5", err)))
         return HC_INVALID;
     /* the properties: area, diameter, impedance, reach resistance, tunnel, reservoir level */
     area = m->L_p * m->Q_r / (HC_GRAVITY * m->H_r * m->T_w); /* area_for_water_starting_time */
     diameter = sqrt(4.0 * area / HC_PI);                      /* area_diameter */
     m->B = m->a_p / (HC_GRAVITY * area);                      /* characteristic_impedance */
-    m->R = friction_coefficient(m->f_p, m->L_p / (double)m->N_p, diameter, area);
+    m->R = hc_friction_coefficient(m->f_p, m->L_p / (double)m->N_p, diameter, area);
     tunnel_area = HC_PI * hc_pow(m->D_t, 2.0) / 4.0;
     m->tank_params.tunnel_loss =
-        m->surge_tank ? friction_coefficient(m->f_t, m->L_t, m->D_t, tunnel_area) : 0.0;
+        m->surge_tank ? hc_friction_coefficient(m->f_t, m->L_t, m->D_t, tunnel_area) : 0.0;
     penstock_loss = (double)m->N_p * m->R;
     m->reservoir_level =
         m->H_r + (penstock_loss + m->tank_params.tunnel_loss) * hc_pow(m->Q_r, 2.0);

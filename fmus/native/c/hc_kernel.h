@@ -257,6 +257,12 @@ HC_API int hc_shaft_step(const HcShaft *m, double state[6], double torque, doubl
 /* HC_MOC_MAX_REACHES (limits.moc_reaches, the catalogue's max of N_p): the node arrays have
    a fixed size, so that an FMU state is a plain copy; more is refused. */
 
+/* friction_coefficient: Darcy-Weisbach loss k = f L/(2 g D A^2) [s^2/m^5] */
+HC_API double hc_friction_coefficient(double f, double length, double diameter, double area);
+/* the parameter checks of elastic.py and waterway.py: "NAME must be > 0 UNIT, got VALUE"
+   (hc_positive) or ">= 0" (hc_non_negative), HC_INVALID unless finite and in range */
+HC_API int hc_positive(const char *name, double value, const char *unit, HcError *err);
+HC_API int hc_non_negative(const char *name, double value, const char *unit, HcError *err);
 /* check_grid: the MOC step L/(N a) into *dt after checking the grid (time_step 0: derived) */
 HC_API int hc_moc_check_grid(double length, double wave_speed, double reaches, double time_step,
                              double *dt, HcError *err);

@@ -17,34 +17,17 @@ const char *hc_waterway_parameter_names(void) { return HC_WATERWAY_PARAMETER_NAM
 
 size_t hc_waterway_size(void) { return sizeof(HcWaterway); }
 
-static int positive(const char *name, double value, const char *unit, HcError *err)
-{
-    char buf[32];
-    if (value > 0.0 && isfinite(value)) return HC_OK;
-    return hc_invalid(err, "%s must be > 0 %s, got %s", name, unit, hc_repr(value, buf, 32));
-}
-
-/* friction_coefficient: f L/(2 g D A^2) */
-static double friction(double f, double length, double diameter, double area)
-{
-    return f * length / (2.0 * HC_GRAVITY * diameter * area * area);
-}
-
 /* WaterwayParameters.check */
 static int check(const HcWaterway *m, HcError *err)
 {
-    char buf[32];
-    if (positive("rated head H_r", m->H_r, "m", err) ||
-        positive("rated flow Q_r", m->Q_r, "m^3/s", err) ||
-        positive("tunnel length L_t", m->L_t, "m", err) ||
-        positive("tunnel diameter D_t", m->D_t, "m", err))
+    if (hc_positive("rated head H_r", m->H_r, "m", err) ||
+        hc_positive("rated flow Q_r", m->Q_r, "m^3/s", err) ||
+        hc_positive("tunnel length L_t", m->L_t, "m", err) ||
+        hc_positive("tunnel diameter D_t", m->D_t, "m", err))
         return HC_INVALID;
-    if (!(m->f_t >= 0.0 && isfinite(m->f_t)))
-        return hc_invalid(err, "tunnel friction factor f_t must be >= 0, got %s",
-                          hc_repr(m->f_t, buf, 32));
-    if (m->elastic_tunnel && !(m->a_t > 0.0 && isfinite(m->a_t)))
-        return hc_invalid(err, "tunnel wave speed a_t must be > 0 m/s, got %s",
-                          hc_repr(m->a_t, buf, 32));
+    if (hc_non_negative("tunnel friction factor f_t", m->f_t, "", err)) return HC_INVALID;
+    if (m->elastic_tunnel && hc_positive("tunnel wave speed a_t", m->a_t, "m/s", err))
+        return HC_INVALID;
     if (!m->surge_tank) {
         if (!m->elastic_tunnel)
             return hc_invalid(err,
@@ -53,12 +36,8 @@ static int check(const HcWaterway *m, HcError *err)
                               "elastic_tunnel = true)");
         return HC_OK;
     }
-    if (!(m->A_s > 0.0 && isfinite(m->A_s)))
-        return hc_invalid(err, "surge tank area A_s must be > 0 m^2, got %s",
-                          hc_repr(m->A_s, buf, 32));
-    if (!(m->k_s >= 0.0 && isfinite(m->k_s)))
-        return hc_invalid(err, "throttle loss k_s must be >= 0 s^2/m^5, got %s",
-                          hc_repr(m->k_s, buf, 32));
+    if (hc_positive("surge tank area A_s", m->A_s, "m^2", err)) return HC_INVALID;
+    if (hc_non_negative("throttle loss k_s", m->k_s, "s^2/m^5", err)) return HC_INVALID;
     if (!(m->z_min < m->H_r && m->H_r < m->z_max))
         return hc_invalid(err,
                           "the rated tank level %.4g m must lie between the tunnel crown z_min = "
@@ -105,9 +84,10 @@ int hc_waterway_init(HcWaterway *m, const double v[HC_WATERWAY_N_PARAMETERS], do
     m->per_unit = per_unit;
     /* the properties: tunnel area, reach resistance, tunnel loss, reservoir level, tank */
     m->tunnel_area = HC_PI * hc_pow(m->D_t, 2.0) / 4.0;
-    m->R = friction(m->f_t, m->L_t / (double)m->N_t, m->D_t, m->tunnel_area);
-    tunnel_loss = m->elastic_tunnel ? (double)m->N_t * m->R
-                                    : friction(m->f_t, m->L_t, m->D_t, m->tunnel_area);
+    m->R = hc_friction_coefficient(m->f_t, m->L_t / (double)m->N_t, m->D_t, m->tunnel_area);
+    tunnel_loss = m->elastic_tunnel
+                      ? (double)m->N_t * m->R
+                      : hc_friction_coefficient(m->f_t, m->L_t, m->D_t, m->tunnel_area);
     q = (double)m->outlets * m->Q_r; /* rated_outflow */
     m->tank_params.reservoir_level = m->H_r + tunnel_loss * hc_pow(q, 2.0);
     m->tank_params.tunnel_inertance = m->L_t / (HC_GRAVITY * m->tunnel_area);
