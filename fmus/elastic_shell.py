@@ -41,7 +41,7 @@ class ElasticPenstockTurbineCore(_Core):
             )
             runner = SurfaceCluster.from_mapping(values)
             self._model = ElasticPenstockTurbineModel(
-                params, runner, self.formulation, self._start_time
+                params, runner, self._formulation, self._start_time
             )
         except ValueError as exc:
             # pythonfmu drops the log queue of a call that raises: the reason goes in the error
@@ -97,7 +97,7 @@ class ElasticPenstockTurbineCore(_Core):
         try:
             model.step(self.speed, self.opening, step_size, inlet_head=self.inlet_head)
         except ModelRangeError as exc:
-            self.log_error(f"{NAME}: {exc} in the step to t = {t_end:.6g} s")
+            self.log_discard(f"{NAME}: {exc} in the step to t = {t_end:.6g} s")
             return False
         self._cache_key = None
         return True

@@ -27,7 +27,7 @@ class WaterwayCore(_Core):
 
     surge_tank: bool
     elastic_tunnel: bool
-    outlets: float
+    outlets: int
     _start_time = 0.0
     _cache_key: tuple | None = None
     _cache: WaterwayOutputs = _UNDEFINED
@@ -38,7 +38,7 @@ class WaterwayCore(_Core):
             params = WaterwayParameters.from_mapping(
                 values, self.outlets, bool(self.surge_tank), bool(self.elastic_tunnel)
             )
-            self._model = WaterwayModel(params, self.formulation, self._start_time)
+            self._model = WaterwayModel(params, self._formulation, self._start_time)
         except ValueError as exc:
             # pythonfmu drops the log queue of a call that raises: the reason goes in the error
             msg = f"{NAME}: {exc}"

@@ -11,6 +11,7 @@ import pytest
 from native_support import HcError, HcWaterway, compile_kernel
 
 from hydrocosim.fmus import interface
+from hydrocosim.fmus.interface import FORMULATION
 from hydrocosim.fmus.physics import surge_tank
 from hydrocosim.fmus.physics.parameters import parameter_values
 from hydrocosim.fmus.physics.waterway import PARAMETER_NAMES, WaterwayModel, WaterwayParameters
@@ -43,7 +44,7 @@ def c_init(k, values, outlets=1.0, tank=True, elastic=False, formulation="per-un
         D(outlets),
         int(tank),
         int(elastic),
-        formulation.encode(),
+        FORMULATION.value(formulation),
         D(start),
         ctypes.byref(err),
     )
@@ -82,7 +83,6 @@ def test_kernel_takes_the_catalogue_parameters_in_their_order(k):
         ({"k_s": -1.0}, 1.0, True, False, "per-unit"),
         ({"z_max": 59.0}, 1.0, True, False, "per-unit"),
         ({"z_min": 61.0}, 1.0, True, False, "per-unit"),
-        ({}, 1.0, True, False, "pu"),
     ],
 )
 def test_refused_parameters_have_the_python_messages(

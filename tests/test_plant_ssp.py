@@ -66,11 +66,11 @@ def test_package_validates_holds_each_fmu_once_and_round_trips(package):
     _, ssp = package
     ssd = read_ssd(str(ssp))  # against the SSP 1.0 schema
     names = {e.name for e in ssd.system.elements}
-    assert names == {
+    assert names == {  # identifiers, as tools such as OMSimulator want them
         "Waterway",
-        "unit2.LoadSchedule",
+        "unit2_LoadSchedule",
         *(
-            f"unit{k}.{b}"
+            f"unit{k}_{b}"
             for k in (1, 2, 3)
             for b in ("PenstockTurbine", "GovernorServo", "Shafting")
         ),
@@ -85,9 +85,9 @@ def test_package_validates_holds_each_fmu_once_and_round_trips(package):
     ]
     system = read_ssp(ssp)
     assert system.coupling["order"][0] == "Waterway"
-    assert system.master_inputs == [("unit2.LoadSchedule", "unit2.Shafting.load_torque")]
-    assert system.components["unit3.Shafting"].parameters["load_torque"] == 1.0
-    assert system.components["Waterway"].parameters["outlets"] == 3.0
+    assert system.master_inputs == [("unit2_LoadSchedule", "unit2_Shafting.load_torque")]
+    assert system.components["unit3_Shafting"].parameters["load_torque"] == 1.0
+    assert system.components["Waterway"].parameters["outlets"] == 3
 
 
 def test_master_runs_the_package_as_the_plant_to_the_bit(package, native_fmus):
@@ -111,24 +111,31 @@ def lagged(ssp: Path):
         return execution.run().frame
 
 
+def tool_name(column: str) -> str:
+    """A column of the master's run as the tools name it (components ``unit1_Shafting``)."""
+    block, _, variable = column.rpartition(".")
+    return f"{block.replace('.', '_')}.{variable}"
+
+
 def test_libcosim_and_ecos_run_the_plant(package):
     """libcosim and ecos run the package unchanged: the master with their coupling
     (:class:`LaggedJacobiAlgorithm`) reproduces both to rounding."""
     _, ssp = package
     model = lagged(ssp)
+    tools = [tool_name(c) for c in COLUMNS]
     require_libcosim()
-    tool = run_libcosim(ssp, variables=COLUMNS)
+    tool = run_libcosim(ssp, variables=tools)
     shifted = model.iloc[1:].reset_index(drop=True)  # libcosim rows are t_1 ... t_N
     assert len(tool) == 200
-    for column in COLUMNS:
-        scale = max(1.0, float(np.abs(shifted[column]).max()))
-        assert max_abs_diff(tool[column], shifted[column]) <= 1e-12 * scale, column
+    for name in tools:  # the master's run of the package, its components' names
+        scale = max(1.0, float(np.abs(shifted[name]).max()))
+        assert max_abs_diff(tool[name], shifted[name]) <= 1e-12 * scale, name
     require_ecos()
-    tool = run_ecos(ssp, variables=COLUMNS)
+    tool = run_ecos(ssp, variables=tools)
     refreshed = lagged_refreshed(ssp)
-    for column in COLUMNS:
-        scale = max(1.0, float(np.abs(refreshed[column]).max()))
-        assert max_abs_diff(tool[column], refreshed[column]) <= 1e-12 * scale, column
+    for name in tools:
+        scale = max(1.0, float(np.abs(refreshed[name]).max()))
+        assert max_abs_diff(tool[name], refreshed[name]) <= 1e-12 * scale, name
 
 
 def lagged_refreshed(ssp: Path):

@@ -1,19 +1,21 @@
 """SSP 1.0 packages of a plant (docs/plant.md, docs/interop.md): every unit's three blocks under
-its name (``unit1.PenstockTurbine``, ...), a ``<unit>.LoadSchedule`` for each unit whose load
-changes, and the ``Waterway``, with the plant's connections, parameters and transfer order, as
-the plant's run has them (:func:`~hydrocosim.unit.plant.build_plant_execution`). Each FMU file
-goes into the package once, whatever the number of units that run it.
+its name (``unit1_PenstockTurbine``, ...: component names are identifiers, as tools such as
+OMSimulator want them), a ``<unit>_LoadSchedule`` for each unit whose load changes, and the
+``Waterway``, with the plant's connections, parameters and transfer order, as the plant's run
+has them (:func:`~hydrocosim.unit.plant.build_plant_execution`). Each FMU file goes into the
+package once, whatever the number of units that run it. ``hydrocosim run`` of the package names
+its results as the plant's run does (``unit1.Shafting.speed``: :func:`block_column`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 from ..cosim.connections import Connection, VariableRef
 from ..cosim.simulators import ParameterValue
 from ..errors import ModelError
-from ..unit.interface import LOAD_TORQUE_INPUT
+from ..unit.interface import BLOCKS, LOAD_TORQUE_INPUT
 from ..unit.plant_scenario import PlantScenario
 from .ssp import (
     LOAD_SCHEDULE,
@@ -43,6 +45,26 @@ def _sources(files: Mapping[str, Path]) -> dict[str, str]:
             by_file[key] = member
         out[name] = by_file[key]
     return out
+
+
+def component_name(block: str) -> str:
+    """The package's name of a plant's block: ``unit1.Shafting`` -> ``unit1_Shafting``."""
+    return block.replace(".", "_")
+
+
+def block_column(scenario: PlantScenario) -> Callable[[str], str]:
+    """The column of a run of the package as the plant's run names it: ``unit1_Shafting.x``
+    -> ``unit1.Shafting.x`` (every unit's blocks and load source; other columns as they are)."""
+    blocks = [f"{u}.{b}" for u in scenario.unit_names for b in (*BLOCKS, LOAD_SCHEDULE)]
+    names = {component_name(b) + ".": b + "." for b in blocks}
+
+    def rename(column: str) -> str:
+        for ssp, block in names.items():
+            if column.startswith(ssp):
+                return block + column[len(ssp) :]
+        return column
+
+    return rename
 
 
 def system_from_plant(
@@ -84,7 +106,18 @@ def system_from_plant(
     components = {}
     for name in [*sources, *execution.simulators]:  # load sources first: any order serves them
         connectors = component_connectors(name, models[name], connected)
-        components[name] = SspComponent(name, member[name], params.get(name, {}), connectors)
+        new = component_name(name)
+        components[new] = SspComponent(new, member[name], params.get(name, {}), connectors)
+
+    def ref(r: VariableRef) -> VariableRef:
+        return VariableRef(component_name(r.block), r.variable)
+
+    connections = [Connection(ref(c.source), ref(c.target)) for c in connections]
+    master_inputs = [
+        (component_name(c), str(ref(VariableRef.parse_among(t, execution.simulators))))
+        for c, t in master_inputs
+    ]
+    files = {component_name(n): p for n, p in files.items()}
     if not components:
         raise ModelError("a plant without blocks")
     system = SspSystem(
@@ -97,7 +130,7 @@ def system_from_plant(
         scenario.model_dump(mode="json"),
         coupling={
             "scheme": scenario.coupling.scheme,
-            "order": list(execution.algorithm.order),
+            "order": [component_name(n) for n in execution.algorithm.order],
             "extrapolation": scenario.coupling.extrapolation,
         },
         master_inputs=master_inputs,

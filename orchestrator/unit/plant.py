@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from hydrocosim.fmus.interface import FORMULATION
 from hydrocosim.fmus.physics.parameters import ParameterError, parameter_values
 
 from ..cosim.algorithms import make_algorithm
@@ -129,12 +130,12 @@ def waterway_parameters(
     if absent:
         raise ModelError(f"FMU of block {WATERWAY} lacks catalogue parameters {', '.join(absent)}")
     params: dict[str, ParameterValue] = dict(values)
-    params["formulation"] = scenario.scenario.formulation
+    params["formulation"] = FORMULATION.value(scenario.scenario.formulation)
     if "substep" in scenario.parameters:
         params["substep"] = scenario.parameters["substep"]
     params["surge_tank"] = scenario.waterway.surge_tank
     params["elastic_tunnel"] = scenario.waterway.tunnel == "elastic"
-    params["outlets"] = float(scenario.outlets)
+    params["outlets"] = scenario.outlets
     return params
 
 

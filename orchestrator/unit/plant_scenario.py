@@ -39,7 +39,7 @@ WATERWAY = "Waterway"
 WATERWAY_OWN = ("surge_tank", "elastic_tunnel", "outlets")
 """The Waterway's FMU parameters set by ``[waterway]``, never by ``[parameters]``."""
 
-_UNIT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]*")
+_UNIT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 
 class UnitConfig(_Section):
@@ -64,7 +64,7 @@ class UnitConfig(_Section):
     def _identifier(cls, value: str | None) -> str | None:
         if value is not None and (not _UNIT_NAME.fullmatch(value) or value == WATERWAY):
             raise ValueError(
-                f"expected a name of letters, digits, '_' and '-' starting with a letter, "
+                f"expected an identifier (letters, digits and '_', starting with a letter), "
                 f"not {WATERWAY!r}, got {value!r}"
             )
         return value

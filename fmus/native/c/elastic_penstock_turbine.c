@@ -60,7 +60,7 @@ Status model_reset(Instance *S)
     for (i = 0; i < HC_SURFACE_CLUSTER_N; ++i) runner_values[i] = S->reals[RUNNER[i]];
     hc_surface_cluster_from_values(&runner, runner_values);
     if (hc_elastic_init(&m->elastic, values, &runner, S->booleans[VR_surge_tank],
-                        S->reals[VR_moc_step], S->strings[VR_formulation], S->start_time, &err)) {
+                        S->reals[VR_moc_step], S->integers[VR_formulation], S->start_time, &err)) {
         hc_log(S, Error, "ElasticPenstockTurbine: %s", err.message);
         return Error;
     }
@@ -108,7 +108,7 @@ Status model_do_step(Instance *S, double t, double h)
     code = hc_elastic_step(&m->elastic, S->reals[VR_speed], S->reals[VR_opening], h,
                            S->reals[VR_inlet_head], &err);
     if (code == HC_RANGE) { /* the shell returns False: Discard */
-        hc_log(S, Error, "ElasticPenstockTurbine: %s in the step to t = %.6g s", err.message,
+        hc_log(S, Discard, "ElasticPenstockTurbine: %s in the step to t = %.6g s", err.message,
                t + h);
         return Discard;
     }

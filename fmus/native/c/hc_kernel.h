@@ -6,8 +6,8 @@
  * shafting.py, initial_state.py, integrators.py, blocks.py, moc.py, surge_tank.py, elastic.py,
  * waterway.py, load_schedule.py). Each function names its Python counterpart, and every floating-point
  * expression is written in the order Python evaluates it (left to right, the same intermediate
- * products), so that with -ffp-contract=off and without -ffast-math the results agree with
- * Python to the last bit or two (math.hypot is CPython's own and may differ from the C
+ * products), so that without fused multiply-adds and without -ffast-math the results agree
+ * with Python to the last bit or two (math.hypot is CPython's own and may differ from the C
  * library's in the last bit). tests/test_native_kernel.py holds the two together.
  *
  * Nothing here knows FMI. Functions return HC_OK (0), or HC_RANGE / HC_INVALID and fill an
@@ -15,6 +15,24 @@
  */
 #ifndef HC_KERNEL_H
 #define HC_KERNEL_H
+
+/* The floating-point contract, in the source: no contraction of a * b + c into a fused
+   multiply-add (which rounds once where Python rounds twice), whatever flags an importer
+   compiles sources/ with (-O2 -mfma -march=native, GNU C's default -ffp-contract=fast).
+   Every file with floating-point code includes this header before its first function. clang
+   honours C99's pragma; GCC ignores it (with a warning) and takes its own optimize pragma,
+   which applies to every function defined after it: -ffp-contract=off, and no SLP
+   vectorisation, whose add-subtract pairs GCC 12 fuses into vfmaddsub with -mfma even under
+   -ffp-contract=off (in the oil-film and seal forces); MSVC has fp_contract. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off", "no-tree-slp-vectorize")
+#elif defined(_MSC_VER)
+#pragma fp_contract(off)
+#else
+#pragma STDC FP_CONTRACT OFF
+#endif
 
 #include <stddef.h>
 
@@ -44,29 +62,14 @@ HC_API void hc_error_clear(HcError *err);
 /* x ** y as Python computes it: the C library's pow, called so that no compiler replaces
    pow(x, 2.0) by x * x (which differs from glibc's pow in the last bit now and then) */
 HC_API double hc_pow(double x, double y);
-/* float(text) of Python: the whole token, '.' as decimal point whatever the C locale, no hex;
-   0 on success */
-HC_API int hc_parse_double(const char *text, double *value);
 /* Shortest round-tripping decimal form of v, as Python's repr(float) [buf >= 32 chars]. */
 HC_API const char *hc_repr(double v, char *buf, size_t size);
-/* The text fields of the closure-law and load-schedule strings, as text_fields.py reads them:
-   ASCII white space, strip() of [*a, *b) (moves a and b inwards), and the fields of [a, b)
-   (separated by white space or ','): the first max copied into tokens with their full lengths
-   (a longer one cut in tokens, its length telling), the number of fields returned (it may
-   exceed max). hc_field_number: the number of a field, refusing one longer than
-   HC_TOKEN_SIZE - 1 characters (never cut) with text_fields.parse_number's message (0: OK;
-   HC_INVALID with the message; -1 where hc_parse_double fails: the caller says which field). */
-HC_API int hc_is_space(char c);
-HC_API void hc_strip(const char **a, const char **b);
-HC_API int hc_split_fields(const char *a, const char *b, char tokens[][HC_TOKEN_SIZE], int max,
-                           size_t *lengths);
-HC_API int hc_field_number(const char *token, size_t length, const char *what, double *value,
-                           HcError *err);
 
 /* ---- formulation.py ------------------------------------------------------------------- */
 #define HC_DEVIATION 0
 #define HC_PER_UNIT 1
-HC_API int hc_formulation(const char *name, int *per_unit, HcError *err);
+/* the formulation Enumeration's value (1 deviation, 2 per-unit) into HC_DEVIATION/HC_PER_UNIT */
+HC_API int hc_formulation(int value, int *per_unit, HcError *err);
 
 /* ---- integrators.py ------------------------------------------------------------------- */
 /* Right-hand side y' = f(t, y) of dimension n <= HC_MAX_DIM. */
@@ -146,13 +149,16 @@ HC_API void hc_governor_exact_step(double z, double y, double x, double accelera
                                    double k_p, double k_i, double k_d, double T_y, double dt,
                                    double out[2]);
 
+/* a closure law of GovernorServo's arrays; HC_LAW_MAX_POINTS (hc_limits.h) is their size */
 typedef struct { /* ClosureLaw, fixed capacity (limits.law_points) so that an FMU state is a
                    plain copy */
     int n;
     double times[HC_LAW_MAX_POINTS];
     double openings[HC_LAW_MAX_POINTS];
 } HcLaw;
-HC_API int hc_law_parse(const char *text, HcLaw *law, HcError *err);
+/* ClosureLaw(times[:n], openings[:n]) with its checks and messages */
+HC_API int hc_law_from_points(const double *times, const double *openings, int n, HcLaw *law,
+                              HcError *err);
 HC_API double hc_law_opening(const HcLaw *law, double t);
 HC_API double hc_law_slope(const HcLaw *law, double t);
 
@@ -163,10 +169,10 @@ typedef struct {
     HcLaw law;
     double z, y, time;
 } HcGovernor;
-/* mode "pid" or "law"; law_text is parsed only in mode "law" (as the shell does) */
+/* formulation and mode are the Enumerations' values (mode 1 pid, 2 law); law (built by
+   hc_law_from_points) is read only in mode law */
 HC_API int hc_governor_init(HcGovernor *m, double k_p, double k_i, double k_d, double T_y,
-                            const char *formulation, const char *mode, const char *law_text,
-                            HcError *err);
+                            int formulation, int mode, const HcLaw *law, HcError *err);
 HC_API double hc_governor_opening(const HcGovernor *m);
 HC_API double hc_governor_opening_rate(const HcGovernor *m, double speed, double acceleration);
 HC_API void hc_governor_step(HcGovernor *m, double speed, double acceleration, double dt,
@@ -339,7 +345,7 @@ HC_API size_t hc_elastic_size(void);
    rated steady state */
 HC_API int hc_elastic_init(HcElastic *m, const double values[HC_ELASTIC_N_PARAMETERS],
                            const HcSurfaceCluster *runner, int surge_tank, double moc_step,
-                           const char *formulation, double start_time, HcError *err);
+                           int formulation, double start_time, HcError *err);
 /* outputs(): torque, flow, head at m->time (the region brought up to date first) */
 HC_API int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3],
                               HcError *err);
@@ -385,8 +391,8 @@ HC_API size_t hc_waterway_size(void);
 /* WaterwayParameters.from_mapping + the model: the checks of the Python reference in its
    order (HC_INVALID with its message), the formulation after them; the rated steady state */
 HC_API int hc_waterway_init(HcWaterway *m, const double values[HC_WATERWAY_N_PARAMETERS],
-                            double outlets, int surge_tank, int elastic_tunnel,
-                            const char *formulation, double start_time, HcError *err);
+                            double outlets, int surge_tank, int elastic_tunnel, int formulation,
+                            double start_time, HcError *err);
 /* manifold_outflow over the outlets [m^3/s] */
 HC_API double hc_waterway_outflow(const HcWaterway *m,
                                   const double flows[HC_WATERWAY_MAX_OUTLETS]);
@@ -403,8 +409,9 @@ typedef struct { /* fixed capacity (HC_LOAD_MAX_CHANGES): an FMU state is a plai
     int n;
     double times[HC_LOAD_MAX_CHANGES], values[HC_LOAD_MAX_CHANGES], ramps[HC_LOAD_MAX_CHANGES];
 } HcLoadTable;
-/* LoadTable.parse + __post_init__: "time value [ramp]; ..." (',' also separates) */
-HC_API int hc_load_parse(double initial, const char *text, HcLoadTable *table, HcError *err);
+/* LoadTable(initial, changes[:n]).__post_init__ with its checks and messages */
+HC_API int hc_load_from_arrays(double initial, const double *times, const double *values,
+                               const double *ramps, int n, HcLoadTable *table, HcError *err);
 HC_API double hc_load_value(const HcLoadTable *table, double time);
 
 #endif

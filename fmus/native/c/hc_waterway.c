@@ -48,8 +48,8 @@ static int check(const HcWaterway *m, HcError *err)
 
 /* WaterwayParameters.from_mapping, the derived values, then WaterwayModel.__init__ */
 int hc_waterway_init(HcWaterway *m, const double v[HC_WATERWAY_N_PARAMETERS], double outlets,
-                     int surge_tank, int elastic_tunnel, const char *formulation,
-                     double start_time, HcError *err)
+                     int surge_tank, int elastic_tunnel, int formulation, double start_time,
+                     HcError *err)
 {
     double n = v[10], q, tunnel_loss;
     char buf[32];

@@ -60,9 +60,9 @@ Status model_reset(Instance *S)
     HcError err;
     int i;
     for (i = 0; i < HC_WATERWAY_N_PARAMETERS; ++i) values[i] = S->reals[PARAMETERS[i]];
-    if (hc_waterway_init(&m->waterway, values, S->reals[VR_outlets], S->booleans[VR_surge_tank],
-                         S->booleans[VR_elastic_tunnel], S->strings[VR_formulation],
-                         S->start_time, &err)) {
+    if (hc_waterway_init(&m->waterway, values, (double)S->integers[VR_outlets],
+                         S->booleans[VR_surge_tank], S->booleans[VR_elastic_tunnel],
+                         S->integers[VR_formulation], S->start_time, &err)) {
         hc_log(S, Error, "Waterway: %s", err.message);
         return Error;
     }
