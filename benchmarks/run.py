@@ -13,7 +13,8 @@
 (f) the native FMUs: the load step with them against the monolithic solver, its real-time
     factor, and libcosim against our master on the same native FMUs (benchmarks/native.py);
 (g) the master: the step loop, adaptive steps against fixed ones and the monolithic solver,
-    and whole ``hydrocosim`` processes (benchmarks/master.py).
+    and whole ``hydrocosim`` processes (benchmarks/master.py);
+(h) a plant of four units (13 native FMUs) against the unit alone (benchmarks/plant_bench.py).
 
 Ratios are of figures measured in this one run. See benchmarks/README.md.
 
@@ -43,6 +44,7 @@ import loadstep  # noqa: E402
 import master  # noqa: E402
 import native_bench  # noqa: E402
 import overhead  # noqa: E402
+import plant_bench  # noqa: E402
 import studies  # noqa: E402
 import suite_bench  # noqa: E402
 from framework import Context, Row, Section, fmt  # noqa: E402
@@ -69,6 +71,8 @@ REQUIRED_KEYS = (
     "study_runs_per_s_1",
     "study_runs_per_s_2",
     "study_overhead",
+    "plant4_vs_unit_ratio",
+    "plant4_vs_plant1_ratio",
 )
 """JSON keys always written (null if not measured)."""
 
@@ -116,6 +120,7 @@ SECTIONS: tuple[Section, ...] = (
     suite_bench.SECTION,
     native_bench.SECTION,
     master.SECTION,
+    plant_bench.SECTION,
     suite_bench.MEMORY,
     studies.SECTION,
 )

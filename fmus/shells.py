@@ -155,6 +155,7 @@ class PenstockTurbineCore(_Core):
     attributes of their catalogue names too (:data:`~.physics.turbine.PARAMETER_NAMES`)."""
     speed: float
     opening: float
+    inlet_head: float
     _state_attributes = ("speed", "opening", "_model")
 
     def _reset(self) -> None:
@@ -198,7 +199,7 @@ class PenstockTurbineCore(_Core):
         check_step("PenstockTurbine", current_time, step_size)
         t_end = current_time + step_size
         try:
-            self._model.step(self.speed, self.opening, step_size, self.substep)
+            self._model.step(self.speed, self.opening, step_size, self.substep, self.inlet_head)
         except ModelRangeError as exc:
             self.log_discard(f"PenstockTurbine: {exc} in the step to t = {t_end:.6g} s")
             return False

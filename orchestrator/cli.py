@@ -88,6 +88,10 @@ def _fmt(v: Any, spec: str = ".4f") -> str:
 
 def format_summary(s: dict[str, Any]) -> str:
     """Human-readable lines of a run summary, with the paper's values where given."""
+    if s.get("units"):  # a plant: each unit's lines and the Waterway's
+        from .unit.plant_summary import format_plant_summary
+
+        return format_plant_summary(s, format_summary)
     p = s.get("paper", {})
 
     def vs(key: str, pkey: str | None = None, spec: str = ".4f") -> str:
@@ -342,6 +346,10 @@ def cmd_suite(args: argparse.Namespace) -> int:
             "differences in percentage points):"
         )
         _say(suite_module.format_table(waterways))
+    plants = result.plants
+    if not plants.empty:
+        _say("\nPlants (a row per unit; rises in % of rated; surges of the tank in m):")
+        _say(suite_module.format_table(plants))
     for s in summaries:
         if s.get("error"):
             _say("\n" + _error_line(s))

@@ -285,8 +285,9 @@ def test_turbine_regions_torque_and_offset_are_bit_identical(k, name):
                 for b in range(3):
                     ref = turbine.region_change_offset(runner, 0.003, x, a, b, form)
                     assert call(k.hc_region_change_offset, p, 0.003, x, a, b, pu) == ref
-            ref = penstock.flow_derivative(h.value, 0.8, form)
-            assert call(k.hc_flow_derivative, h.value, 0.8, pu) == ref
+            for inlet in (1.0, 1.0 + 0.07 * x, 0.93):  # a reservoir, a plant's manifold
+                ref = penstock.flow_derivative(h.value, 0.8, form, inlet)
+                assert call(k.hc_flow_derivative, h.value, 0.8, pu, inlet) == ref
 
 
 def test_the_kernel_takes_the_runner_in_the_catalogue_order(k):
@@ -335,7 +336,7 @@ def test_penstock_turbine_block_with_region_switches_is_bit_identical(k, formula
     c, err = HcTurbine(), HcError()
     p = ctypes.byref(HcSurfaceCluster.of(runner))
     assert call(k.hc_turbine_init, ctypes.byref(c), p, 2.0, int(pu), ctypes.byref(err)) == 0
-    rng = np.random.default_rng(11)
+    rng, inlets = np.random.default_rng(11), np.random.default_rng(12)
     opening = 1.0 if pu else 0.0
     speed = 1.0 if pu else 0.0
     out = (D * 3)()
@@ -350,11 +351,19 @@ def test_penstock_turbine_block_with_region_switches_is_bit_identical(k, formula
         )
         assert tuple(out) == m_ref and c.offset == ref.offset
         switched += ref.offset != before
-        ref.step(speed, opening, 0.01, 0.005)
-        assert (
-            call(k.hc_turbine_step, ctypes.byref(c), speed, opening, 0.01, 0.005, ctypes.byref(err))
-            == 0
+        inlet = float(1.0 + inlets.normal(0, 0.02))  # the head of a plant's manifold
+        ref.step(speed, opening, 0.01, 0.005, inlet)
+        code = call(
+            k.hc_turbine_step,
+            ctypes.byref(c),
+            speed,
+            opening,
+            0.01,
+            0.005,
+            inlet,
+            ctypes.byref(err),
         )
+        assert code == 0
         assert c.flow == ref.flow
     assert switched > 10  # the walk did cross the region limits
 

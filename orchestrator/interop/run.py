@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -41,10 +41,10 @@ from ..cosim.simulator import Simulator
 from ..cosim.stopping import StopCondition
 from ..errors import HydrocosimError, ModelError, ScenarioError
 from ..signals import Pending
-from ..unit.interface import BLOCKS, DERIVATIVE_OUTPUTS, standstill_stop
-from ..unit.runner import RunOutput, commit_run_files
+from ..unit.interface import BLOCKS, DERIVATIVE_OUTPUTS, SHAFTING, standstill_stop
+from ..unit.plant_scenario import PlantScenario
+from ..unit.runner import RunOutput, commit_run_files, summarizer
 from ..unit.scenario import Scenario, validate_scenario
-from ..unit.summary import summarize
 from .ssp import (
     ANNOTATION_TYPE,
     COUPLING_ANNOTATION_TYPE,
@@ -185,12 +185,12 @@ def ssp_execution(
                     if not (c.source.block == component and str(c.target) == target)
                 ]
             algorithm = make_algorithm(
-                coupling["scheme"], order, coupling["extrapolation"], DERIVATIVE_OUTPUTS
+                coupling["scheme"], order, coupling["extrapolation"], _derivatives(scenario)
             )
         if scenario.load.changes and not system.master_inputs:  # an earlier export
             manipulators.append(LoadJumps(scenario.load.schedule()))
         if scenario.scenario.stop_at_standstill:
-            stops.append(standstill_stop())
+            stops += [standstill_stop(f"{p}{SHAFTING}") for p in _prefixes(scenario)]
     return Execution(
         sims,
         connections,
@@ -206,6 +206,23 @@ def ssp_execution(
     )
 
 
+def _prefixes(scenario: Scenario) -> list[str]:
+    """The component-name prefixes of the units: ``[""]``, or ``["unit1_", ...]`` of a plant
+    (its package names the blocks ``unit1_Shafting``, :mod:`.plant_ssp`)."""
+    if isinstance(scenario, PlantScenario):
+        return [f"{n}_" for n in scenario.unit_names]
+    return [""]
+
+
+def _derivatives(scenario: Scenario) -> dict[VariableRef, str]:
+    """The unit's derivative pairs, under every unit's prefix."""
+    return {
+        VariableRef(f"{p}{r.block}", r.variable): d
+        for p in _prefixes(scenario)
+        for r, d in DERIVATIVE_OUTPUTS.items()
+    }
+
+
 def _master_input(system: SspSystem, component: str, target: str, path: Path) -> Manipulator:
     """The manipulator of a master input: the schedule of the LoadSchedule component's own
     parameters (the LoadSchedule FMU computes the same function)."""
@@ -214,7 +231,7 @@ def _master_input(system: SspSystem, component: str, target: str, path: Path) ->
     if comp is None:
         raise ScenarioError(str(path), field, f"expected a component, got {component!r}")
     try:
-        ref = VariableRef.parse(target)
+        ref = VariableRef.parse_among(target, system.components)
         table = _load_table(comp.parameters)
     except (ValueError, TypeError) as exc:
         raise ScenarioError(
@@ -244,6 +261,7 @@ HYDROCOSIM_MODELS = (
     "Shafting",
     "ElasticPenstockTurbine",
     "LoadSchedule",
+    "Waterway",
 )
 """Models whose parameters the interface's and the catalogue's ranges describe."""
 
@@ -368,13 +386,19 @@ def run_ssp(
                 for name, f in files.items():
                     message = message.replace(str(f), f"{path}: {system.components[name].source}")
                 raise ModelError(message) from exc
+        column: Callable[[str], str] = str
+        if isinstance(scenario, PlantScenario):  # the blocks as the plant's run names them
+            from .plant_ssp import block_column
+
+            column = block_column(scenario)
+            result.frame = result.frame.rename(columns=column)
         summary: dict[str, Any] = {
             "ssp": path.name,
             "complete": result.complete,
             "error": result.message,
         }
         if scenario is not None:
-            summary = summarize(
+            summary = summarizer(scenario)(
                 result.frame,
                 scenario,
                 result.complete,
@@ -391,7 +415,7 @@ def run_ssp(
                 "units": {
                     "time": "s",
                     **{
-                        f"{n}.{v}": s.model.variables[v].unit
+                        column(f"{n}.{v}"): s.model.variables[v].unit
                         for n, s in execution.simulators.items()
                         for v in s.output_names
                     },

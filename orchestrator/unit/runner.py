@@ -126,13 +126,17 @@ class RunOutput:
 
 
 def block_parameters(
-    scenario: Scenario, models: Mapping[str, ModelInfo], scenario_file: Path | str | None
+    scenario: Scenario,
+    models: Mapping[str, ModelInfo],
+    scenario_file: Path | str | None,
+    optional: frozenset[str] = frozenset(),
 ) -> dict[str, dict[str, ParameterValue]]:
     """Parameters to set in each block: the parameter set with ``[parameters]`` overrides,
     the formulation, and the governor mode and closure law.
 
     Every catalogue parameter of a block must exist in its FMU (:class:`ModelError`); every
-    override must be a parameter of at least one FMU (:class:`ScenarioError`).
+    override must be a parameter of at least one FMU (:class:`ScenarioError`), but for the
+    ``optional`` ones, which the FMUs may lack (they are then not set).
     """
     file = _name(scenario_file)
     fmu_params = {b: set(m.names("parameter")) for b, m in models.items()}
@@ -147,6 +151,8 @@ def block_parameters(
                 f"set through {MANAGED_PARAMETERS[name]}, not [parameters]",
             )
         owners = [b for b, names in fmu_params.items() if name in names]
+        if not owners and name in optional:
+            continue
         if not owners:
             known = sorted(set().union(*fmu_params.values()) - set(MANAGED_PARAMETERS))
             raise ScenarioError(
@@ -240,21 +246,22 @@ def _name(scenario_file: Path | str | None) -> str:
     return "<scenario>" if scenario_file is None else str(scenario_file)
 
 
-def build_execution(
+def load_unit(
     scenario: Scenario,
     scenario_file: Path | None,
     fmu_paths: Mapping[str, Path],
-    progress: ProgressCallback | None = None,
     factory: SimulatorFactory = FMUSimulator,
-) -> Execution:
-    """The execution of one scenario (simulators loaded, nothing instantiated yet).
+    prefix: str = "",
+    optional: frozenset[str] = frozenset(),
+) -> tuple[dict[str, Simulator], dict[str, dict[str, ParameterValue]]]:
+    """The simulators of one unit's blocks (named ``<prefix>.<Block>`` with a prefix, as the
+    units of a plant) and their parameters, after checking the FMUs' interfaces, the unit's
+    connections and parameters, before anything is instantiated.
 
-    The FMUs' interfaces are checked here, before anything is instantiated: a block that lacks
-    a documented variable, or declares it with another causality or unit, is refused
-    (:class:`InvalidConnectionError`). An FMU named in the scenario's ``[fmus]`` that cannot be
-    used is a :class:`ScenarioError` on that field. The blocks transfer in ``[coupling] order``,
-    by default in the order of their FMUs' declared direct feedthrough
-    (:func:`~hydrocosim.cosim.ordering.transfer_order`; an algebraic loop is refused).
+    A block that lacks a documented variable, or declares it with another causality or unit,
+    is refused (:class:`InvalidConnectionError`). An FMU named in the scenario's ``[fmus]``
+    that cannot be used is a :class:`ScenarioError` on that field. ``optional`` are
+    ``[parameters]`` names the unit's FMUs may lack (a plant's Waterway parameters).
     """
     file = _name(scenario_file)
     given_files = scenario.fmus.files()
@@ -267,7 +274,7 @@ def build_execution(
     sims: dict[str, Simulator] = {}
     for b in BLOCKS:
         try:
-            sims[b] = factory(b, Path(fmu_paths[b]))
+            sims[b] = factory(f"{prefix}.{b}" if prefix else b, Path(fmu_paths[b]))
         except ModelError as exc:
             raise given(b, exc, "an FMI 2.0 or 3.0 co-simulation FMU") from None
     models = {b: s.model for b, s in sims.items()}
@@ -286,7 +293,7 @@ def build_execution(
         if problem is not None:
             raise given(b, ModelError(f"FMU {fmu_paths[b]}: {problem}"), "an unedited FMU")
     try:
-        params = block_parameters(scenario, models, scenario_file)
+        params = block_parameters(scenario, models, scenario_file, optional)
     except ModelError as exc:
         culprit = next((b for b in given_files if f"block {b} " in str(exc)), None)
         raise (
@@ -296,13 +303,23 @@ def build_execution(
         problem = block_problem(info.model_name, params[b])
         if problem is not None:
             raise ScenarioError(file, "parameters", f"the {info.model_name} block: {problem}")
-    c = scenario.coupling
-    variables = (
-        [VariableRef.parse(v) for v in scenario.output.variables]
-        if scenario.output.variables
-        else None
-    )
-    for ref in variables or []:  # before anything is instantiated, naming the field
+    if prefix:
+        return {s.name: s for s in sims.values()}, {f"{prefix}.{b}": v for b, v in params.items()}
+    return sims, params
+
+
+def check_output_variables(
+    scenario: Scenario, scenario_file: Path | None, models: Mapping[str, ModelInfo]
+) -> list[VariableRef] | None:
+    """The ``[output] variables`` as references to real outputs of the blocks (``None``:
+    every output), or a :class:`ScenarioError` on that field before anything is
+    instantiated. A name is read with the longest block name it starts with
+    (``unit1.Shafting.speed``: block ``unit1.Shafting``)."""
+    if not scenario.output.variables:
+        return None
+    refs = []
+    for text in scenario.output.variables:
+        ref = VariableRef.parse_among(text, models)
         model = models.get(ref.block)
         outputs = [n for n in model.names("output") if model.variables[n].is_real] if model else []
         if ref.variable not in outputs:
@@ -312,16 +329,35 @@ def build_execution(
                 else f"the blocks are {', '.join(models)}"
             )
             raise ScenarioError(
-                file,
+                _name(scenario_file),
                 "output.variables",
                 f"expected outputs of the blocks, got {str(ref)!r} ({where})",
             )
+        refs.append(ref)
+    return refs
+
+
+def build_execution(
+    scenario: Scenario,
+    scenario_file: Path | None,
+    fmu_paths: Mapping[str, Path],
+    progress: ProgressCallback | None = None,
+    factory: SimulatorFactory = FMUSimulator,
+) -> Execution:
+    """The execution of one scenario (simulators loaded, nothing instantiated yet), after the
+    checks of :func:`load_unit` and :func:`check_output_variables`. The blocks transfer in
+    ``[coupling] order``, by default in the order of their FMUs' declared direct feedthrough
+    (:func:`~hydrocosim.cosim.ordering.transfer_order`; an algebraic loop is refused)."""
+    sims, params = load_unit(scenario, scenario_file, fmu_paths, factory)
+    models = {b: s.model for b, s in sims.items()}
+    variables = check_output_variables(scenario, scenario_file, models)
+    c = scenario.coupling
     control = scenario.step_control()
     if control is not None:
         try:  # before anything is instantiated, naming the FMU that cannot
             check_state_support(sims)
         except ModelError as exc:
-            raise ScenarioError(file, "coupling.step", str(exc)) from None
+            raise ScenarioError(_name(scenario_file), "coupling.step", str(exc)) from None
     order = c.order or transfer_order(models, unit_connections(), BLOCKS)
     return Execution(
         sims,
@@ -401,15 +437,13 @@ def run_monolithic(
     """The scenario solved by the monolithic reference (:mod:`hydrocosim.unit.monolithic`), as a
     :class:`RunResult` with the co-simulation's columns, and its metadata (naming the scenario
     ``name``, by default the file's name)."""
-    from hydrocosim.fmus.physics.coupled import OUTPUTS
-
-    from .monolithic import REFERENCE_OPTIONS, monolithic_frame, output_interval
+    from .monolithic import REFERENCE_OPTIONS, monolithic_columns, monolithic_frame, output_interval
 
     try:
         frame = monolithic_frame(scenario, _name(scenario_file))
         error = None
     except ArithmeticError as exc:  # solver failure or a shaft-model singularity
-        frame = pd.DataFrame(columns=["time", *OUTPUTS])
+        frame = pd.DataFrame(columns=["time", *monolithic_columns(scenario)])
         error = FMUError("monolithic", float("nan"), str(exc))
     interval = output_interval(scenario)
     n = round(scenario.scenario.end_time / interval)
@@ -516,15 +550,14 @@ def run_scenario(
             result, meta = run_monolithic(scenario, scenario_file, name)
         else:
             try:
-                paths = resolve_fmu_paths(scenario, scenario_file, fmu_paths)
-                execution = build_execution(scenario, scenario_file, paths, progress, factory)
+                execution = _execution(scenario, scenario_file, fmu_paths, progress, factory)
             except ScenarioError as exc:  # an override is blamed on where it came from
                 raise blame(exc, origins_of(overrides)) from None
             rescue = _rescue(execution, scenario, scenario_file, name, writer)
             with Watchdog(rescue) as watchdog:  # the run ends even inside a long FMU call
                 execution.on_settle = watchdog.settle
                 result = execution.run()
-        summary = summarize(
+        summary = summarizer(scenario)(
             result.frame,
             scenario,
             result.complete,
@@ -565,7 +598,7 @@ def _rescue(
         error = RunInterrupted(t if t is not None else execution.start, signum)
         error.args = (f"{error}: FMU {busy} did not return from its call within {GRACE_S:g} s",)
         result = RunResult(frame, False, error, execution.n_steps, max(len(frame) - 1, 0))
-        summary = summarize(frame, scenario, False, result.message, name, None)
+        summary = summarizer(scenario)(frame, scenario, False, result.message, name, None)
         where = ""
         if writer is not None:
             out = RunOutput(scenario, scenario_file, result, summary, None)
@@ -579,6 +612,36 @@ def _rescue(
         return f"hydrocosim: error: {error}{where}"
 
     return rescue
+
+
+def _execution(
+    scenario: Scenario,
+    scenario_file: Path | None,
+    fmu_paths: Mapping[str, Path] | None,
+    progress: ProgressCallback | None,
+    factory: SimulatorFactory,
+) -> Execution:
+    """The execution of a unit's scenario, or of a plant's (:mod:`.plant`)."""
+    from .plant_scenario import PlantScenario
+
+    if isinstance(scenario, PlantScenario):
+        from .plant import build_plant_execution
+
+        return build_plant_execution(scenario, scenario_file, fmu_paths, progress, factory)
+    paths = resolve_fmu_paths(scenario, scenario_file, fmu_paths)
+    return build_execution(scenario, scenario_file, paths, progress, factory)
+
+
+def summarizer(scenario: Scenario) -> Callable[..., dict[str, Any]]:
+    """:func:`~.summary.summarize`, or for a plant
+    :func:`~.plant_summary.summarize_plant`."""
+    from .plant_scenario import PlantScenario
+
+    if isinstance(scenario, PlantScenario):
+        from .plant_summary import summarize_plant
+
+        return summarize_plant
+    return summarize
 
 
 def commit_run_files(
@@ -613,8 +676,15 @@ def write_run_files(
     files = dict(results_io.write_results(folder, frame, meta))
     files["summary"] = results_io.write_json(folder / "summary.json", summary)
     if plots and scenario is not None and len(frame):
-        from .plotting import save_run_plots
+        from .plant_scenario import PlantScenario
 
         with phase(PLOTS, f"plots of case {scenario.scenario.case}"):
-            files.update(save_run_plots(frame, scenario, folder))
+            if isinstance(scenario, PlantScenario):
+                from .plant_summary import save_plant_plots
+
+                files.update(save_plant_plots(frame, scenario, folder))
+            else:
+                from .plotting import save_run_plots
+
+                files.update(save_run_plots(frame, scenario, folder))
     return files
