@@ -290,6 +290,62 @@ HC_API int hc_elastic_advance_level(HcElastic *m, double speed, double opening, 
    levels before the failing one stay done and m->time is unchanged, as in Python */
 HC_API int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, HcError *err);
 
+/* ---- suter.py, suter_file.py: the complete characteristic in Suter form --------------- */
+#define HC_SUTER_MAX_OPENINGS 64 /* the most openings (rows) of a table */
+#define HC_SUTER_RATED_X (1.25 * 3.14159265358979323846) /* suter.RATED_X */
+typedef struct { /* suter.SuterTable: one allocation, freed by hc_suter_free */
+    int n_open, n_x;
+    const double *openings; /* [n_open], increasing */
+    const double *v;        /* [n_open], 1/openings reversed (increasing) */
+    const double *x;        /* [n_x], 0 ... 2 pi */
+    const double *wh, *wb;  /* [n_open * n_x], row k = openings[k] */
+    const double *dwh, *dwb;
+    const double *weights; /* [3 n_open]: node_slope_weights of each node of v */
+    const int *first;      /* [n_open]: their first node */
+    char source[256];      /* the file, for messages */
+} HcSuter;
+/* parse_table / read_table: HC_INVALID with the Python message (file, row, column) */
+HC_API int hc_suter_parse(const char *text, size_t size, const char *file, HcSuter **table,
+                          HcError *err);
+HC_API int hc_suter_read_file(const char *path, HcSuter **table, HcError *err);
+HC_API void hc_suter_free(HcSuter *table);
+/* SuterTable.values: (WH, WB, dWH/dx, dWB/dx) at x and an opening >= the smallest; with
+   head_only WB and dWB/dx are not computed (the others are the same to the bit) */
+HC_API void hc_suter_values(const HcSuter *table, double x, double opening, int head_only,
+                            double out[4]);
+
+/* ---- characteristic.py: the characteristic turbine (per-unit) --------------------------- */
+/* head_and_slope: (h, dh/dq) at an opening > 0 */
+HC_API void hc_char_head_and_slope(const HcSuter *t, double q, double n, double opening,
+                                   double out[2]);
+HC_API double hc_char_zero_flow_torque(const HcSuter *t, double n);
+HC_API double hc_char_torque(const HcSuter *t, double q, double n, double opening);
+/* column_step: one SDIRK step of the rigid column; HC_RANGE where the root is not found */
+HC_API int hc_char_column_step(const HcSuter *t, double q, double n, double opening,
+                               double inlet_head, double T_w, double h, double *q_new,
+                               HcError *err);
+/* column_substeps: their number (returned, -1 where Python raises) and size *h */
+HC_API long hc_char_column_substeps(double dt, double substep, const HcSuter *t, double q,
+                                    double n, double opening, double T_w, double *h,
+                                    HcError *err);
+/* turbine_node: (H, Q) at the MOC turbine node */
+HC_API int hc_char_turbine_node(const HcSuter *t, double c_plus, double B, double n,
+                                double opening, double H_r, double Q_r, double guess,
+                                double out[2], HcError *err);
+
+/* characteristic_blocks.CharacteristicPenstockTurbineModel (the table is the caller's) */
+typedef struct {
+    double T_w;
+    int per_unit;
+    double flow, inlet_head;
+} HcCharTurbine;
+HC_API int hc_char_turbine_init(HcCharTurbine *m, double T_w, int per_unit, HcError *err);
+/* outputs(): torque, flow, head */
+HC_API void hc_char_turbine_outputs(const HcCharTurbine *m, const HcSuter *t, double speed,
+                                    double opening, double out[3]);
+HC_API int hc_char_turbine_step(HcCharTurbine *m, const HcSuter *t, double speed,
+                                double opening, double dt, double substep, HcError *err);
+
 /* ---- load_schedule.LoadTable ---------------------------------------------------------- */
 #define HC_LOAD_MAX_CHANGES 1024 /* fixed capacity: an FMU state is a plain copy */
 typedef struct {

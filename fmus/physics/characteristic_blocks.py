@@ -1,0 +1,116 @@
+"""Block A with the characteristic turbine (:mod:`.characteristic`): the rigid water column and
+the elastic penstock, with the interface of the surface-cluster blocks (docs/characteristic.md,
+The characteristic turbine).
+
+Inputs speed and opening, outputs torque, flow and head, in the formulation's values
+(deviation or per-unit); the table is per-unit of the rated point, so each block converts at
+its boundary. Unlike the surface cluster, the characteristic needs no region state: the torque
+is a function of the state and the inputs alone.
+"""
+
+from __future__ import annotations
+
+from . import characteristic as ch
+from .elastic import ElasticPenstockParameters, ElasticPenstockTurbineModel
+from .formulation import DEVIATION, Formulation, check_formulation, rated_value, to_per_unit
+from .suter import SuterTable
+
+
+def _from_per_unit(value: float, formulation: Formulation) -> float:
+    """The formulation's value of a per-unit value: a deviation value - 1, or itself."""
+    return value - 1.0 if formulation == DEVIATION else value
+
+
+class CharacteristicPenstockTurbineModel:
+    """Block A, rigid: the water column q' = (h_in - h)/T_w and the characteristic turbine.
+
+    State: the flow q (Q). Inputs speed x (X), opening y (Y). Outputs torque, flow, head.
+    The inlet head h_in is the reservoir's, 1 per unit (rated head at zero losses, as the
+    rigid column of the paper).
+    """
+
+    def __init__(self, table: SuterTable, T_w: float, formulation: Formulation = DEVIATION):
+        if not T_w > 0.0:
+            raise ValueError(f"T_w must be > 0 s, got {T_w}")
+        self.table = table
+        self.T_w = T_w
+        self.formulation = check_formulation(formulation)
+        self.flow = rated_value(self.formulation)
+        """Flow q (Q), the state [pu]."""
+        self.inlet_head = 1.0
+        """Per-unit head at the inlet of the column h_in [pu]."""
+
+    def _per_unit(self, value: float) -> float:
+        return to_per_unit(value, self.formulation)
+
+    def head(self, flow: float, speed: float, opening: float) -> float:
+        """Head h (H) at the turbine: the characteristic's, the inlet head with the vanes
+        closed (the column at rest)."""
+        y = self._per_unit(opening)
+        if y <= 0.0:
+            h = self.inlet_head
+        else:
+            h = ch.characteristic_head(self.table, self._per_unit(flow), self._per_unit(speed), y)
+        return _from_per_unit(h, self.formulation)
+
+    def torque(self, flow: float, speed: float, opening: float) -> float:
+        """Torque m_t (M) from the characteristic."""
+        pu = self._per_unit
+        m = ch.characteristic_torque(self.table, pu(flow), pu(speed), pu(opening))
+        return _from_per_unit(m, self.formulation)
+
+    def outputs(self, speed: float, opening: float) -> tuple[float, float, float]:
+        """(torque, flow, head) at the current state for the given inputs."""
+        flow = self.flow
+        return self.torque(flow, speed, opening), flow, self.head(flow, speed, opening)
+
+    def step(self, speed: float, opening: float, dt: float, substep: float) -> None:
+        """Advance the flow over ``dt`` with the inputs held: equal SDIRK substeps
+        (:func:`.characteristic.column_step`) of at most ``substep``, shorter where the column
+        is stiff (:func:`.characteristic.column_substeps`)."""
+        pu = self._per_unit
+        q, n, y = pu(self.flow), pu(speed), pu(opening)
+        count, h = ch.column_substeps(dt, substep, self.table, q, n, y, self.T_w)
+        for _ in range(count):
+            q = ch.column_step(self.table, q, n, y, self.inlet_head, self.T_w, h)
+        self.flow = _from_per_unit(q, self.formulation)
+
+
+class ElasticCharacteristicTurbineModel(ElasticPenstockTurbineModel):
+    """Block A, elastic: the MOC penstock of
+    :class:`~hydrocosim.fmus.physics.elastic.ElasticPenstockTurbineModel` ending in the
+    characteristic turbine (:func:`.characteristic.turbine_node`)."""
+
+    def __init__(
+        self,
+        table: SuterTable,
+        params: ElasticPenstockParameters,
+        formulation: Formulation = DEVIATION,
+        start_time: float = 0.0,
+    ):
+        self.table = table
+        super().__init__(params, formulation, start_time)
+
+    def head(self, flow: float, speed: float, opening: float) -> float:
+        """Relative head h (H) of the turbine at flow q (Q) (the characteristic's; with the
+        vanes closed the node's head, which needs the penstock: NaN here)."""
+        pu = lambda v: to_per_unit(v, self.formulation)  # noqa: E731
+        y = pu(opening)
+        if y <= 0.0:
+            return float("nan")
+        h = ch.characteristic_head(self.table, pu(flow), pu(speed), y)
+        return _from_per_unit(h, self.formulation)
+
+    def _turbine_node(self, c_plus: float, speed: float, opening: float) -> tuple[float, float]:
+        p = self.params
+        n, y = to_per_unit(speed, self.formulation), to_per_unit(opening, self.formulation)
+        guess = float(self.Q[-1]) / p.Q_r
+        return ch.turbine_node(self.table, c_plus, self.B, n, y, p.H_r, p.Q_r, guess)
+
+    def outputs(self, speed: float, opening: float) -> tuple[float, float, float]:
+        """(torque, flow, head) now for the given inputs."""
+        H, Q = self._turbine_node(self._incoming(), speed, opening)
+        h, q = self._relative(H, Q)
+        pu = lambda v: to_per_unit(v, self.formulation)  # noqa: E731
+        m = ch.characteristic_torque(self.table, Q / self.params.Q_r, pu(speed), pu(opening))
+        return _from_per_unit(m, self.formulation), q, h
