@@ -28,7 +28,14 @@ E = ctypes.POINTER(HcError)
 class HcCharTurbine(ctypes.Structure):
     """The kernel's HcCharTurbine."""
 
-    _fields_ = (("T_w", D), ("per_unit", ctypes.c_int), ("flow", D), ("inlet_head", D))
+    _fields_ = (
+        ("T_w", D),
+        ("per_unit", ctypes.c_int),
+        ("flow", D),
+        ("inlet_head", D),
+        ("stepped", ctypes.c_int),
+        ("mean_head", D),
+    )
 
 
 @pytest.fixture(scope="module")

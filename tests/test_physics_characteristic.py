@@ -271,6 +271,10 @@ def test_rigid_block_is_steady_at_rated_and_closed_vanes_stop_the_flow(table, fo
     block.step(rated, closed, 0.01, 0.005)
     torque, flow, head = block.outputs(rated, closed)
     assert flow == closed  # no flow
+    # the column stopped within the step: its mean head is the rigid column's water hammer
+    assert head == pytest.approx(rated + 2.0 * 1.0 / 0.01, rel=1e-12)
+    block.step(rated, closed, 0.01, 0.005)
+    torque, flow, head = block.outputs(rated, closed)
     assert head == rated  # the column at rest: the inlet head
     assert torque == pytest.approx(ch.zero_flow_torque(table, 1.0) - (1.0 - rated))
     with pytest.raises(ValueError, match="T_w"):

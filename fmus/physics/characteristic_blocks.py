@@ -27,6 +27,13 @@ class CharacteristicPenstockTurbineModel:
     State: the flow q (Q). Inputs speed x (X), opening y (Y). Outputs torque, flow, head.
     The inlet head h_in is the reservoir's, 1 per unit (rated head at zero losses, as the
     rigid column of the paper).
+
+    The head output is the column's mean head over the last step, h_in - T_w (q_k+1 - q_k)/dt
+    (the momentum balance of Eq. 4 over the step; the characteristic's head before the first
+    step): where the vanes close the column is stiff (dh/dq ~ 1/Y) and the characteristic's
+    head at the new opening of a communication point, with the flow of the old, would jump
+    by (Y_k/Y_k+1)^2, an artefact of the opening held over a step (docs/characteristic.md,
+    The rigid column). The torque is the characteristic's at the current state and inputs.
     """
 
     def __init__(self, table: SuterTable, T_w: float, formulation: Formulation = DEVIATION):
@@ -39,6 +46,8 @@ class CharacteristicPenstockTurbineModel:
         """Flow q (Q), the state [pu]."""
         self.inlet_head = 1.0
         """Per-unit head at the inlet of the column h_in [pu]."""
+        self.mean_head: float | None = None
+        """Per-unit mean head over the last step [pu]; None before the first."""
 
     def _per_unit(self, value: float) -> float:
         return to_per_unit(value, self.formulation)
@@ -60,9 +69,14 @@ class CharacteristicPenstockTurbineModel:
         return _from_per_unit(m, self.formulation)
 
     def outputs(self, speed: float, opening: float) -> tuple[float, float, float]:
-        """(torque, flow, head) at the current state for the given inputs."""
+        """(torque, flow, head) at the current state for the given inputs; the head is the
+        mean over the last step (the class docstring)."""
         flow = self.flow
-        return self.torque(flow, speed, opening), flow, self.head(flow, speed, opening)
+        if self.mean_head is None:
+            head = self.head(flow, speed, opening)
+        else:
+            head = _from_per_unit(self.mean_head, self.formulation)
+        return self.torque(flow, speed, opening), flow, head
 
     def step(self, speed: float, opening: float, dt: float, substep: float) -> None:
         """Advance the flow over ``dt`` with the inputs held: equal SDIRK substeps
@@ -71,8 +85,11 @@ class CharacteristicPenstockTurbineModel:
         pu = self._per_unit
         q, n, y = pu(self.flow), pu(speed), pu(opening)
         count, h = ch.column_substeps(dt, substep, self.table, q, n, y, self.T_w)
+        start = q
         for _ in range(count):
             q = ch.column_step(self.table, q, n, y, self.inlet_head, self.T_w, h)
+        if dt > 0.0:
+            self.mean_head = self.inlet_head - self.T_w * (q - start) / dt
         self.flow = _from_per_unit(q, self.formulation)
 
 

@@ -199,6 +199,8 @@ int hc_char_turbine_init(HcCharTurbine *m, double T_w, int per_unit, HcError *er
     m->per_unit = per_unit;
     m->flow = per_unit ? 1.0 : 0.0;
     m->inlet_head = 1.0;
+    m->stepped = 0;
+    m->mean_head = 0.0;
     return HC_OK;
 }
 
@@ -219,7 +221,9 @@ void hc_char_turbine_outputs(const HcCharTurbine *m, const HcSuter *t, double sp
     out[0] = from_pu(m, hc_char_torque(t, to_pu(m, flow), to_pu(m, speed), to_pu(m, opening)));
     out[1] = flow;
     y = to_pu(m, opening);
-    if (y <= 0.0)
+    if (m->stepped)
+        h = m->mean_head;
+    else if (y <= 0.0)
         h = m->inlet_head;
     else {
         hc_char_head_and_slope(t, to_pu(m, flow), to_pu(m, speed), y, hs);
@@ -231,11 +235,15 @@ void hc_char_turbine_outputs(const HcCharTurbine *m, const HcSuter *t, double sp
 int hc_char_turbine_step(HcCharTurbine *m, const HcSuter *t, double speed, double opening,
                          double dt, double substep, HcError *err)
 {
-    double h, q = to_pu(m, m->flow), n = to_pu(m, speed), y = to_pu(m, opening);
+    double h, q = to_pu(m, m->flow), n = to_pu(m, speed), y = to_pu(m, opening), start = q;
     long count = hc_char_column_substeps(dt, substep, t, q, n, y, m->T_w, &h, err), i;
     if (count < 0) return HC_INVALID;
     for (i = 0; i < count; ++i)
         if (hc_char_column_step(t, q, n, y, m->inlet_head, m->T_w, h, &q, err)) return HC_RANGE;
+    if (dt > 0.0) {
+        m->mean_head = m->inlet_head - m->T_w * (q - start) / dt;
+        m->stepped = 1;
+    }
     m->flow = from_pu(m, q);
     return HC_OK;
 }

@@ -338,6 +338,8 @@ typedef struct {
     double T_w;
     int per_unit;
     double flow, inlet_head;
+    int stepped;      /* mean_head is not None */
+    double mean_head; /* per-unit mean head over the last step */
 } HcCharTurbine;
 HC_API int hc_char_turbine_init(HcCharTurbine *m, double T_w, int per_unit, HcError *err);
 /* outputs(): torque, flow, head */
