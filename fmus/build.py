@@ -25,7 +25,10 @@ import shutil
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Mapping
 from pathlib import Path
+
+from .interface import CHARACTERISTIC_MODELS, CHARACTERISTIC_RESOURCE
 
 BLOCK_SLAVES: dict[str, str] = {
     "PenstockTurbine": "hydrocosim_penstock_turbine.py",
@@ -204,13 +207,24 @@ def make_deterministic(fmu: Path) -> str:
     return guid
 
 
-def _build(scripts: dict[str, Path], out: Path, fmi_version: int) -> dict[str, Path]:
-    """Build one FMU per (name, slave script) into ``out`` (atomic rename of each file)."""
+def _build(
+    scripts: dict[str, Path],
+    out: Path,
+    fmi_version: int,
+    resources: Mapping[str, bytes] | None = None,
+) -> dict[str, Path]:
+    """Build one FMU per (name, slave script) into ``out`` (atomic rename of each file), each
+    with the ``resources`` (file name -> bytes) in its ``resources/`` folder."""
     builder = _builder(fmi_version)
     out.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}
     with tempfile.TemporaryDirectory(prefix="hydrocosim_build_") as tmp:
         stage = Path(tmp)
+        extra = []
+        for file_name, data in (resources or {}).items():
+            (stage / "resources").mkdir(exist_ok=True)
+            extra.append(stage / "resources" / file_name)
+            extra[-1].write_bytes(data)
         for name, source in scripts.items():
             pkg = package_name(name, fmi_version)
             _forget_modules(pkg, stage)
@@ -221,7 +235,7 @@ def _build(scripts: dict[str, Path], out: Path, fmi_version: int) -> dict[str, P
             # pythonfmu3 0.3 writes canHandleVariableCommunicationStepSize="false" by mistake
             options = {"canHandleVariableCommunicationStepSize": True} if fmi_version == 3 else {}
             built = builder.build_FMU(
-                script, dest=stage / "out", project_files=[package], **options
+                script, dest=stage / "out", project_files=[package, *extra], **options
             )
             make_deterministic(Path(built))
             final = out / f"{name}.fmu"
@@ -292,3 +306,43 @@ def ensure_load_schedule(out_dir: Path | str | None = None) -> Path:
     path = build_load_schedule(out)
     stamp.write_text(digest + "\n")
     return path
+
+
+def characteristic_key(table_text: str) -> str:
+    """The key of the FMUs that carry a characteristic table: a hash of its text."""
+    return hashlib.sha256(table_text.encode("utf-8")).hexdigest()[:16]
+
+
+def build_characteristic_fmus(
+    table_text: str, out_dir: Path | str, fmi_version: int = 2
+) -> dict[str, Path]:
+    """Build the models of :data:`~.interface.CHARACTERISTIC_MODELS` (PenstockTurbine,
+    ElasticPenstockTurbine) with the characteristic table ``table_text`` in their
+    ``resources/`` (as :data:`~.interface.CHARACTERISTIC_RESOURCE`) into ``out_dir``."""
+    folder, slaves = _slaves(fmi_version)
+    scripts = {model: folder / slaves[model] for model in CHARACTERISTIC_MODELS}
+    resources = {CHARACTERISTIC_RESOURCE: table_text.encode("utf-8")}
+    return _build(scripts, Path(out_dir), fmi_version, resources)
+
+
+def ensure_characteristic_fmus(
+    table_text: str, fmi_version: int = 2, out_dir: Path | str | None = None
+) -> dict[str, Path]:
+    """Paths of the pythonfmu FMUs with the characteristic table ``table_text``, built on
+    demand: by default into ``characteristic-<key>`` of :func:`default_fmu_dir` (keyed by the
+    table's text and, through that folder, by the sources), stamped in ``CHARACTERISTIC_HASH``."""
+    key = characteristic_key(table_text)
+    base = default_fmu_dir(fmi_version) / f"characteristic-{key}"
+    out = Path(out_dir) if out_dir is not None else base
+    paths = {model: out / f"{model}.fmu" for model in CHARACTERISTIC_MODELS}
+    stamp = out / "CHARACTERISTIC_HASH"
+    digest = f"{source_hash(fmi_version)} {key}"
+    if (
+        stamp.exists()
+        and stamp.read_text().strip() == digest
+        and all(p.exists() for p in paths.values())
+    ):
+        return paths
+    paths = build_characteristic_fmus(table_text, out, fmi_version)
+    stamp.write_text(digest + "\n")
+    return paths

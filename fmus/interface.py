@@ -119,6 +119,12 @@ MOC_STEP_DESCRIPTION = (
     "number a_p*moc_step*N_p/L_p equal to 1"
 )
 
+CHARACTERISTIC_MODELS: tuple[str, ...] = ("PenstockTurbine", "ElasticPenstockTurbine")
+"""The models that can run the characteristic turbine (a Suter table in their resources)."""
+CHARACTERISTIC_RESOURCE = "characteristic.csv"
+"""The file of the characteristic table in an FMU's ``resources/`` folder
+(:mod:`hydrocosim.fmus.physics.suter_file`; the native FMUs read it at instantiation)."""
+
 InputSpec = tuple[str, str, float, str]
 """(name, unit, start, description) of an input."""
 OutputSpec = tuple[str, str, str]

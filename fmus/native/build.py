@@ -26,7 +26,7 @@ import subprocess
 import sys
 import tempfile
 import zipfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +46,8 @@ KERNEL_SOURCES = (
     "hc_shaft.c",
     "hc_orbit.c",
     "hc_elastic.c",
+    "hc_suter.c",
+    "hc_characteristic.c",
     "hc_load.c",
     "fmu.h",
     "fmu_instance.c",
@@ -203,8 +205,11 @@ def source_files(model: NativeModel, fmi_version: int) -> list[str]:
     )
 
 
-def _contents(model: NativeModel, fmi_version: int, token: str) -> dict[str, bytes]:
-    """Every file of the FMU but the binaries, with ``token`` as instantiation token."""
+def _contents(
+    model: NativeModel, fmi_version: int, token: str, resources: Mapping[str, bytes] | None = None
+) -> dict[str, bytes]:
+    """Every file of the FMU but the binaries, with ``token`` as instantiation token and the
+    ``resources`` (file name -> bytes) in ``resources/``."""
     headers = fmi_header_dir()
     c_files = [f for f in source_files(model, fmi_version) if f.endswith(".c")]
     files: dict[str, bytes] = {}
@@ -223,6 +228,8 @@ def _contents(model: NativeModel, fmi_version: int, token: str) -> dict[str, byt
         files["sources/buildDescription.xml"] = generate.build_description(
             model.name, c_files
         ).encode()
+    for name, data in (resources or {}).items():
+        files[f"resources/{name}"] = data
     return files
 
 
@@ -274,16 +281,22 @@ def _zip(path: Path, files: dict[str, bytes]) -> None:
 
 
 def _build(
-    chosen: list[NativeModel], out_dir: Path, fmi_version: int, windows: bool | None
+    chosen: list[NativeModel],
+    out_dir: Path,
+    fmi_version: int,
+    windows: bool | None,
+    resources: Mapping[str, bytes] | None = None,
 ) -> dict[str, Path]:
     """Build the FMUs of ``chosen``: the kernel is compiled once per platform, each model's
-    own files (its model file, the instance and the FMI glue) per model."""
+    own files (its model file, the instance and the FMI glue) per model; each FMU carries the
+    ``resources`` (which enter its instantiation token)."""
     _check_version(fmi_version)
     platforms = targets(windows)
     contents: dict[str, dict[str, bytes]] = {}
     for model in chosen:
-        draft = _contents(model, fmi_version, generate.TOKEN_PLACEHOLDER)
-        contents[model.name] = _contents(model, fmi_version, generate.instantiation_token(draft))
+        draft = _contents(model, fmi_version, generate.TOKEN_PLACEHOLDER, resources)
+        token = generate.instantiation_token(draft)
+        contents[model.name] = _contents(model, fmi_version, token, resources)
     kernel_c = [f for f in KERNEL_SOURCES if f.startswith("hc_") and f.endswith(".c")]
     with tempfile.TemporaryDirectory(prefix="hydrocosim_native_") as tmp:
         stage = Path(tmp)
@@ -435,3 +448,42 @@ def ensure_native_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) 
         if fresh():  # built by another process meanwhile
             return paths
         return build_native_fmus(out, fmi_version)
+
+
+def ensure_characteristic_native_fmus(
+    table_text: str,
+    fmi_version: int = 2,
+    out_dir: Path | str | None = None,
+    windows: bool | None = None,
+) -> dict[str, Path]:
+    """Paths of the native FMUs of :data:`~hydrocosim.fmus.interface.CHARACTERISTIC_MODELS`
+    with the characteristic table ``table_text`` in their ``resources/`` (the C reads it at
+    instantiation), built on demand: by default into ``characteristic-<key>`` of
+    :func:`default_native_dir` (keyed by the table's text and the sources), stamped in
+    ``NATIVE_HASH``."""
+    from ..build import characteristic_key
+    from ..interface import CHARACTERISTIC_MODELS, CHARACTERISTIC_RESOURCE
+
+    key = characteristic_key(table_text)
+    base = default_native_dir(fmi_version) / f"characteristic-{key}"
+    out = Path(out_dir) if out_dir is not None else base
+    paths = {name: out / f"{name}.fmu" for name in CHARACTERISTIC_MODELS}
+    digest = f"{source_hash()} {key}"
+
+    def fresh() -> bool:
+        stamp = out / "NATIVE_HASH"
+        return (
+            stamp.exists()
+            and stamp.read_text().strip() == digest
+            and all(p.exists() for p in paths.values())
+        )
+
+    if fresh():
+        return paths
+    with _locked(out):
+        if fresh():
+            return paths
+        resources = {CHARACTERISTIC_RESOURCE: table_text.encode("utf-8")}
+        built = _build(_models(CHARACTERISTIC_MODELS), out, fmi_version, windows, resources)
+        (out / "NATIVE_HASH").write_text(digest + "\n")
+        return built

@@ -3,6 +3,7 @@
  * references, fmi2Boolean and the variadic logger. Compiled only for FMI 2.0 FMUs.
  */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fmu.h"
@@ -59,8 +60,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn)
 {
-    Instance probe;
-    (void)fmuResourceLocation;
+    Instance probe, *S;
+    char *resources;
     (void)visible;
     if (functions == NULL) return NULL;
     if (fmuType != fmi2CoSimulation) {
@@ -73,8 +74,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     /* keep the logger and environment, not the caller's struct (it may not outlive the call) */
-    return hc_instantiate(instanceName, fmuGUID, log_fmi2, (AnyFunction)functions->logger,
-                          functions->componentEnvironment, loggingOn != fmi2False);
+    resources = hc_resource_path_from_uri(fmuResourceLocation);
+    S = hc_instantiate(instanceName, fmuGUID, resources, log_fmi2, (AnyFunction)functions->logger,
+                       functions->componentEnvironment, loggingOn != fmi2False);
+    free(resources);
+    return S;
 }
 
 void fmi2FreeInstance(fmi2Component c) { hc_free_instance((Instance *)c); }

@@ -70,14 +70,13 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3IntermediateUpdateCallback intermediateUpdate)
 {
     Instance *S;
-    (void)resourcePath;
     (void)visible;
     (void)earlyReturnAllowed;
     (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables;
     (void)intermediateUpdate;
-    S = hc_instantiate(instanceName, instantiationToken, log_fmi3, (AnyFunction)logMessage,
-                       instanceEnvironment, loggingOn);
+    S = hc_instantiate(instanceName, instantiationToken, resourcePath, log_fmi3,
+                       (AnyFunction)logMessage, instanceEnvironment, loggingOn);
     if (S != NULL && eventModeUsed) {
         hc_log(S, Error, "%s: this FMU has no event mode (hasEventMode = false)", MODEL_NAME);
         hc_free_instance(S);

@@ -53,6 +53,9 @@ struct Instance {
     char *strings[N_VARIABLES];
     unsigned long inputs_version; /* changes with every input set (output caches) */
     void *model;                  /* the model's data: plain data, model_data_size() bytes */
+    char *resources;              /* the resources folder as a path ending in '/', or NULL */
+    void *resource_data;          /* what the model read from it (not in the FMU state) */
+    void (*free_resource_data)(void *);
 };
 
 /* ---- provided by the model file ------------------------------------------------------- */
@@ -69,8 +72,13 @@ Status model_do_step(Instance *S, double t, double h);
 /* ---- provided by fmu_instance.c for the model and the glue ---------------------------- */
 void hc_log(Instance *S, Status status, const char *fmt, ...);
 
-Instance *hc_instantiate(const char *name, const char *token, LogFunction log,
-                         AnyFunction callback, void *environment, int logging_on);
+/* resources: the resources folder as a native path (FMI 3.0 resourcePath), or NULL */
+Instance *hc_instantiate(const char *name, const char *token, const char *resources,
+                         LogFunction log, AnyFunction callback, void *environment,
+                         int logging_on);
+/* The path of an FMI 2.0 fmuResourceLocation (a file: URI), malloc'd; NULL if it is not a
+   file: URI (or NULL) */
+char *hc_resource_path_from_uri(const char *uri);
 void hc_free_instance(Instance *S);
 Status hc_enter_initialization(Instance *S, double start_time);
 Status hc_exit_initialization(Instance *S);

@@ -62,8 +62,49 @@ static int set_defaults(Instance *S)
     return 1;
 }
 
-Instance *hc_instantiate(const char *name, const char *token, LogFunction log,
-                         AnyFunction callback, void *environment, int logging_on)
+static int hex_digit(char c)
+{
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+char *hc_resource_path_from_uri(const char *uri)
+{
+    const char *p;
+    char *out, *q;
+    size_t n;
+    if (uri == NULL || strncmp(uri, "file:", 5) != 0) return NULL;
+    p = uri + 5;
+    if (strncmp(p, "///", 3) == 0)
+        p += 2; /* file:///path: an empty authority */
+    else if (strncmp(p, "//localhost/", 12) == 0)
+        p += 11;
+#ifdef _WIN32
+    /* file:///C:/dir: the drive letter follows the slash */
+    if (p[0] == '/' && ((p[1] >= 'A' && p[1] <= 'Z') || (p[1] >= 'a' && p[1] <= 'z')) &&
+        p[2] == ':')
+        ++p;
+#endif
+    n = strlen(p);
+    if ((out = (char *)malloc(n + 2)) == NULL) return NULL;
+    for (q = out; *p; ++p) { /* percent-decoding */
+        int hi, lo;
+        if (p[0] == '%' && (hi = hex_digit(p[1])) >= 0 && (lo = hex_digit(p[2])) >= 0) {
+            *q++ = (char)(hi * 16 + lo);
+            p += 2;
+        } else
+            *q++ = *p;
+    }
+    if (q > out && q[-1] != '/' && q[-1] != '\\') *q++ = '/';
+    *q = '\0';
+    return out;
+}
+
+Instance *hc_instantiate(const char *name, const char *token, const char *resources,
+                         LogFunction log, AnyFunction callback, void *environment,
+                         int logging_on)
 {
     Instance *S = (Instance *)calloc(1, sizeof(Instance));
     Instance probe;
@@ -91,6 +132,18 @@ Instance *hc_instantiate(const char *name, const char *token, LogFunction log,
     S->log_environment = environment;
     S->logging_on = logging_on;
     S->phase = INSTANTIATED;
+    if (resources != NULL && resources[0] != '\0') {
+        size_t n = strlen(resources);
+        int slash = resources[n - 1] == '/' || resources[n - 1] == '\\';
+        if ((S->resources = (char *)malloc(n + 2)) == NULL) {
+            hc_log(&probe, Error, "%s: out of memory", MODEL_NAME);
+            hc_free_instance(S);
+            return NULL;
+        }
+        memcpy(S->resources, resources, n);
+        if (!slash) S->resources[n++] = '/';
+        S->resources[n] = '\0';
+    }
     if (!set_defaults(S) || model_reset(S) > Warning) {
         hc_log(S, Error, "%s: the model could not be built from its default parameters",
                MODEL_NAME);
@@ -105,6 +158,9 @@ void hc_free_instance(Instance *S)
     unsigned vr;
     if (S == NULL) return;
     for (vr = 0; vr < N_VARIABLES; ++vr) free(S->strings[vr]);
+    if (S->resource_data != NULL && S->free_resource_data != NULL)
+        S->free_resource_data(S->resource_data);
+    free(S->resources);
     free(S->model);
     free(S->name);
     free(S);
