@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 from . import interface
+from .physics.characteristic_blocks import ElasticCharacteristicTurbineModel
 from .physics.elastic import ElasticPenstockParameters, ElasticPenstockTurbineModel
 from .physics.errors import ModelRangeError
 from .physics.turbine import SurfaceCluster
@@ -26,6 +27,7 @@ class ElasticPenstockTurbineCore(_Core):
 
     surge_tank: bool
     moc_step: float
+    characteristic_turbine: bool
     speed: float
     opening: float
     _start_time = 0.0
@@ -39,9 +41,15 @@ class ElasticPenstockTurbineCore(_Core):
                 values, bool(self.surge_tank), float(self.moc_step)
             )
             runner = SurfaceCluster.from_mapping(values)
-            self._model = ElasticPenstockTurbineModel(
-                params, runner, self.formulation, self._start_time
-            )
+            if self.characteristic_turbine:
+                table = self._characteristic_table(NAME)
+                self._model = ElasticCharacteristicTurbineModel(
+                    table, params, runner, self.formulation, self._start_time
+                )
+            else:
+                self._model = ElasticPenstockTurbineModel(
+                    params, runner, self.formulation, self._start_time
+                )
         except ValueError as exc:
             # pythonfmu drops the log queue of a call that raises: the reason goes in the error
             msg = f"{NAME}: {exc}"

@@ -122,6 +122,10 @@ MOC_STEP_DESCRIPTION = (
 CHARACTERISTIC_MODELS: tuple[str, ...] = ("PenstockTurbine", "ElasticPenstockTurbine")
 """The models that can run the characteristic turbine (a Suter table in their resources)."""
 CHARACTERISTIC_RESOURCE = "characteristic.csv"
+CHARACTERISTIC_DESCRIPTION = (
+    "Turbine model: the surface cluster of Eq. 2-3 (false) or the complete characteristic in "
+    "Suter form of resources/characteristic.csv (true; an FMU built with a table)"
+)
 """The file of the characteristic table in an FMU's ``resources/`` folder
 (:mod:`hydrocosim.fmus.physics.suter_file`; the native FMUs read it at instantiation)."""
 
@@ -285,7 +289,8 @@ def catalogue_variables(block: str) -> list[Variable]:
 def block_parameters(block: str) -> list[Variable]:
     """The parameters of ``block`` beyond the catalogue: ``formulation``, ``substep`` and the
     block's own (GovernorServo: ``mode``, ``closure_law``; Shafting: ``start_on_rated_orbit``;
-    ElasticPenstockTurbine: ``surge_tank``, ``moc_step``); LoadSchedule has only its own,
+    PenstockTurbine: ``characteristic_turbine``; ElasticPenstockTurbine:
+    ``characteristic_turbine``, ``surge_tank``, ``moc_step``); LoadSchedule has only its own,
     ``initial`` and ``changes``."""
     if block == "LoadSchedule":
         return [
@@ -318,6 +323,16 @@ def block_parameters(block: str) -> list[Variable]:
     if block == "Shafting":
         out.append(
             Variable("start_on_rated_orbit", "Boolean", "parameter", ORBIT_DESCRIPTION, start=True)
+        )
+    if block in CHARACTERISTIC_MODELS:
+        out.append(
+            Variable(
+                "characteristic_turbine",
+                "Boolean",
+                "parameter",
+                CHARACTERISTIC_DESCRIPTION,
+                start=False,
+            )
         )
     if block == "ElasticPenstockTurbine":
         out += [

@@ -22,12 +22,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, Protocol
 
 from . import interface
 from .physics.blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
+from .physics.characteristic_blocks import CharacteristicPenstockTurbineModel
 from .physics.errors import ModelRangeError
 from .physics.governor import ClosureLaw
+from .physics.suter import SuterTable
+from .physics.suter_file import read_table
 from .physics.turbine import PARAMETER_NAMES as RUNNER_PARAMETERS
 from .physics.turbine import RunnerParameterError, SurfaceCluster
 
@@ -69,6 +73,29 @@ class _Core:
     substep: float
     """Maximum internal RK4 substep [s] (Real parameter)."""
     _in_init = False
+    _table: SuterTable | None = None
+    resources: str | None = None
+    """The FMU's resources folder (set by pythonfmu and pythonfmu3)."""
+
+    def _characteristic_table(self, block: str) -> SuterTable:
+        """The characteristic table of the FMU's resources, read once per instance; a
+        ``ValueError`` with the reason (logged) if it is missing or malformed."""
+        if self._table is None:
+            folder = getattr(self, "resources", None)
+            path = Path(folder) / interface.CHARACTERISTIC_RESOURCE if folder else None
+            try:
+                if path is None or not path.is_file():
+                    raise ValueError(
+                        f"characteristic_turbine = true needs the table resources/"
+                        f"{interface.CHARACTERISTIC_RESOURCE}, which this FMU does not carry "
+                        f'(an FMU built with a table: [fmus] turbine = "characteristic")'
+                    )
+                self._table = read_table(path)
+            except (OSError, ValueError) as exc:
+                msg = f"{block}: {exc}"
+                self.log_error(msg)
+                raise ValueError(msg) from None
+        return self._table
 
     def _reset(self) -> None:
         """Rebuild the block model from the parameters (each core defines it)."""
@@ -98,10 +125,22 @@ class PenstockTurbineCore(_Core):
     T_w: float
     """Penstock flow inertia time constant [s]; the runner's coefficients of Eq. 2 are
     attributes of their catalogue names too (:data:`~.physics.turbine.PARAMETER_NAMES`)."""
+    characteristic_turbine: bool
+    """The characteristic turbine of the resources' table (True) or the surface cluster."""
     speed: float
     opening: float
+    _model: PenstockTurbineModel | CharacteristicPenstockTurbineModel
 
     def _reset(self) -> None:
+        if self.characteristic_turbine:
+            table = self._characteristic_table("PenstockTurbine")
+            try:
+                self._model = CharacteristicPenstockTurbineModel(table, self.T_w, self.formulation)
+            except ValueError as exc:
+                msg = f"PenstockTurbine: {exc}"
+                self.log_error(msg)
+                raise ValueError(msg) from None
+            return
         # the surface cluster integrates from the rated point (Eq. 1): the region state starts
         # there, so a start at another opening shifts D as the path through the limits requires
         runner = SurfaceCluster.from_mapping({n: getattr(self, n) for n in RUNNER_PARAMETERS})
@@ -133,8 +172,11 @@ class PenstockTurbineCore(_Core):
     @property
     def head(self) -> float:
         self._fresh()
+        model = self._model
         try:
-            return self._model.head(self._model.flow, self.speed, self.opening)
+            if isinstance(model, CharacteristicPenstockTurbineModel):
+                return model.outputs(self.speed, self.opening)[2]  # the step's mean head
+            return model.head(model.flow, self.speed, self.opening)
         except ModelRangeError as exc:
             return self._undefined("head", exc)
 
@@ -145,7 +187,8 @@ class PenstockTurbineCore(_Core):
         except ModelRangeError as exc:
             self.log_error(f"PenstockTurbine: {exc} in the step to t = {t_end:.6g} s")
             return False
-        if not (math.isfinite(self._model.flow) and math.isfinite(self._model.offset)):
+        offset = getattr(self._model, "offset", 0.0)  # the surface cluster's region offset D
+        if not (math.isfinite(self._model.flow) and math.isfinite(offset)):
             self.log_error(f"PenstockTurbine: flow is {self._model.flow} at t = {t_end:.6g} s")
             return False
         return True

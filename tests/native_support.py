@@ -126,6 +126,7 @@ class HcElastic(ctypes.Structure):
         ("reservoir_level", D),
         ("tank_params", HcTankParameters),
         ("region", HcTurbine),
+        ("table", ctypes.c_void_p),
         ("start_time", D),
         ("time", D),
         ("level_index", ctypes.c_longlong),

@@ -14,6 +14,7 @@ from . import characteristic as ch
 from .elastic import ElasticPenstockParameters, ElasticPenstockTurbineModel
 from .formulation import DEVIATION, Formulation, check_formulation, rated_value, to_per_unit
 from .suter import SuterTable
+from .turbine import SurfaceCluster
 
 
 def _from_per_unit(value: float, formulation: Formulation) -> float:
@@ -102,11 +103,14 @@ class ElasticCharacteristicTurbineModel(ElasticPenstockTurbineModel):
         self,
         table: SuterTable,
         params: ElasticPenstockParameters,
+        runner: SurfaceCluster,
         formulation: Formulation = DEVIATION,
         start_time: float = 0.0,
     ):
+        """``runner``: the surface cluster of the block's parameters, checked as by the
+        surface-cluster block but unused (the region state it keeps has no effect here)."""
         self.table = table
-        super().__init__(params, formulation, start_time)
+        super().__init__(params, runner, formulation, start_time)
 
     def head(self, flow: float, speed: float, opening: float) -> float:
         """Relative head h (H) of the turbine at flow q (Q) (the characteristic's; with the

@@ -233,3 +233,69 @@ def tabulate(
         wh.append(tuple(h))
         wb.append(tuple(m))
     return SuterTable(tuple(float(y) for y in openings), xs, tuple(wh), tuple(wb), source)
+
+
+def tabulate_rated_head(
+    steady: Callable[[float, float, float], tuple[float, float]],
+    openings: Sequence[float],
+    grid: Sequence[float] | None = None,
+    source: str = "<table>",
+    largest_speed: float = 20.0,
+) -> SuterTable:
+    """The Suter table of a turbine known in the first quadrant by its steady characteristic
+    (Q, M) = steady(X, Y, H) (per-unit): on each ray x of the first quadrant (q, n >= 0) the
+    point at rated head H = 1, where WH = 1/(q^2 + n^2) and WB = M/(q^2 + n^2); the rest of
+    the circle, where such a turbine is not defined, linear in x between the quadrant's ends.
+
+    This is the characteristic at rated head extended by the affinity laws: exact for a
+    turbine that obeys them, for the surface cluster of Eq. 3 the unit quantities n11, Q11,
+    M11 of its rated-head section. A ray that meets H = 1 only beyond ``largest_speed`` is
+    filled too.
+    """
+    from scipy.optimize import brentq
+
+    xs = tuple(grid) if grid is not None else suter_grid()
+    quadrant = [i for i, x in enumerate(xs) if math.pi <= x <= 1.5 * math.pi]
+    wh_rows, wb_rows = [], []
+    for y in openings:
+        wh: list[float | None] = [None] * len(xs)
+        wb: list[float | None] = [None] * len(xs)
+        for i in quadrant:
+            s, c = math.sin(xs[i] - math.pi), math.cos(xs[i] - math.pi)
+
+            def gap(r: float, s: float = s, c: float = c, y: float = y) -> float:
+                return r * s - steady(r * c, y, 1.0)[0]
+
+            top = largest_speed / max(c, 1e-12) if c > 0.0 else largest_speed
+            if not gap(1e-9) * gap(top) < 0.0:
+                continue
+            r = brentq(gap, 1e-9, top, xtol=1e-15, rtol=1e-15)
+            wh[i] = 1.0 / (r * r)
+            wb[i] = steady(r * c, y, 1.0)[1] / (r * r)
+        known = [i for i in range(len(xs)) if wh[i] is not None]
+        if not known:
+            raise ValueError(f"the turbine has no point at rated head at opening {y}")
+        for values in (wh, wb):
+            _fill_periodic(xs, values, known)
+        wh[-1], wb[-1] = wh[0], wb[0]
+        wh_rows.append(tuple(float(v) for v in wh))  # type: ignore[arg-type]
+        wb_rows.append(tuple(float(v) for v in wb))  # type: ignore[arg-type]
+    return SuterTable(tuple(float(y) for y in openings), xs, tuple(wh_rows), tuple(wb_rows), source)
+
+
+def _fill_periodic(xs: Sequence[float], values: list[float | None], known: list[int]) -> None:
+    """Fill the unknown entries of ``values`` linearly in x between the known ones, across the
+    seam x = 0 = 2 pi (the last point is the first)."""
+    period = 2.0 * math.pi
+    first, last = known[0], known[-1]
+    for i in range(len(xs)):
+        if values[i] is not None:
+            continue
+        left = max((k for k in known if k < i), default=None)
+        right = min((k for k in known if k > i), default=None)
+        xl = xs[left] if left is not None else xs[last] - period
+        xr = xs[right] if right is not None else xs[first] + period
+        vl = values[left if left is not None else last]
+        vr = values[right if right is not None else first]
+        assert vl is not None and vr is not None
+        values[i] = vl + (vr - vl) * (xs[i] - xl) / (xr - xl)

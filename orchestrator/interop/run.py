@@ -176,7 +176,7 @@ def ssp_execution(
             )
         if scenario.load.changes and not system.master_inputs:  # an earlier export
             manipulators.append(LoadJumps(scenario.load.schedule()))
-        if scenario.scenario.stop_at_standstill:
+        if scenario.stops_at_standstill:
             stops.append(standstill_stop())
     return Execution(
         sims,

@@ -5,7 +5,9 @@ A block runs, in this order of precedence: the FMU file its ``[fmus]`` entry nam
 the scenario file); an FMU the caller hands over (``fmu_paths``, e.g. a test's own build); the
 FMU hydrocosim builds of the block's kind (its entry, else ``[fmus] kind``) and FMI version,
 built into the per-user cache when missing or stale. The PenstockTurbine block runs the model
-``ElasticPenstockTurbine`` when ``waterway = "elastic"``.
+``ElasticPenstockTurbine`` when ``waterway = "elastic"``, and with ``turbine =
+"characteristic"`` the FMU of that model built with the scenario's table (unless its entry
+names a file).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 from ..errors import HydrocosimError, ModelError, ScenarioError
+from .characteristic import characteristic_fmus, characteristic_text
 from .interface import BLOCKS, PENSTOCK_TURBINE
 from .scenario import Scenario
 
@@ -55,15 +58,24 @@ def needed_builds(scenario: Scenario) -> set[tuple[str, int]]:
     return {(k, f.fmi) for k in kinds if k is not None}
 
 
-def prepare(scenarios: Iterable[Scenario]) -> None:
-    """Build, once, every kind of FMU the scenarios run (before worker processes start). A
-    kind that cannot be built is left to the runs that need it to report."""
+def prepare(scenarios: Iterable[Scenario], files: Iterable[Path | None] | None = None) -> None:
+    """Build, once, every kind of FMU the scenarios run (before worker processes start), and
+    with their ``files`` (the scenario files, in order) the FMUs of their characteristic
+    tables. A kind or a table that cannot be built is left to the runs that need it to
+    report."""
+    chosen = list(scenarios)
     pairs: set[tuple[str, int]] = set()
-    for s in scenarios:
+    for s in chosen:
         pairs |= needed_builds(s)
     for kind, fmi in sorted(pairs):
         with contextlib.suppress(HydrocosimError):
             built_fmus(kind, fmi)
+    for s, file in zip(chosen, files if files is not None else [], strict=False):
+        if s.fmus.turbine == "characteristic" and PENSTOCK_TURBINE not in s.fmus.files():
+            kind = s.fmus.kind_of(PENSTOCK_TURBINE)
+            with contextlib.suppress(HydrocosimError):
+                assert kind is not None
+                characteristic_fmus(characteristic_text(s, file), kind, s.fmus.fmi)
 
 
 def resolve_fmu_paths(
@@ -92,6 +104,13 @@ def resolve_fmu_paths(
             )
         paths[block] = p
     built: dict[str, dict[str, Path]] = {}
+    if f.turbine == "characteristic" and PENSTOCK_TURBINE not in paths:
+        # the block runs the FMU built with the table (checked here, before any FMU starts)
+        text = characteristic_text(scenario, scenario_file)
+        kind = f.kind_of(PENSTOCK_TURBINE)
+        assert kind is not None
+        model = block_model(PENSTOCK_TURBINE, f.waterway)
+        paths[PENSTOCK_TURBINE] = characteristic_fmus(text, kind, f.fmi)[model]
     for block in BLOCKS:
         if block in paths:
             continue

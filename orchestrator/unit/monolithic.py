@@ -79,7 +79,7 @@ def reference_solution(
     return integrate_monolithic(
         system,
         scenario.scenario.end_time,
-        stop_at_standstill=scenario.scenario.stop_at_standstill,
+        stop_at_standstill=scenario.stops_at_standstill,
         **settings,
     )
 

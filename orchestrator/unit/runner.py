@@ -41,6 +41,7 @@ from .interface import (
     DERIVATIVE_OUTPUTS,
     GOVERNOR_SERVO,
     LOAD_TORQUE_INPUT,
+    PENSTOCK_TURBINE,
     UNIT_INTERFACE,
     standstill_stop,
     unit_connections,
@@ -56,6 +57,7 @@ MANAGED_PARAMETERS = {
     "formulation": "[scenario] formulation",
     "mode": "[governor] mode",
     "closure_law": "[governor] law",
+    "characteristic_turbine": "[fmus] turbine",
 }
 """FMU parameters the scenario sets from its own fields, not from ``[parameters]``."""
 
@@ -152,6 +154,14 @@ def block_parameters(
         params.update({n: v for n, v in extra.items() if n in fmu_params[block]})
         if "formulation" in fmu_params[block]:
             params["formulation"] = scenario.scenario.formulation
+        if block == PENSTOCK_TURBINE and scenario.fmus.turbine == "characteristic":
+            if "characteristic_turbine" in fmu_params[block]:
+                params["characteristic_turbine"] = True
+            else:
+                raise ModelError(
+                    "FMU of block PenstockTurbine has no characteristic_turbine parameter "
+                    '([fmus] turbine = "characteristic")'
+                )
         if block == GOVERNOR_SERVO:
             if "mode" in fmu_params[block]:
                 params["mode"] = scenario.governor.mode
@@ -273,7 +283,7 @@ def build_execution(
         observer=TimeSeriesObserver(variables, scenario.output_steps),
         parameters=params,
         progress=progress,
-        stop_conditions=[standstill_stop()] if scenario.scenario.stop_at_standstill else [],
+        stop_conditions=[standstill_stop()] if scenario.stops_at_standstill else [],
     )
 
 

@@ -257,6 +257,9 @@ FMU_KINDS: tuple[str, ...] = ("pythonfmu", "native")
 run Python) and native (C, any FMI host)."""
 WATERWAYS: tuple[str, ...] = ("rigid", "elastic")
 """Penstock models: the paper's rigid water column, or the elastic penstock (MOC)."""
+TURBINES: tuple[str, ...] = ("surface-cluster", "characteristic")
+"""Turbine models: the paper's surface cluster (Eq. 2-3, its coefficients catalogue
+parameters), or a complete characteristic in Suter form (``[turbine] characteristic``)."""
 
 
 class FmusConfig(_Section):
@@ -273,6 +276,9 @@ class FmusConfig(_Section):
     waterway: Literal["rigid", "elastic"] = "rigid"
     """PenstockTurbine model: rigid water column (``PenstockTurbine``) or elastic penstock
     (``ElasticPenstockTurbine``)."""
+    turbine: Literal["surface-cluster", "characteristic"] = "surface-cluster"
+    """Turbine of the PenstockTurbine block: the surface cluster, or the complete
+    characteristic of ``[turbine] characteristic`` (the FMU built with that table)."""
     PenstockTurbine: str | None = Field(None, min_length=1)
     """A kind (``pythonfmu``, ``native``) or an FMU file for this block."""
     GovernorServo: str | None = Field(None, min_length=1)
@@ -299,6 +305,15 @@ class FmusConfig(_Section):
             if entry is not None and entry not in FMU_KINDS:
                 out[block] = entry
         return out
+
+
+class TurbineConfig(_Section):
+    """``[turbine]``: the characteristic turbine's table (with ``[fmus] turbine =
+    "characteristic"``)."""
+
+    characteristic: str | None = Field(None, min_length=1)
+    """The complete characteristic in Suter form, a CSV file (relative to the scenario file;
+    format: docs/characteristic.md, The table file), read and checked before any FMU starts."""
 
 
 class PaperValues(_Section):
@@ -355,6 +370,8 @@ class Scenario(_Section):
     coupling: CouplingConfig = CouplingConfig()
     load: LoadConfig = LoadConfig()
     governor: GovernorConfig = GovernorConfig()
+    turbine: TurbineConfig = TurbineConfig()
+    """The characteristic turbine's table."""
     guarantee: GuaranteeConfig = GuaranteeConfig()
     metrics: MetricsConfig = MetricsConfig()
     output: OutputConfig = OutputConfig()
@@ -412,6 +429,20 @@ class Scenario(_Section):
         return SurfaceCluster.from_mapping(self.model_values("PenstockTurbine"))
 
     @model_validator(mode="after")
+    def _turbine_table(self) -> Scenario:
+        characteristic = self.fmus.turbine == "characteristic"
+        if characteristic and self.turbine.characteristic is None:
+            raise ValueError(
+                'turbine.characteristic::fmus.turbine = "characteristic" needs the table: '
+                '[turbine] characteristic = "FILE.csv"'
+            )
+        if not characteristic and self.turbine.characteristic is not None:
+            raise ValueError(
+                'turbine.characteristic::only used with fmus.turbine = "characteristic"'
+            )
+        return self
+
+    @model_validator(mode="after")
     def _grid(self) -> Scenario:
         step, end = self.coupling.step, self.scenario.end_time
         if step > end:
@@ -444,6 +475,12 @@ class Scenario(_Section):
         if self.output.interval is None:
             return 1
         return round(self.output.interval / self.coupling.step)
+
+    @property
+    def stops_at_standstill(self) -> bool:
+        """The run ends at standstill: ``stop_at_standstill`` with the surface-cluster turbine,
+        whose range ends there; never with the characteristic, which holds in all quadrants."""
+        return self.scenario.stop_at_standstill and self.fmus.turbine == "surface-cluster"
 
     @property
     def is_closure_law(self) -> bool:

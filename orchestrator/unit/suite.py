@@ -155,11 +155,12 @@ def run_suite(
             ResultFolder(d, owner=owner, force=force, inputs=[Path(p)]).check()
     overrides = Overrides(overrides)  # keeps where each came from
     if fmu_paths is None:  # build every kind the scenarios need once, before workers start
-        scenarios = []
+        scenarios, files = [], []
         for p in paths:
             with contextlib.suppress(HydrocosimError):  # bad input: reported by its own run
                 scenarios.append(load_scenario(p, overrides))
-        prepare(scenarios)
+                files.append(Path(p))
+        prepare(scenarios, files)
     given = dict(fmu_paths) if fmu_paths is not None else None
     args = [
         (Path(p), overrides, d, given, plots, root, force)

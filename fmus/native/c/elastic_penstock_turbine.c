@@ -24,7 +24,16 @@ static const unsigned RUNNER[HC_SURFACE_CLUSTER_N] = {
 
 typedef struct {
     HcElastic elastic;
+    int characteristic; /* the characteristic turbine (characteristic_turbine = true) */
 } Model;
+
+/* the table before every kernel call (it is the instance's, not in the model data) */
+static int attach_table(Instance *S, Model *m)
+{
+    m->elastic.table = NULL;
+    if (!m->characteristic) return 1;
+    return (m->elastic.table = hc_instance_table(S, "ElasticPenstockTurbine")) != NULL;
+}
 
 size_t model_data_size(void) { return sizeof(Model); }
 
@@ -38,11 +47,13 @@ Status model_reset(Instance *S)
     for (i = 0; i < HC_ELASTIC_N_PARAMETERS; ++i) values[i] = S->reals[PARAMETERS[i]];
     for (i = 0; i < HC_SURFACE_CLUSTER_N; ++i) runner_values[i] = S->reals[RUNNER[i]];
     hc_surface_cluster_from_values(&runner, runner_values);
+    m->characteristic = S->booleans[VR_characteristic_turbine];
     if (hc_elastic_init(&m->elastic, values, &runner, S->booleans[VR_surge_tank],
                         S->reals[VR_moc_step], S->strings[VR_formulation], S->start_time, &err)) {
         hc_log(S, Error, "ElasticPenstockTurbine: %s", err.message);
         return Error;
     }
+    if (!attach_table(S, m)) return Error;
     return OK;
 }
 
@@ -63,6 +74,7 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
             hc_log(S, Error, "ElasticPenstockTurbine: %u is not an output", vr);
             return Error;
     }
+    if (!attach_table(S, m)) return Error;
     /* every one of the three brings the region (offset D) up to date, as Python's outputs() */
     if (hc_elastic_outputs(&m->elastic, S->reals[VR_speed], S->reals[VR_opening], out, &err)) {
         hc_log(S, Warning,
@@ -81,6 +93,7 @@ Status model_do_step(Instance *S, double t, double h)
     HcError err;
     int code;
     m->elastic.time = t; /* the model's clock follows the master's */
+    if (!attach_table(S, m)) return Error;
     code = hc_elastic_step(&m->elastic, S->reals[VR_speed], S->reals[VR_opening], h, &err);
     if (code == HC_RANGE) { /* the shell returns False: Discard */
         hc_log(S, Error, "ElasticPenstockTurbine: %s in the step to t = %.6g s", err.message,

@@ -33,6 +33,7 @@ typedef struct {
 typedef enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, FAILED } Phase;
 
 #include "config.h"
+#include "hc_kernel.h"
 
 extern const VariableInfo VARIABLES[N_VARIABLES];
 
@@ -76,6 +77,9 @@ void hc_log(Instance *S, Status status, const char *fmt, ...);
 Instance *hc_instantiate(const char *name, const char *token, const char *resources,
                          LogFunction log, AnyFunction callback, void *environment,
                          int logging_on);
+/* The characteristic table of the FMU's resources (read once per instance, kept in
+   S->resource_data); NULL with the reason logged (status Error) if it is missing or malformed */
+const HcSuter *hc_instance_table(Instance *S, const char *block);
 /* The path of an FMI 2.0 fmuResourceLocation (a file: URI), malloc'd; NULL if it is not a
    file: URI (or NULL) */
 char *hc_resource_path_from_uri(const char *uri);

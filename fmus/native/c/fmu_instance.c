@@ -102,6 +102,46 @@ char *hc_resource_path_from_uri(const char *uri)
     return out;
 }
 
+static void free_table(void *table) { hc_suter_free((HcSuter *)table); }
+
+const HcSuter *hc_instance_table(Instance *S, const char *block)
+{
+    static const char *file = "characteristic.csv"; /* interface.CHARACTERISTIC_RESOURCE */
+    HcSuter *table = NULL;
+    HcError err;
+    char *path;
+    FILE *probe;
+    if (S->resource_data != NULL) return (const HcSuter *)S->resource_data;
+    if (S->resources == NULL ||
+        (path = (char *)malloc(strlen(S->resources) + strlen(file) + 1)) == NULL) {
+        hc_log(S, Error,
+               "%s: characteristic_turbine = true needs the table resources/%s, which this FMU "
+               "does not carry (an FMU built with a table: [fmus] turbine = \"characteristic\")",
+               block, file);
+        return NULL;
+    }
+    strcpy(path, S->resources);
+    strcat(path, file);
+    if ((probe = fopen(path, "rb")) == NULL) {
+        hc_log(S, Error,
+               "%s: characteristic_turbine = true needs the table resources/%s, which this FMU "
+               "does not carry (an FMU built with a table: [fmus] turbine = \"characteristic\")",
+               block, file);
+        free(path);
+        return NULL;
+    }
+    fclose(probe);
+    if (hc_suter_read_file(path, &table, &err)) {
+        hc_log(S, Error, "%s: %s", block, err.message);
+        free(path);
+        return NULL;
+    }
+    free(path);
+    S->resource_data = table;
+    S->free_resource_data = free_table;
+    return table;
+}
+
 Instance *hc_instantiate(const char *name, const char *token, const char *resources,
                          LogFunction log, AnyFunction callback, void *environment,
                          int logging_on)

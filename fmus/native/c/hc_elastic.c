@@ -229,6 +229,7 @@ int hc_elastic_init(HcElastic *m, const double v[HC_ELASTIC_N_PARAMETERS],
     if (hc_turbine_init(&m->region, runner, m->T_w, per_unit, err) ||
         hc_surface_cluster_check(runner, per_unit, err))
         return HC_INVALID;
+    m->table = NULL;
     m->start_time = start_time;
     m->time = start_time;
     m->level_index = 0;
@@ -270,13 +271,42 @@ static double incoming(const HcElastic *m)
     return (1.0 - r) * m->c_plus + r * c_next;
 }
 
+/* _turbine_node: the surface cluster's, or the characteristic's (ElasticCharacteristic-
+   TurbineModel: per-unit speed and opening, the last node flow as the guess) */
+static int turbine_node(const HcElastic *m, double c_plus, double speed, double opening,
+                        double node[2], HcError *err)
+{
+    if (m->table != NULL) {
+        double n = m->per_unit ? speed : 1.0 + speed, y = m->per_unit ? opening : 1.0 + opening;
+        return hc_char_turbine_node(m->table, c_plus, m->B, n, y, m->H_r, m->Q_r,
+                                    m->Q[m->N_p] / m->Q_r, node, err);
+    }
+    return hc_moc_turbine_boundary(&m->region.runner, c_plus, m->B, speed, opening, m->H_r,
+                                   m->Q_r, m->per_unit, node, err);
+}
+
 int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3], HcError *err)
 {
     double node[2], h, q;
+    if (m->table != NULL) { /* ElasticCharacteristicTurbineModel.outputs: no region state */
+        double n = m->per_unit ? speed : 1.0 + speed, y = m->per_unit ? opening : 1.0 + opening;
+        double torque;
+        if (turbine_node(m, incoming(m), speed, opening, node, err)) return HC_RANGE;
+        h = node[0] / m->H_r;
+        q = node[1] / m->Q_r;
+        torque = hc_char_torque(m->table, node[1] / m->Q_r, n, y);
+        if (!m->per_unit) {
+            h = h - 1.0;
+            q = q - 1.0;
+            torque = torque - 1.0;
+        }
+        out[0] = torque;
+        out[1] = q;
+        out[2] = h;
+        return HC_OK;
+    }
     hc_turbine_update_region(&m->region, speed, opening);
-    if (hc_moc_turbine_boundary(&m->region.runner, incoming(m), m->B, speed, opening, m->H_r,
-                                m->Q_r, m->per_unit, node, err))
-        return HC_RANGE;
+    if (turbine_node(m, incoming(m), speed, opening, node, err)) return HC_RANGE;
     h = node[0] / m->H_r; /* _relative */
     q = node[1] / m->Q_r;
     if (!m->per_unit) {
@@ -315,9 +345,7 @@ int hc_elastic_advance_level(HcElastic *m, double speed, double opening, HcError
         Qn[0] = (m->reservoir_level - cm0) / B;
     }
     cp_last = H[n - 1] + B * Q[n - 1] - R * Q[n - 1] * fabs(Q[n - 1]);
-    if (hc_moc_turbine_boundary(&m->region.runner, cp_last, B, speed, opening, m->H_r, m->Q_r,
-                                m->per_unit, node, err))
-        return HC_RANGE;
+    if (turbine_node(m, cp_last, speed, opening, node, err)) return HC_RANGE;
     Hn[n] = node[0];
     Qn[n] = node[1];
     t_new = level_time(m) + m->dt;

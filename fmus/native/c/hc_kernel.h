@@ -273,53 +273,6 @@ HC_API double hc_tank_junction_step(const HcTankState *s, double c_minus, double
 HC_API int hc_tank_check_level(double level, double time, const HcTankParameters *p,
                                HcError *err);
 
-/* ---- elastic.ElasticPenstockTurbineModel ---------------------------------------------- */
-#define HC_ELASTIC_N_PARAMETERS 14
-/* the catalogue parameters of ElasticPenstockTurbine in order (T_w, then
-   elastic.PARAMETER_NAMES): hc_elastic_init takes the values in this order */
-#define HC_ELASTIC_PARAMETER_NAMES "T_w L_p a_p f_p N_p H_r Q_r L_t D_t f_t A_s k_s z_max z_min"
-typedef struct {
-    /* ElasticPenstockParameters */
-    double T_w, L_p, a_p, f_p;
-    int N_p;
-    double H_r, Q_r;
-    int surge_tank;
-    double L_t, D_t, f_t, A_s, k_s, z_max, z_min, moc_step;
-    int per_unit;
-    /* derived in ElasticPenstockTurbineModel.__init__ */
-    double dt, B, R, reservoir_level;
-    HcTankParameters tank_params;
-    /* state: the region state (the runner and offset D; the flow and T_w of HcTurbine are not
-       used), the
-       master's time, the last MOC level k at t_k = start_time + k dt with its nodes, the C+
-       value that reached the turbine there and the tunnel and tank */
-    HcTurbine region;
-    double start_time, time;
-    long long level_index;
-    double c_plus;
-    HcTankState tank;
-    double H[HC_MOC_MAX_REACHES + 1], Q[HC_MOC_MAX_REACHES + 1];
-    double H_next[HC_MOC_MAX_REACHES + 1], Q_next[HC_MOC_MAX_REACHES + 1]; /* scratch */
-} HcElastic;
-HC_API const char *hc_elastic_parameter_names(void);
-HC_API size_t hc_elastic_size(void);
-/* ElasticPenstockParameters.from_mapping + the model: every check of the Python reference in
-   its order (HC_INVALID with its message), the formulation and the runner after them; the
-   rated steady state */
-HC_API int hc_elastic_init(HcElastic *m, const double values[HC_ELASTIC_N_PARAMETERS],
-                           const HcSurfaceCluster *runner, int surge_tank, double moc_step,
-                           const char *formulation, double start_time, HcError *err);
-/* outputs(): torque, flow, head at m->time (the region brought up to date first) */
-HC_API int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3],
-                              HcError *err);
-/* tank_level: the tank's level, the reservoir level without a tank [m] */
-HC_API double hc_elastic_tank_level(const HcElastic *m);
-/* one MOC level from t_k to t_k + dt with the inputs held (nothing changes on failure) */
-HC_API int hc_elastic_advance_level(HcElastic *m, double speed, double opening, HcError *err);
-/* step(): every MOC level up to m->time + dt, then m->time = m->time + dt; on failure the
-   levels before the failing one stay done and m->time is unchanged, as in Python */
-HC_API int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, HcError *err);
-
 /* ---- suter.py, suter_file.py: the complete characteristic in Suter form --------------- */
 #define HC_SUTER_MAX_OPENINGS 64 /* the most openings (rows) of a table */
 #define HC_SUTER_RATED_X (1.25 * 3.14159265358979323846) /* suter.RATED_X */
@@ -377,6 +330,56 @@ HC_API void hc_char_turbine_outputs(const HcCharTurbine *m, const HcSuter *t, do
                                     double opening, double out[3]);
 HC_API int hc_char_turbine_step(HcCharTurbine *m, const HcSuter *t, double speed,
                                 double opening, double dt, double substep, HcError *err);
+
+/* ---- elastic.ElasticPenstockTurbineModel ---------------------------------------------- */
+#define HC_ELASTIC_N_PARAMETERS 14
+/* the catalogue parameters of ElasticPenstockTurbine in order (T_w, then
+   elastic.PARAMETER_NAMES): hc_elastic_init takes the values in this order */
+#define HC_ELASTIC_PARAMETER_NAMES "T_w L_p a_p f_p N_p H_r Q_r L_t D_t f_t A_s k_s z_max z_min"
+typedef struct {
+    /* ElasticPenstockParameters */
+    double T_w, L_p, a_p, f_p;
+    int N_p;
+    double H_r, Q_r;
+    int surge_tank;
+    double L_t, D_t, f_t, A_s, k_s, z_max, z_min, moc_step;
+    int per_unit;
+    /* derived in ElasticPenstockTurbineModel.__init__ */
+    double dt, B, R, reservoir_level;
+    HcTankParameters tank_params;
+    /* state: the region state (the runner and offset D; the flow and T_w of HcTurbine are not
+       used), the
+       master's time, the last MOC level k at t_k = start_time + k dt with its nodes, the C+
+       value that reached the turbine there and the tunnel and tank */
+    HcTurbine region;
+    /* the characteristic turbine's table (ElasticCharacteristicTurbineModel), NULL for the
+       surface cluster: not the model's data, set by the model file before every call */
+    const HcSuter *table;
+    double start_time, time;
+    long long level_index;
+    double c_plus;
+    HcTankState tank;
+    double H[HC_MOC_MAX_REACHES + 1], Q[HC_MOC_MAX_REACHES + 1];
+    double H_next[HC_MOC_MAX_REACHES + 1], Q_next[HC_MOC_MAX_REACHES + 1]; /* scratch */
+} HcElastic;
+HC_API const char *hc_elastic_parameter_names(void);
+HC_API size_t hc_elastic_size(void);
+/* ElasticPenstockParameters.from_mapping + the model: every check of the Python reference in
+   its order (HC_INVALID with its message), the formulation and the runner after them; the
+   rated steady state */
+HC_API int hc_elastic_init(HcElastic *m, const double values[HC_ELASTIC_N_PARAMETERS],
+                           const HcSurfaceCluster *runner, int surge_tank, double moc_step,
+                           const char *formulation, double start_time, HcError *err);
+/* outputs(): torque, flow, head at m->time (the region brought up to date first) */
+HC_API int hc_elastic_outputs(HcElastic *m, double speed, double opening, double out[3],
+                              HcError *err);
+/* tank_level: the tank's level, the reservoir level without a tank [m] */
+HC_API double hc_elastic_tank_level(const HcElastic *m);
+/* one MOC level from t_k to t_k + dt with the inputs held (nothing changes on failure) */
+HC_API int hc_elastic_advance_level(HcElastic *m, double speed, double opening, HcError *err);
+/* step(): every MOC level up to m->time + dt, then m->time = m->time + dt; on failure the
+   levels before the failing one stay done and m->time is unchanged, as in Python */
+HC_API int hc_elastic_step(HcElastic *m, double speed, double opening, double dt, HcError *err);
 
 /* ---- load_schedule.LoadTable ---------------------------------------------------------- */
 #define HC_LOAD_MAX_CHANGES 1024 /* fixed capacity: an FMU state is a plain copy */

@@ -14,6 +14,8 @@ static const unsigned RUNNER[HC_SURFACE_CLUSTER_N] = {
 
 typedef struct {
     HcTurbine turbine;
+    int characteristic;  /* the characteristic turbine (characteristic_turbine = true) */
+    HcCharTurbine chart; /* its block; the table is the instance's (hc_instance_table) */
 } Model;
 
 size_t model_data_size(void) { return sizeof(Model); }
@@ -25,6 +27,17 @@ Status model_reset(Instance *S)
     double values[HC_SURFACE_CLUSTER_N];
     HcError err;
     int per_unit = HC_DEVIATION, i;
+    m->characteristic = S->booleans[VR_characteristic_turbine];
+    if (m->characteristic) { /* the shell: the table, then T_w, then the formulation */
+        if (hc_instance_table(S, "PenstockTurbine") == NULL) return Error;
+        if (hc_char_turbine_init(&m->chart, S->reals[VR_T_w], HC_DEVIATION, &err) ||
+            hc_formulation(S->strings[VR_formulation], &per_unit, &err) ||
+            hc_char_turbine_init(&m->chart, S->reals[VR_T_w], per_unit, &err)) {
+            hc_log(S, Error, "PenstockTurbine: %s", err.message);
+            return Error;
+        }
+        return OK;
+    }
     for (i = 0; i < HC_SURFACE_CLUSTER_N; ++i) values[i] = S->reals[RUNNER[i]];
     hc_surface_cluster_from_values(&runner, values);
     /* PenstockTurbineModel checks T_w, then the formulation, then the runner */
@@ -51,6 +64,19 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
     Model *m = (Model *)S->model;
     double speed = S->reals[VR_speed], opening = S->reals[VR_opening], out[3];
     HcError err;
+    if (m->characteristic) {
+        const HcSuter *table = hc_instance_table(S, "PenstockTurbine");
+        if (table == NULL) return Error;
+        hc_char_turbine_outputs(&m->chart, table, speed, opening, out);
+        switch (vr) {
+            case VR_torque: *value = out[0]; return OK;
+            case VR_flow: *value = out[1]; return OK;
+            case VR_head: *value = out[2]; return OK;
+            default:
+                hc_log(S, Error, "PenstockTurbine: %u is not an output", vr);
+                return Error;
+        }
+    }
     switch (vr) {
         case VR_torque: /* brings the region (offset D) up to date, as the Python output does */
             if (hc_turbine_outputs(&m->turbine, speed, opening, out, &err))
@@ -77,8 +103,21 @@ Status model_do_step(Instance *S, double t, double h)
     double t_end = t + h;
     char buf[32];
     HcError err;
-    int code = hc_turbine_step(&m->turbine, S->reals[VR_speed], S->reals[VR_opening], h,
+    int code;
+    double flow, offset;
+    if (m->characteristic) {
+        const HcSuter *table = hc_instance_table(S, "PenstockTurbine");
+        if (table == NULL) return Error;
+        code = hc_char_turbine_step(&m->chart, table, S->reals[VR_speed], S->reals[VR_opening],
+                                    h, S->reals[VR_substep], &err);
+        flow = m->chart.flow;
+        offset = 0.0;
+    } else {
+        code = hc_turbine_step(&m->turbine, S->reals[VR_speed], S->reals[VR_opening], h,
                                S->reals[VR_substep], &err);
+        flow = m->turbine.flow;
+        offset = m->turbine.offset;
+    }
     if (code == HC_RANGE) { /* the shell returns False: Discard */
         hc_log(S, Error, "PenstockTurbine: %s in the step to t = %.6g s", err.message, t_end);
         return Discard;
@@ -87,9 +126,9 @@ Status model_do_step(Instance *S, double t, double h)
         hc_log(S, Error, "PenstockTurbine: %s", err.message);
         return Error;
     }
-    if (!(isfinite(m->turbine.flow) && isfinite(m->turbine.offset))) {
-        hc_log(S, Error, "PenstockTurbine: flow is %s at t = %.6g s",
-               hc_repr(m->turbine.flow, buf, sizeof buf), t_end);
+    if (!(isfinite(flow) && isfinite(offset))) {
+        hc_log(S, Error, "PenstockTurbine: flow is %s at t = %.6g s", hc_repr(flow, buf, sizeof buf),
+               t_end);
         return Discard;
     }
     return OK;
