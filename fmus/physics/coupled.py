@@ -15,10 +15,12 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from . import turbine
+from . import penstock, turbine
 from .blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
-from .formulation import Formulation, rated_value
+from .characteristic_blocks import CharacteristicPenstockTurbineModel
+from .formulation import Formulation, rated_value, to_per_unit
 from .governor import ClosureLaw
+from .suter import SuterTable
 
 #: Output names of the coupled model, as ``Block.variable`` (the co-simulation's result columns).
 OUTPUTS = (
@@ -52,13 +54,22 @@ class CoupledSystem:
         load: Callable[[float], float],
         load_breakpoints: Sequence[float] = (),
         start_on_rated_orbit: bool = True,
+        characteristic: SuterTable | None = None,
     ):
         """``load`` gives the load torque m_g(t) (M_g) [pu]; ``load_breakpoints`` are the times
-        where it is not smooth (steps, ends of ramps), where the integration restarts."""
+        where it is not smooth (steps, ends of ramps), where the integration restarts.
+        ``characteristic``: the turbine is that table's (the characteristic turbine, no region
+        switches) instead of the surface cluster."""
         self.formulation = formulation
         self.runner = turbine.SurfaceCluster.from_mapping(values)
         """The runner's coefficients of Eq. 2 (catalogue values, as the FMU takes them)."""
         self.turbine = PenstockTurbineModel(values["T_w"], self.runner, formulation)
+        self.characteristic = (
+            None
+            if characteristic is None
+            else CharacteristicPenstockTurbineModel(characteristic, values["T_w"], formulation)
+        )
+        """The characteristic turbine, or None for the surface cluster."""
         self.governor = GovernorServoModel(
             values["k_p"],
             values["k_i"],
@@ -88,11 +99,16 @@ class CoupledSystem:
         shaft = s[3:9]
         speed = shaft[0]
         opening = self.governor.opening_at(t, y)
-        head = self.turbine.head(q, speed, opening)
-        torque = turbine.turbine_torque(
-            self.runner, speed, opening, head, self.offset, self.formulation, self.region
-        )
-        dq = self.turbine.flow_derivative(q, speed, opening)
+        if self.characteristic is not None:  # closed vanes: the column at rest, dq = 0
+            head = self.characteristic.head(q, speed, opening)
+            torque = self.characteristic.torque(q, speed, opening)
+            dq = penstock.flow_derivative(head, self.turbine.T_w, self.formulation)
+        else:
+            head = self.turbine.head(q, speed, opening)
+            torque = turbine.turbine_torque(
+                self.runner, speed, opening, head, self.offset, self.formulation, self.region
+            )
+            dq = self.turbine.flow_derivative(q, speed, opening)
         sm = self.shafting.model
         qpu, hpu = self.shafting.per_unit(q), self.shafting.per_unit(head)
         load = self.load(t)
@@ -142,6 +158,8 @@ class CoupledSystem:
         At an event the opening sits on the limit, so the new region is that of the opening a
         moment (1 ns) ahead along the solution; D changes so the torque stays continuous.
         """
+        if self.characteristic is not None:
+            return
         dt = 1e-9
         ds = self.rhs(t, s)
         ahead = self.opening(t + dt, [si + dt * di for si, di in zip(s, ds, strict=True)])
@@ -206,7 +224,9 @@ def integrate_monolithic(
     if system.governor.law is not None:
         points.update(system.governor.law.times)
     breaks = sorted(b for b in points if 0.0 < b < t_end)
-    events = [system.region_event(0), system.region_event(1)]
+    # the characteristic turbine has no regions; its flow stops with the vanes closed
+    events = [] if system.characteristic else [system.region_event(0), system.region_event(1)]
+    standstill = len(events)
     if stop_at_standstill:
         events.append(lambda t, s: system.shafting.model.omega(s[3]))
     for ev in events:
@@ -218,6 +238,11 @@ def integrate_monolithic(
     while t0 < t_end - 1e-12:
         t1 = next(b for b in edges if b > t0 + 1e-12)
         system.switch_region(t0, s0)
+        if (
+            system.characteristic is not None
+            and to_per_unit(system.opening(t0, s0), system.formulation) <= 0.0
+        ):
+            s0[0] = rated_value(system.formulation) - 1.0  # no flow through closed vanes
         sol = solve_ivp(
             system.rhs,
             (t0, t1),
@@ -236,7 +261,7 @@ def integrate_monolithic(
         segments.append((t0, float(sol.t[-1]), sol.sol, system.offset, system.region))
         t_stop = float(sol.t[-1])
         s0 = list(sol.y[:, -1])
-        if stop_at_standstill and sol.status == 1 and len(sol.t_events[2]):
+        if stop_at_standstill and sol.status == 1 and len(sol.t_events[standstill]):
             break
         if sol.status == 1:  # region-switch event: new D, then step just past the event
             system.switch_region(t_stop, s0)

@@ -28,6 +28,10 @@ REFERENCE_OPTIONS: dict[str, float | str] = {
 }
 
 
+CHARACTERISTIC_METHOD = "LSODA"
+"""The reference's solver with the characteristic turbine (stiff where the vanes close)."""
+
+
 def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> CoupledSystem:
     """The scenario's unit as a :class:`CoupledSystem`.
 
@@ -59,6 +63,14 @@ def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> Couple
     breakpoints = schedule.breakpoints()
     law = scenario.governor.closure_law() if scenario.is_closure_law else None
     start = bool(scenario.parameters.get("start_on_rated_orbit", True))
+    table = None
+    if scenario.fmus.turbine == "characteristic":
+        from hydrocosim.fmus.physics.suter_file import parse_table
+
+        from .characteristic import characteristic_text
+
+        file = Path(scenario_file) if scenario_file else None
+        table = parse_table(characteristic_text(scenario, file))
     return CoupledSystem(
         values,
         scenario.scenario.formulation,
@@ -67,15 +79,23 @@ def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> Couple
         schedule.value,
         breakpoints,
         start,
+        table,
     )
 
 
 def reference_solution(
     scenario: Scenario, scenario_file: Path | str = "", **options: float | str
 ) -> MonolithicSolution:
-    """Dense monolithic solution of the scenario over [0, end_time]."""
+    """Dense monolithic solution of the scenario over [0, end_time].
+
+    With the characteristic turbine the water column is stiff where the vanes close (its
+    stiffness grows as 1/Y), so the reference takes LSODA (which switches to BDF there) in
+    place of DOP853 unless ``method`` is given.
+    """
     system = coupled_system(scenario, scenario_file)
     settings: dict[str, Any] = {**REFERENCE_OPTIONS, **options}
+    if system.characteristic is not None and "method" not in options:
+        settings["method"] = CHARACTERISTIC_METHOD
     return integrate_monolithic(
         system,
         scenario.scenario.end_time,
