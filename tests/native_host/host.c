@@ -37,7 +37,7 @@ static Library open_library(const char *path) { return dlopen(path, RTLD_NOW | R
 static void *symbol(Library lib, const char *name) { return dlsym(lib, name); }
 #endif
 
-#define MAX_ITEMS 256
+#define MAX_ITEMS 4096
 
 typedef struct {
     char kind; /* r b s i o */
