@@ -279,3 +279,37 @@ def test_rigid_block_is_steady_at_rated_and_closed_vanes_stop_the_flow(table, fo
     assert torque == pytest.approx(ch.zero_flow_torque(table, 1.0) - (1.0 - rated))
     with pytest.raises(ValueError, match="T_w"):
         CharacteristicPenstockTurbineModel(table, 0.0, formulation)
+
+
+def test_eq3_table_is_the_surface_cluster_at_rated_head():
+    """The table of Eq. 3 (tools/eq3_table.py) is the paper's surface cluster wherever it is
+    defined in the first quadrant at rated head: the same flow and torque, the same runaway
+    speed (docs/characteristic.md, The table of Eq. 3)."""
+    from hydrocosim.fmus.physics import turbine
+
+    path = ROOT / "scenarios" / "turbine" / "eq3-paper.csv"
+    table = suter_file.read_table(path)
+    script = runpy.run_path(str(ROOT / "tools" / "eq3_table.py"))
+    again = script["eq3_table"]()
+    np.testing.assert_allclose(again.WH, table.WH, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(again.WB, table.WB, rtol=1e-12, atol=1e-15)
+    paper = turbine.SurfaceCluster.paper()
+    for y in (0.3, 0.6, 0.72, 0.85, 0.93, 1.0, 1.1):
+        for x in (0.2, 0.6, 1.0, 1.4, 1.8):
+            flow, torque = turbine.steady_characteristic(paper, x, y, 1.0)
+            if flow <= 0.0:
+                continue
+            q = brentq(lambda q, x=x, y=y: ch.characteristic_head(table, q, x, y) - 1.0, 1e-3, 3.0)
+            assert q == pytest.approx(flow, abs=2e-4)
+            assert ch.characteristic_torque(table, q, x, y) == pytest.approx(torque, abs=2e-4)
+
+    def torque_at_rated_head(model, x):
+        if model == "table":
+            q = brentq(lambda q: ch.characteristic_head(table, q, x, 1.0) - 1.0, 1e-3, 3.0)
+            return ch.characteristic_torque(table, q, x, 1.0)
+        return turbine.steady_characteristic(paper, x, 1.0, 1.0)[1]
+
+    runaway = [
+        brentq(lambda x, m=m: torque_at_rated_head(m, x), 1.0, 4.0) for m in ("table", "eq3")
+    ]
+    assert runaway[0] == pytest.approx(runaway[1], rel=1e-3)

@@ -16,7 +16,8 @@ at a given head and speed, so with s = Y/Y_0 and q* = q/s,
 from the row Y_0 (h_0, m_0), the exact small-opening limit of the Euler runner
 (:mod:`.francis`: head quadratic and torque linear in c_u1 ~ Q/Y); continuous at Y_0, and at
 Y -> 0 the torque tends to the zero-flow torque m_0(0, n) of the table. At Y <= 0 the vanes are
-closed: no flow, the torque m_0(0, n), the head the waterway's.
+closed (and at or below :data:`CLOSED_OPENING`): no flow, the torque m_0(0, n), the head the
+waterway's.
 
 The head is a function of the flow, so the rigid column q' = (h_in - h(q))/T_w needs no
 iteration; it is stiff where dh/dq is large, as the vanes close (dh/dq ~ 2 h/q ~ 1/Y), so it
@@ -54,6 +55,16 @@ ROOT_ITERATIONS = 100
 STIFF_STEP = 1.0
 #: Most substeps of one step of the column.
 MAX_COLUMN_SUBSTEPS = 1000
+#: Openings at or below this are closed [pu]: the torque through vanes open by less grows as
+#: q^2/Y for the flow the water column still carries, and an opening a master extrapolated to
+#: zero in floating point (1e-19) would give a torque of 1e11 for one step.
+CLOSED_OPENING = 1e-9
+
+
+def is_closed(opening: float) -> bool:
+    """The vanes are closed: an opening at or below :data:`CLOSED_OPENING` (or NaN-free
+    comparison: a NaN opening is not closed)."""
+    return opening <= CLOSED_OPENING
 
 
 def suter_angle(q: float, n: float) -> float:
@@ -101,13 +112,13 @@ def zero_flow_torque(table: SuterTable, n: float) -> float:
 
 
 def characteristic_torque(table: SuterTable, q: float, n: float, opening: float) -> float:
-    """Per-unit torque m at flow q, speed n, opening Y (closed at Y <= 0: the zero-flow
+    """Per-unit torque m at flow q, speed n, opening Y (closed, :func:`is_closed`: the zero-flow
     torque) [pu]."""
     y0 = table.openings[0]
     if opening >= y0:
         return _row_torque(table, q, n, opening)
     m0 = zero_flow_torque(table, n)
-    if opening <= 0.0:
+    if is_closed(opening):
         return m0
     s = opening / y0
     return m0 + s * (_row_torque(table, q / s, n, y0) - m0)
@@ -158,7 +169,7 @@ def column_step(
     G(Q) = Q - c - gamma h f(Q) = 0, increasing in Q where h(q) is (a turbine). With the vanes
     closed (Y <= 0) the flow is 0.
     """
-    if opening <= 0.0:
+    if is_closed(opening):
         return 0.0
     gh = SDIRK_GAMMA * h
 
@@ -182,7 +193,7 @@ def column_substeps(
     start (the closing vanes: lambda ~ 1/Y), where the SDIRK stages would overshoot the
     equilibrium; at most :data:`MAX_COLUMN_SUBSTEPS`."""
     count, h = substeps(dt, substep)
-    if opening <= 0.0 or count == 0:
+    if is_closed(opening) or count == 0:
         return count, h
     stiffness = head_and_slope(table, q, n, opening)[1] / T_w
     if stiffness * h > STIFF_STEP:
@@ -207,7 +218,7 @@ def turbine_node(
     Solves c_P/H_r - Z q - h(q) = 0 (Z = B Q_r/H_r, the per-unit impedance), decreasing in q,
     from the per-unit ``guess`` (the last flow); closed vanes: Q = 0, H = C_P.
     """
-    if opening <= 0.0:
+    if is_closed(opening):
         return c_plus, 0.0
     Z = B * Q_r / H_r
     cp = c_plus / H_r

@@ -57,7 +57,7 @@ class CharacteristicPenstockTurbineModel:
         """Head h (H) at the turbine: the characteristic's, the inlet head with the vanes
         closed (the column at rest)."""
         y = self._per_unit(opening)
-        if y <= 0.0:
+        if ch.is_closed(y):
             h = self.inlet_head
         else:
             h = ch.characteristic_head(self.table, self._per_unit(flow), self._per_unit(speed), y)
@@ -117,7 +117,7 @@ class ElasticCharacteristicTurbineModel(ElasticPenstockTurbineModel):
         vanes closed the node's head, which needs the penstock: NaN here)."""
         pu = lambda v: to_per_unit(v, self.formulation)  # noqa: E731
         y = pu(opening)
-        if y <= 0.0:
+        if ch.is_closed(y):
             return float("nan")
         h = ch.characteristic_head(self.table, pu(flow), pu(speed), y)
         return _from_per_unit(h, self.formulation)

@@ -17,6 +17,7 @@ import numpy as np
 
 from . import penstock, turbine
 from .blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
+from .characteristic import is_closed
 from .characteristic_blocks import CharacteristicPenstockTurbineModel
 from .formulation import Formulation, rated_value, to_per_unit
 from .governor import ClosureLaw
@@ -238,9 +239,8 @@ def integrate_monolithic(
     while t0 < t_end - 1e-12:
         t1 = next(b for b in edges if b > t0 + 1e-12)
         system.switch_region(t0, s0)
-        if (
-            system.characteristic is not None
-            and to_per_unit(system.opening(t0, s0), system.formulation) <= 0.0
+        if system.characteristic is not None and is_closed(
+            to_per_unit(system.opening(t0, s0), system.formulation)
         ):
             s0[0] = rated_value(system.formulation) - 1.0  # no flow through closed vanes
         sol = solve_ivp(

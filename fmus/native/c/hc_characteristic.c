@@ -13,6 +13,7 @@
 #define ROOT_ITERATIONS 100
 #define STIFF_STEP 1.0
 #define MAX_COLUMN_SUBSTEPS 1000
+#define CLOSED_OPENING 1e-9 /* characteristic.CLOSED_OPENING */
 
 static double suter_angle(double q, double n) { return HC_PI + atan2(q, n); }
 
@@ -54,7 +55,7 @@ double hc_char_torque(const HcSuter *t, double q, double n, double opening)
     double y0 = t->openings[0], m0, s;
     if (opening >= y0) return row_torque(t, q, n, opening);
     m0 = hc_char_zero_flow_torque(t, n);
-    if (opening <= 0.0) return m0;
+    if (opening <= CLOSED_OPENING) return m0;
     s = opening / y0;
     return m0 + s * (row_torque(t, q / s, n, y0) - m0);
 }
@@ -131,7 +132,7 @@ int hc_char_column_step(const HcSuter *t, double q, double n, double opening,
     const char *what = "flow of the rigid column";
     RootFn f;
     double q1, k1;
-    if (opening <= 0.0) {
+    if (opening <= CLOSED_OPENING) {
         *q_new = 0.0;
         return HC_OK;
     }
@@ -155,7 +156,7 @@ long hc_char_column_substeps(double dt, double substep, const HcSuter *t, double
 {
     long count = hc_substeps(dt, substep, h, err);
     double hs[2], stiffness;
-    if (count <= 0 || opening <= 0.0) return count;
+    if (count <= 0 || opening <= CLOSED_OPENING) return count;
     hc_char_head_and_slope(t, q, n, opening, hs);
     stiffness = hs[1] / T_w;
     if (stiffness * *h > STIFF_STEP) {
@@ -171,7 +172,7 @@ int hc_char_turbine_node(const HcSuter *t, double c_plus, double B, double n, do
 {
     RootFn f;
     double q, Q;
-    if (opening <= 0.0) {
+    if (opening <= CLOSED_OPENING) {
         out[0] = c_plus;
         out[1] = 0.0;
         return HC_OK;
@@ -223,7 +224,7 @@ void hc_char_turbine_outputs(const HcCharTurbine *m, const HcSuter *t, double sp
     y = to_pu(m, opening);
     if (m->stepped)
         h = m->mean_head;
-    else if (y <= 0.0)
+    else if (y <= CLOSED_OPENING)
         h = m->inlet_head;
     else {
         hc_char_head_and_slope(t, to_pu(m, flow), to_pu(m, speed), y, hs);

@@ -1,0 +1,94 @@
+"""Write the scenarios of the Francis runner of fit5 (``scenarios/turbine/``): the eleven
+closure laws and the load steps with the characteristic turbine on its table
+(``characteristic/``) and with the surface-cluster fit of that table (``fit/``), from the
+paper's scenarios (``scenarios/closure/fit5``, ``scenarios/load``), the laws, steps and
+coupling unchanged: ``python tools/turbine_scenarios.py``.
+
+The characteristic's closure runs have no standstill stop: they go on through the coast-down
+to 30 s (docs/characteristic.md).
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+TURBINE = SCENARIOS / "turbine"
+TABLE = "francis-fit5.csv"
+FIT_SET = "francis-fit5-fit.toml"
+"""The parameter set of the surface-cluster fit of the table (``hydrocosim turbine fit``)."""
+SOURCES = {"closure": SCENARIOS / "closure" / "fit5", "load": SCENARIOS / "load"}
+
+
+def characteristic(text: str, kind: str) -> str:
+    """A paper scenario as the same case with the characteristic turbine of the table."""
+    text = re.sub(
+        r"^# (.*?)\. Schema",
+        r"# \1, with the characteristic turbine of the Francis runner of fit5"
+        r" (scenarios/turbine/francis-fit5.csv). Schema",
+        text,
+        count=1,
+        flags=re.M,
+    )
+    text = re.sub(
+        r'^(description = ".*)"$',
+        r'\1; the characteristic turbine of the Francis runner of fit5"',
+        text,
+        count=1,
+        flags=re.M,
+    )
+    # the characteristic holds in all quadrants: no standstill stop, on to the end time
+    text = re.sub(r"^# past standstill.*\n^stop_at_standstill = true\n", "", text, flags=re.M)
+    table = f"../../{TABLE}"
+    return text.replace(
+        "\n[coupling]\n",
+        f'\n[fmus]\nturbine = "characteristic"\n\n[turbine]\ncharacteristic = "{table}"\n'
+        "\n[coupling]\n",
+        1,
+    )
+
+
+def fit(text: str, kind: str) -> str:
+    """A paper scenario as the same case with the surface-cluster fit of the table."""
+    text = re.sub(
+        r"^# (.*?)\. Schema",
+        r"# \1, with the surface-cluster fit of the Francis runner of fit5"
+        r" (scenarios/turbine/francis-fit5-fit.toml). Schema",
+        text,
+        count=1,
+        flags=re.M,
+    )
+    text = re.sub(
+        r'^(description = ".*)"$',
+        r'\1; the surface-cluster fit of the Francis runner of fit5"',
+        text,
+        count=1,
+        flags=re.M,
+    )
+    return re.sub(
+        r'^parameter_set = "(fit5|table1)"$',
+        f'parameter_set = "../../{FIT_SET}"',
+        text,
+        count=1,
+        flags=re.M,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    variants = {"characteristic": characteristic, "fit": fit}
+    chosen = args or list(variants)
+    for name in chosen:
+        for kind, folder in SOURCES.items():
+            out = TURBINE / name / kind
+            out.mkdir(parents=True, exist_ok=True)
+            for source in sorted(folder.glob("*.toml")):
+                (out / source.name).write_text(variants[name](source.read_text(), kind))
+                print(out / source.name)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
