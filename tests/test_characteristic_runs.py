@@ -64,7 +64,7 @@ def test_a_malformed_table_exits_2_before_any_fmu(tmp_path, capsys, monkeypatch)
     assert cli.main(["run", str(scenario), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err
-    assert f"{bad}: row {i + 1}, column WH: expected a finite number, got nan" in err
+    assert f"{bad}: row {i} (line {i + 1}), column WH: expected a finite number, got nan" in err
     assert not out.exists()
     # no table file, and a table without the characteristic turbine
     scenario.write_text(source.replace("../../francis-fit5.csv", "none.csv"))

@@ -143,26 +143,27 @@ def refused(text: str) -> CharacteristicTableError:
 
 def test_malformed_tables_are_refused_naming_row_and_column():
     lines = table_lines()
-    # NaN in WB of the row of opening 0.8, x index 3 (line number = index + 1)
+    # NaN in WB of the row of opening 0.8, x index 3 (data row = index, its line index + 1)
     i = data_line(lines, 0, 3)
     e = refused(malformed(replace_field(lines, i, 3, "nan")))
-    assert (e.row, e.column) == (i + 1, "WB") and "finite" in e.expected
+    assert (e.row, e.line, e.column) == (i, i + 1, "WB") and "finite" in e.expected
+    assert str(e).startswith(f"t.csv: row {i} (line {i + 1}), column WB: ")
     e = refused(malformed(replace_field(lines, i, 1, "abc")))
-    assert (e.row, e.column) == (i + 1, "x") and "'abc'" in e.expected
+    assert (e.row, e.column) == (i, "x") and "'abc'" in e.expected
     # a non-monotone opening column: opening 1.0's block moved before 0.8's
     swapped = [lines[0], *lines[26:51], *lines[1:26], *lines[51:]]
     e = refused(malformed(swapped))
-    assert (e.row, e.column) == (27, "opening") and "non-monotone" in e.expected
+    assert (e.row, e.line, e.column) == (26, 27, "opening") and "non-monotone" in e.expected
     # a gap in x: a row missing in the middle of a block (steps of 15 deg become 30)
     gap = lines[: data_line(lines, 1, 5)] + lines[data_line(lines, 1, 6) :]
     e = refused(malformed(gap))
-    assert (e.row, e.column) == (data_line(lines, 1, 5) + 1, "x") and "gap" in e.expected
+    assert (e.row, e.column) == (data_line(lines, 1, 5), "x") and "gap" in e.expected
     # a gap at the end: the last block stops short of 2 pi
     e = refused(malformed(lines[:-3]))
     assert e.column == "x" and "gap" in e.expected and "2 pi" in e.expected
     # too few points: one opening
     e = refused(malformed(lines[:26]))
-    assert (e.row, e.column) == (26, "opening") and "too few points" in e.expected
+    assert (e.row, e.column) == (25, "opening") and "too few points" in e.expected
     # too few points on the grid
     few = suter.tabulate(runner_function(), (0.8, 1.0), tuple(i * math.pi / 12 for i in range(25)))
     sparse = [ln for j, ln in enumerate(table_lines(few)) if j == 0 or (j - 1) % 25 not in (1,)]
@@ -177,14 +178,15 @@ def test_malformed_tables_are_refused_naming_row_and_column():
     ]
     e = refused(malformed(scaled))
     assert e.column == "WH" and "rated point" in e.expected
-    assert e.row == data_line(lines, 1, 15) + 1  # the row of opening 1 at x = 5 pi/4
+    assert e.row == data_line(lines, 1, 15)  # the row of opening 1 at x = 5 pi/4
     # the header and the number of fields
     e = refused(malformed(["opening,x,WH", *lines[1:]]))
-    assert (e.row, e.column) == (1, "header")
+    assert (e.row, e.line, e.column) == (0, 1, "header")
+    assert str(e).startswith("t.csv: line 1, column header: ")
     e = refused(malformed(replace_field(lines, i, 3, "1,2")))
-    assert (e.row, e.column) == (i + 1, "WB") and "4 fields" in e.expected
+    assert (e.row, e.column) == (i, "WB") and "4 fields" in e.expected
     e = refused("# nothing\n")
-    assert (e.row, e.column) == (0, "header")
+    assert (e.row, e.line, e.column) == (0, 0, "header")
     assert str(e) == "t.csv: column header: no header opening,x,WH,WB"
 
 

@@ -1,5 +1,8 @@
 """Write the complete characteristic (Suter table) of the Francis runner of ``fit5``:
-``python tools/francis_table.py [OUT.csv]`` (default ``scenarios/turbine/francis-fit5.csv``).
+``python tools/francis_table.py [OUT.csv]`` (default ``scenarios/turbine/francis-fit5.csv``),
+and with ``--points [OUT.csv]`` its first-quadrant points per unit of the rated point
+(``opening, speed, head, flow, torque``, the input of ``hydrocosim turbine fit``; default
+``scenarios/turbine/francis-fit5-points.csv``).
 
 The runner is :func:`hydrocosim.fmus.physics.francis.fit5_runner` (docs/characteristic.md, The
 runner of fit5), tabulated by :func:`hydrocosim.fmus.physics.suter.tabulate` on the default
@@ -14,6 +17,12 @@ from pathlib import Path
 from hydrocosim.fmus.physics import francis, suter, suter_file
 
 DEFAULT = Path(__file__).resolve().parents[1] / "scenarios" / "turbine" / "francis-fit5.csv"
+POINTS = DEFAULT.with_name("francis-fit5-points.csv")
+#: The grid of the points: openings, speeds and heads [pu] of the first quadrant, around the
+#: closure laws' and load steps' range.
+POINT_OPENINGS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1)
+POINT_SPEEDS = (0.6, 0.8, 0.9, 1.0, 1.1, 1.2, 1.4, 1.6, 1.8)
+POINT_HEADS = (0.8, 0.9, 1.0, 1.1, 1.2, 1.3)
 
 
 def comments(runner: francis.FrancisRunner) -> list[str]:
@@ -43,8 +52,35 @@ def francis_fit5_table() -> tuple[suter.SuterTable, list[str]]:
     return table, comments(runner)
 
 
+def francis_fit5_points():
+    """The runner's per-unit points (Y, X, H, Q, M) on the point grid, the flow at each head
+    found on the runner itself (``scipy.optimize.brentq``)."""
+    import pandas as pd
+    from scipy.optimize import brentq
+
+    runner = francis.fit5_runner()
+    rows = []
+    for y in POINT_OPENINGS:
+        for x in POINT_SPEEDS:
+            for h in POINT_HEADS:
+                q = brentq(
+                    lambda q, x=x, y=y, h=h: francis.per_unit_head_torque(runner, q, x, y)[0] - h,
+                    1e-6,
+                    3.0,
+                    xtol=1e-15,
+                    rtol=1e-15,
+                )
+                rows.append((y, x, h, q, francis.per_unit_head_torque(runner, q, x, y)[1]))
+    return pd.DataFrame(rows, columns=["opening", "speed", "head", "flow", "torque"])
+
+
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["--points"]:
+        out = Path(args[1]) if len(args) > 1 else POINTS
+        francis_fit5_points().to_csv(out, index=False)
+        print(out)
+        return 0
     out = Path(args[0]) if args else DEFAULT
     out.parent.mkdir(parents=True, exist_ok=True)
     table, lines = francis_fit5_table()

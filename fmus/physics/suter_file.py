@@ -4,7 +4,8 @@
 A CSV file with ``#`` comment lines: the header ``opening,x,WH,WB``, then one block of rows per
 opening, the openings in increasing order, each block over the same grid of x from 0 to 2 pi
 (x = pi + atan2(q, n) [rad]). :func:`read_table` refuses anything else with a
-:class:`CharacteristicTableError` naming the file, the row (its line number) and the column.
+:class:`CharacteristicTableError` naming the file, the row (data rows counted from 1 below the
+header, with the file's line) and the column.
 The C kernel (``hc_suter.c``) reads the same format with the same checks.
 """
 
@@ -33,18 +34,24 @@ MAX_TABLE_BYTES = 16 << 20
 
 
 class CharacteristicTableError(ValueError):
-    """A characteristic table file is malformed: the file, the row (line number, 0 for the
-    file as a whole), the column and what was expected."""
+    """A characteristic table file is malformed: the file, where in it (the data row, counted
+    from 1 below the header, and its line; the line alone for the header; neither for the file
+    as a whole), the column and what was expected."""
 
-    def __init__(self, file: str, row: int, column: str, expected: str) -> None:
-        self.file, self.row, self.column, self.expected = file, row, column, expected
-        where = f"row {row}, column {column}" if row else f"column {column}"
-        super().__init__(f"{file}: {where}: {expected}")
+    def __init__(self, file: str, line: int, column: str, expected: str, row: int = 0) -> None:
+        self.file, self.line, self.column, self.expected = file, line, column, expected
+        self.row = row
+        """The data row (1 = the first below the header), 0 for the header or the file."""
+        super().__init__(f"{file}: {self.field}: {expected}")
 
     @property
     def field(self) -> str:
-        """``row N, column C``: where in the file, as one field name."""
-        return f"row {self.row}, column {self.column}" if self.row else f"column {self.column}"
+        """``row R (line L), column C``: where in the file, as one field name."""
+        if self.row:
+            return f"row {self.row} (line {self.line}), column {self.column}"
+        if self.line:
+            return f"line {self.line}, column {self.column}"
+        return f"column {self.column}"
 
 
 def _number(text: str, file: str, row: int, column: str) -> float:
@@ -85,13 +92,25 @@ def _close_block(
 def parse_table(text: str, file: str = "<table>") -> SuterTable:
     """The table of a file's text; :class:`CharacteristicTableError` if it is malformed.
 
-    Checked, each naming the row (line number) and column: the header; four finite numbers a
+    Checked, each naming the row and column: the header; four finite numbers a
     row; openings > 0, in increasing order, one block of rows each; in every block x from 0 to
     2 pi, increasing, with steps of at most :data:`MAX_X_STEP` (a larger step is a gap), the
     grid of the first block, WH and WB equal at both ends; at least :data:`MIN_OPENINGS`
     openings; and the rated point: opening 1 within the table's openings and
     h = 2 WH, m = 2 WB at q = n = 1 equal to 1 within :data:`RATED_TOLERANCE`.
     """
+    data_rows: dict[int, int] = {}  # line -> data row, for the messages
+    try:
+        return _parse(text, file, data_rows)
+    except CharacteristicTableError as exc:
+        if exc.row or exc.line not in data_rows:
+            raise
+        raise CharacteristicTableError(
+            exc.file, exc.line, exc.column, exc.expected, data_rows[exc.line]
+        ) from None
+
+
+def _parse(text: str, file: str, data_rows: dict[int, int]) -> SuterTable:
     header = False
     openings: list[float] = []
     blocks: list[tuple[list[float], list[float], list[float], list[int]]] = []
@@ -111,6 +130,7 @@ def parse_table(text: str, file: str = "<table>") -> SuterTable:
                 )
             header = True
             continue
+        data_rows[number] = len(data_rows) + 1
         if len(fields) != len(COLUMNS):
             column = COLUMNS[min(len(fields), len(COLUMNS) - 1)]
             raise CharacteristicTableError(

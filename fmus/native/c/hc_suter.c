@@ -185,7 +185,8 @@ typedef struct { /* what parse_table collects */
     int block_start[HC_SUTER_MAX_OPENINGS + 1];
 } Parse;
 
-static int table_error(HcError *err, const char *file, int row, const char *column,
+/* CharacteristicTableError: "row R (line L)" for a data row, "line L" for the header */
+static int table_error(HcError *err, const char *file, int row, int line, const char *column,
                        const char *fmt, ...)
 {
     char text[HC_MESSAGE_SIZE];
@@ -194,7 +195,9 @@ static int table_error(HcError *err, const char *file, int row, const char *colu
     vsnprintf(text, sizeof text, fmt, args);
     va_end(args);
     if (row)
-        return hc_invalid(err, "%s: row %d, column %s: %s", file, row, column, text);
+        return hc_invalid(err, "%s: row %d (line %d), column %s: %s", file, row, line, column,
+                          text);
+    if (line) return hc_invalid(err, "%s: line %d, column %s: %s", file, line, column, text);
     return hc_invalid(err, "%s: column %s: %s", file, column, text);
 }
 
@@ -204,7 +207,7 @@ static int close_block(const Parse *p, HcError *err)
     int a = p->block_start[p->n_open - 1], b = p->n_rows - 1, c;
     char s1[32], s2[32];
     if (fabs(p->x[b] - 2.0 * HC_PI) > GRID_TOLERANCE)
-        return table_error(err, p->file, p->line[b], "x",
+        return table_error(err, p->file, b + 1, p->line[b], "x",
                            "a gap in x: the rows of opening %s end at x = %s, expected them "
                            "to reach 2 pi = %s",
                            hc_repr(p->y[b], s1, 32), hc_repr(p->x[b], s2, 32),
@@ -212,7 +215,7 @@ static int close_block(const Parse *p, HcError *err)
     for (c = 0; c < 2; ++c) {
         const double *vals = c == 0 ? p->wh : p->wb;
         if (fabs(vals[b] - vals[a]) > GRID_TOLERANCE * (1.0 + fabs(vals[a])))
-            return table_error(err, p->file, p->line[b], COLUMNS[2 + c],
+            return table_error(err, p->file, b + 1, p->line[b], COLUMNS[2 + c],
                                "expected %s at x = 2 pi equal to %s at x = 0 (%s; x = 0 and 2 "
                                "pi are the same point q = 0, n < 0), got %s",
                                COLUMNS[2 + c], COLUMNS[2 + c], hc_repr(vals[a], s1, 32),
@@ -248,28 +251,28 @@ static int add_row(Parse *p, int number, char fields[4][FIELD_SIZE], HcError *er
     char s1[32], s2[32];
     for (c = 0; c < 4; ++c) {
         if (hc_parse_double(fields[c], &v[c]))
-            return table_error(err, p->file, number, COLUMNS[c], "expected a number, got '%s'",
+            return table_error(err, p->file, p->n_rows + 1, number, COLUMNS[c], "expected a number, got '%s'",
                                fields[c]);
         if (!isfinite(v[c]))
-            return table_error(err, p->file, number, COLUMNS[c],
+            return table_error(err, p->file, p->n_rows + 1, number, COLUMNS[c],
                                "expected a finite number, got %s", hc_repr(v[c], s1, 32));
     }
     if (!(v[0] > 0.0))
-        return table_error(err, p->file, number, "opening", "expected an opening > 0, got %s",
+        return table_error(err, p->file, p->n_rows + 1, number, "opening", "expected an opening > 0, got %s",
                            hc_repr(v[0], s1, 32));
     if (p->n_open && v[0] < p->y[p->n_rows - 1])
-        return table_error(err, p->file, number, "opening",
+        return table_error(err, p->file, p->n_rows + 1, number, "opening",
                            "non-monotone opening column: expected the openings in increasing "
                            "order, one block of rows each, got %s after %s",
                            hc_repr(v[0], s1, 32), hc_repr(p->y[p->n_rows - 1], s2, 32));
     if (!p->n_open || v[0] > p->y[p->n_rows - 1]) {
         if (p->n_open && close_block(p, err)) return HC_INVALID;
         if (fabs(v[1]) > GRID_TOLERANCE)
-            return table_error(err, p->file, number, "x",
+            return table_error(err, p->file, p->n_rows + 1, number, "x",
                                "expected the rows of opening %s to start at x = 0, got %s",
                                hc_repr(v[0], s1, 32), hc_repr(v[1], s2, 32));
         if (p->n_open == HC_SUTER_MAX_OPENINGS)
-            return table_error(err, p->file, number, "opening",
+            return table_error(err, p->file, p->n_rows + 1, number, "opening",
                                "expected at most %d openings (HC_SUTER_MAX_OPENINGS)",
                                HC_SUTER_MAX_OPENINGS);
         if (p->n_open == 1) p->first_len = p->n_rows;
@@ -277,11 +280,11 @@ static int add_row(Parse *p, int number, char fields[4][FIELD_SIZE], HcError *er
     } else {
         double prev = p->x[p->n_rows - 1];
         if (!(v[1] > prev))
-            return table_error(err, p->file, number, "x",
+            return table_error(err, p->file, p->n_rows + 1, number, "x",
                                "expected x increasing within an opening, got %s after %s",
                                hc_repr(v[1], s1, 32), hc_repr(prev, s2, 32));
         if (v[1] - prev > MAX_X_STEP + GRID_TOLERANCE)
-            return table_error(err, p->file, number, "x",
+            return table_error(err, p->file, p->n_rows + 1, number, "x",
                                "a gap in x: a step of %.6g rad from %s to %s, expected steps of "
                                "at most pi/12 (15 deg)",
                                v[1] - prev, hc_repr(prev, s1, 32), hc_repr(v[1], s2, 32));
@@ -290,10 +293,10 @@ static int add_row(Parse *p, int number, char fields[4][FIELD_SIZE], HcError *er
         k = p->n_rows - p->block_start[p->n_open - 1];
         if (k >= p->first_len || fabs(v[1] - p->x[k]) > GRID_TOLERANCE) {
             if (k < p->first_len)
-                return table_error(err, p->file, number, "x",
+                return table_error(err, p->file, p->n_rows + 1, number, "x",
                                    "expected x = %s, the grid of the first opening, got %s",
                                    hc_repr(p->x[k], s1, 32), hc_repr(v[1], s2, 32));
-            return table_error(err, p->file, number, "x",
+            return table_error(err, p->file, p->n_rows + 1, number, "x",
                                "expected no more than %d rows, the grid of the first opening, "
                                "got %s",
                                p->first_len, hc_repr(v[1], s2, 32));
@@ -375,23 +378,23 @@ static HcSuter *build(const Parse *p, HcError *err)
 /* _check_rated_point */
 static int check_rated_point(const Parse *p, const HcSuter *t, HcError *err)
 {
-    int K = t->n_open, nearest = 0, ix = 0, k, i, row, c;
+    int K = t->n_open, nearest = 0, ix = 0, k, i, index, c;
     double out[4];
     char s1[32], s2[32];
     for (k = 1; k < K; ++k)
         if (fabs(t->openings[k] - 1.0) < fabs(t->openings[nearest] - 1.0)) nearest = k;
     for (i = 1; i < t->n_x; ++i)
         if (fabs(t->x[i] - HC_SUTER_RATED_X) < fabs(t->x[ix] - HC_SUTER_RATED_X)) ix = i;
-    row = p->line[p->block_start[nearest] + ix];
+    index = p->block_start[nearest] + ix;
     if (!(t->openings[0] <= 1.0 && 1.0 <= t->openings[K - 1]))
-        return table_error(err, p->file, row, "opening",
+        return table_error(err, p->file, index + 1, p->line[index], "opening",
                            "the table does not contain the rated point: openings %s to %s, "
                            "expected them to include the rated opening 1",
                            hc_repr(t->openings[0], s1, 32), hc_repr(t->openings[K - 1], s2, 32));
     hc_suter_values(t, HC_SUTER_RATED_X, 1.0, 0, out);
     for (c = 0; c < 2; ++c)
         if (!(fabs(2.0 * out[c] - 1.0) <= RATED_TOLERANCE))
-            return table_error(err, p->file, row, COLUMNS[2 + c],
+            return table_error(err, p->file, index + 1, p->line[index], COLUMNS[2 + c],
                                "the table does not contain the rated point: the %s = 2 %s = "
                                "%.6g at q = n = 1 and opening 1, expected 1 (per-unit of the "
                                "rated point) within %g",
@@ -423,14 +426,14 @@ int hc_suter_parse(const char *text, size_t size, const char *file, HcSuter **ta
                 int same = n == 4;
                 for (c = 0; same && c < 4; ++c) same = strcmp(fields[c], COLUMNS[c]) == 0;
                 if (!same)
-                    code = table_error(err, file, number, "header",
+                    code = table_error(err, file, 0, number, "header",
                                        "expected the header opening,x,WH,WB, got '%.*s'",
                                        (int)(b - a), a);
                 header = 1;
                 continue;
             }
             if (n != 4)
-                code = table_error(err, file, number, COLUMNS[n < 3 ? n : 3],
+                code = table_error(err, file, p.n_rows + 1, number, COLUMNS[n < 3 ? n : 3],
                                    "expected 4 fields opening,x,WH,WB, got %d", n);
             else {
                 last_row = number;
@@ -439,17 +442,17 @@ int hc_suter_parse(const char *text, size_t size, const char *file, HcSuter **ta
         }
     }
     if (code == HC_OK && !header)
-        code = table_error(err, file, 0, "header", "no header opening,x,WH,WB");
+        code = table_error(err, file, 0, 0, "header", "no header opening,x,WH,WB");
     if (code == HC_OK && p.n_open < MIN_OPENINGS)
-        code = table_error(err, file, last_row, "opening",
+        code = table_error(err, file, p.n_rows, last_row, "opening",
                            "too few points: %d opening(s), expected at least %d", p.n_open,
                            MIN_OPENINGS);
     if (code == HC_OK) code = close_block(&p, err);
     if (code == HC_OK && p.n_rows - p.block_start[p.n_open - 1] != p.first_len)
-        code = table_error(err, file, last_row, "x",
+        code = table_error(err, file, p.n_rows, last_row, "x",
                            "expected %d rows, the grid of the first opening", p.first_len);
     if (code == HC_OK && p.first_len < MIN_POINTS)
-        code = table_error(err, file, p.line[p.first_len - 1], "x",
+        code = table_error(err, file, p.first_len, p.line[p.first_len - 1], "x",
                            "too few points: %d values of x, expected at least %d", p.first_len,
                            MIN_POINTS);
     if (code == HC_OK && (*table = build(&p, err)) == NULL) code = HC_INVALID;
@@ -480,7 +483,7 @@ int hc_suter_read_file(const char *path, HcSuter **table, HcError *err)
     }
     if (size > MAX_TABLE_BYTES) {
         fclose(f);
-        return table_error(err, path, 0, "file", "expected at most %ld MiB, the file is larger",
+        return table_error(err, path, 0, 0, "file", "expected at most %ld MiB, the file is larger",
                            MAX_TABLE_BYTES >> 20);
     }
     if ((text = (char *)malloc((size_t)size + 1)) == NULL) {
