@@ -1,8 +1,9 @@
 """Write the scenarios of the Francis runner of fit5 (``scenarios/turbine/``): the eleven
 closure laws and the load steps with the characteristic turbine on its table
-(``characteristic/``) and with the surface-cluster fit of that table (``fit/``), from the
-paper's scenarios (``scenarios/closure/fit5``, ``scenarios/load``), the laws, steps and
-coupling unchanged: ``python tools/turbine_scenarios.py``.
+(``characteristic/``), with the surface-cluster fit of that table (``fit/``), and with the
+characteristic turbine on the table of the paper's own Eq. 3 (``eq3/``), from the paper's
+scenarios (``scenarios/closure/fit5``, ``scenarios/load``), the laws, steps and
+coupling unchanged: ``python tools/turbine_scenarios.py [characteristic|eq3|fit ...]``.
 
 The characteristic's closure runs have no standstill stop: they go on through the coast-down
 to 30 s (docs/characteristic.md).
@@ -17,6 +18,7 @@ from pathlib import Path
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 TURBINE = SCENARIOS / "turbine"
 TABLE = "francis-fit5.csv"
+EQ3_TABLE = "eq3-paper.csv"
 FIT_SET = "francis-fit5-fit.toml"
 """The parameter set of the surface-cluster fit of the table (``hydrocosim turbine fit``)."""
 SOURCES = {"closure": SCENARIOS / "closure" / "fit5", "load": SCENARIOS / "load"}
@@ -50,6 +52,17 @@ def characteristic(text: str, kind: str) -> str:
     )
 
 
+def eq3(text: str, kind: str) -> str:
+    """A paper scenario as the same case with the characteristic turbine of the table of the
+    paper's own surface cluster (scenarios/turbine/eq3-paper.csv)."""
+    out = characteristic(text, kind).replace(TABLE, EQ3_TABLE)
+    out = out.replace(
+        "the characteristic turbine of the Francis runner of fit5",
+        "the characteristic turbine of the table of the paper's Eq. 3",
+    )
+    return out.replace("(scenarios/turbine/francis-fit5.csv)", f"(scenarios/turbine/{EQ3_TABLE})")
+
+
 def fit(text: str, kind: str) -> str:
     """A paper scenario as the same case with the surface-cluster fit of the table."""
     text = re.sub(
@@ -78,7 +91,7 @@ def fit(text: str, kind: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
-    variants = {"characteristic": characteristic, "fit": fit}
+    variants = {"characteristic": characteristic, "eq3": eq3, "fit": fit}
     chosen = args or list(variants)
     for name in chosen:
         for kind, folder in SOURCES.items():

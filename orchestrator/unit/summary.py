@@ -105,6 +105,7 @@ def summarize(
         "parameter_set": info.parameter_set,
         "formulation": info.formulation,
         "waterway": scenario.fmus.waterway,
+        "turbine": scenario.fmus.turbine,
         "scenario": scenario_file,
         "complete": bool(complete),
         "error": error,
@@ -301,9 +302,16 @@ def _load_step_metrics(
         out["response_time_1pct"] = _num(metrics.response_time(t, x, t_step, reference, 0.01))
 
 
+RECORD_EXTRA_KEYS = ("formulation", "turbine", "critical_passage_times")
+"""Keys of the record after the contract keys, scenario and error: what the turbine
+comparison (:mod:`.turbine_comparison`) reads besides them."""
+
+
 def record(summary: dict[str, Any]) -> dict[str, Any]:
-    """The machine-readable record of ``--json``: the contract keys, then scenario and error."""
+    """The machine-readable record of ``--json``: the contract keys, then scenario and error,
+    then :data:`RECORD_EXTRA_KEYS`."""
     rec = {k: summary.get(k) for k in RECORD_KEYS}
     rec["scenario"] = summary.get("scenario")
     rec["error"] = summary.get("error")
+    rec.update({k: summary.get(k) for k in RECORD_EXTRA_KEYS})
     return rec
