@@ -37,6 +37,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
+import characteristic_bench  # noqa: E402
 import loadstep  # noqa: E402
 import native_bench  # noqa: E402
 import overhead  # noqa: E402
@@ -57,6 +58,8 @@ REQUIRED_KEYS = (
     "native_libcosim_ratio",
     "native_elastic_closure_s",
     "pythonfmu_elastic_closure_s",
+    "characteristic_native_step_ratio",
+    "characteristic_turbine_step_ratio",
     "study_runs_per_s_1",
     "study_runs_per_s_2",
     "study_overhead",
@@ -106,6 +109,7 @@ SECTIONS: tuple[Section, ...] = (
     loadstep.SECTION,
     suite_bench.SECTION,
     native_bench.SECTION,
+    characteristic_bench.SECTION,
     suite_bench.MEMORY,
     studies.SECTION,
 )
