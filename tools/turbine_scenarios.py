@@ -1,9 +1,13 @@
 """Write the scenarios of the Francis runner of fit5 (``scenarios/turbine/``): the eleven
 closure laws and the load steps with the characteristic turbine on its table
-(``characteristic/``), with the surface-cluster fit of that table (``fit/``), and with the
-characteristic turbine on the table of the paper's own Eq. 3 (``eq3/``), from the paper's
-scenarios (``scenarios/closure/fit5``, ``scenarios/load``), the laws, steps and
-coupling unchanged: ``python tools/turbine_scenarios.py [characteristic|eq3|fit ...]``.
+(``characteristic/``) and with the surface-cluster fit of that table (``fit/``), and, on
+request, with the characteristic turbine on the table of the paper's own Eq. 3 (``eq3/``),
+from the paper's scenarios (``scenarios/closure/fit5``, ``scenarios/load``), the laws, steps
+and coupling unchanged:
+
+    python tools/turbine_scenarios.py [--out DIR] [characteristic|eq3|fit ...]
+
+(default: the shipped ``characteristic`` and ``fit`` under ``scenarios/turbine``).
 
 The characteristic's closure runs have no standstill stop: they go on through the coast-down
 to 30 s (docs/characteristic.md).
@@ -89,13 +93,28 @@ def fit(text: str, kind: str) -> str:
     )
 
 
+SHIPPED = ("characteristic", "fit")
+"""The variants shipped under scenarios/turbine/ (``eq3`` is written on request only: the table
+of Eq. 3 is the surface cluster's first quadrant, which most closure laws leave before full
+closure, docs/characteristic.md)."""
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
+    args = list(sys.argv[1:] if argv is None else argv)
     variants = {"characteristic": characteristic, "eq3": eq3, "fit": fit}
-    chosen = args or list(variants)
+    root = TURBINE
+    if "--out" in args:
+        i = args.index("--out")
+        root = Path(args[i + 1])
+        del args[i : i + 2]
+        # the tables beside the folders, as under scenarios/turbine/
+        for table in (TABLE, EQ3_TABLE):
+            root.mkdir(parents=True, exist_ok=True)
+            (root / table).write_bytes((TURBINE / table).read_bytes())
+    chosen = args or list(SHIPPED)
     for name in chosen:
         for kind, folder in SOURCES.items():
-            out = TURBINE / name / kind
+            out = root / name / kind
             out.mkdir(parents=True, exist_ok=True)
             for source in sorted(folder.glob("*.toml")):
                 (out / source.name).write_text(variants[name](source.read_text(), kind))

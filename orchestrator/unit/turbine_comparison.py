@@ -60,10 +60,11 @@ def comparison_table(variants: Mapping[str, Sequence[Mapping[str, Any]]]) -> pd.
     ``<variant> <quantity>`` for every variant given (:data:`VARIANTS` order first).
 
     A variant's records are keyed by their case; two records of one case in one variant are
-    refused (``ValueError``), a case missing from a variant is blank there.
+    refused (``ValueError``), a case missing from a variant is blank there. A run that stopped
+    early keeps its quantities up to there, with ``<variant> complete`` false.
     """
     chosen = [v for v in VARIANTS if v in variants] + [v for v in variants if v not in VARIANTS]
-    by_case: dict[str, dict[str, dict[str, float | None]]] = {}
+    by_case: dict[str, dict[str, dict[str, Any]]] = {}
     for variant in chosen:
         for rec in variants[variant]:
             if rec.get("case") is None:
@@ -72,17 +73,15 @@ def comparison_table(variants: Mapping[str, Sequence[Mapping[str, Any]]]) -> pd.
             row = by_case.setdefault(case, {})
             if variant in row:
                 raise ValueError(f"two records of case {case!r} among the {variant} records")
-            row[variant] = (
-                quantities(rec)
-                if rec.get("complete")
-                else dict.fromkeys((q for q, _ in QUANTITIES), None)
-            )
+            row[variant] = {**quantities(rec), "complete": bool(rec.get("complete"))}
     rows = []
     for case in sorted(by_case, key=_case_order):
         row: dict[str, Any] = {"case": case}
         for key, _ in QUANTITIES:
             for variant in chosen:
                 row[f"{variant} {key}"] = by_case[case].get(variant, {}).get(key)
+        for variant in chosen:
+            row[f"{variant} complete"] = by_case[case].get(variant, {}).get("complete")
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -94,16 +93,25 @@ def _cell(value: Any, digits: int) -> str:
 
 
 def comparison_markdown(table: pd.DataFrame) -> str:
-    """The table as Markdown: per case, each quantity for each variant (``–``: none)."""
+    """The table as Markdown: per case, each quantity for each variant (``–``: none; ``*``: a
+    run that stopped early, its quantities up to there)."""
     variants = [c.split(" ")[0] for c in table.columns if c.endswith(" speed_rise_%")]
     head = ["case"]
     for _, title in QUANTITIES:
         head += [f"{title}, {LABELS.get(v, v)}" for v in variants]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     digits = {"speed_rise_%": 1, "head_rise_%": 1, "rotor_mm": 3, "critical_s": 1}
+    early = False
     for row in table.to_dict("records"):
         cells = [str(row["case"])]
         for key, _ in QUANTITIES:
-            cells += [_cell(row[f"{v} {key}"], digits[key]) for v in variants]
+            for v in variants:
+                cell = _cell(row[f"{v} {key}"], digits[key])
+                if row.get(f"{v} complete") is False and cell != "–":
+                    cell += "\\*"
+                    early = True
+                cells.append(cell)
         lines.append("| " + " | ".join(cells) + " |")
+    if early:
+        lines += ["", "\\* the run stopped early (its record's error): the values up to there."]
     return "\n".join(lines) + "\n"
