@@ -119,3 +119,58 @@ def test_design_refuses_impossible_runners():
     runner = francis.fit5_runner()
     with pytest.raises(ValueError, match="outside"):
         francis.per_unit_head_torque(runner, 1.0, 1.0, 0.0)
+
+
+def closure_rises(head_torque, law, T_w: float = 2.0, T_ab: float = 8.0) -> tuple[float, float]:
+    """Speed and head rise up to full closure of the unit with the turbine head_torque(q, n, Y)
+    after a full load rejection: the rigid column and the speed equation (T_ab dX/dt = M)."""
+    from scipy.integrate import solve_ivp
+
+    from hydrocosim.fmus.physics.governor import ClosureLaw
+
+    closure = ClosureLaw.from_points(law)
+
+    def rhs(t, s):
+        h, m = head_torque(s[1], s[0], max(closure.opening(t), 1e-6))
+        return [m / T_ab, (1.0 - h) / T_w]
+
+    state, start, speed, head = [1.0, 1.0], 0.0, 0.0, 0.0
+    for stop in closure.times[1:]:
+        sol = solve_ivp(
+            rhs, (start, stop), state, method="Radau", rtol=1e-9, atol=1e-11, dense_output=True
+        )
+        for t in np.linspace(start, stop, round((stop - start) / 0.005) + 1)[:-1]:
+            x, q = sol.sol(t)
+            speed = max(speed, x)
+            head = max(head, head_torque(q, x, closure.opening(t))[0])
+        state, start = list(sol.y[:, -1]), stop
+    return speed - 1.0, head - 1.0
+
+
+@pytest.mark.parametrize(
+    "law",
+    [
+        [(0, 1), (4, 0.7), (20, 0)],
+        pytest.param([(0, 1), (16, 0.3), (20, 0)], marks=pytest.mark.slow),
+        pytest.param([(0, 1), (3, 0.7), (5, 0.8), (15, 0)], marks=pytest.mark.slow),
+    ],
+    ids=["1.1", "2.1", "3.1"],
+)
+def test_table_reproduces_the_runners_closures(runner, law):
+    """The characteristic turbine on the shipped table against the runner itself, in the
+    closure laws: the speed and head rises to 0.05 %."""
+    from characteristic_support import FRANCIS_TABLE
+
+    from hydrocosim.fmus.physics import characteristic as ch
+    from hydrocosim.fmus.physics import suter_file
+
+    table = suter_file.read_table(FRANCIS_TABLE)
+    direct = closure_rises(lambda q, n, y: francis.per_unit_head_torque(runner, q, n, y), law)
+    tabled = closure_rises(
+        lambda q, n, y: (
+            ch.characteristic_head(table, q, n, y),
+            ch.characteristic_torque(table, q, n, y),
+        ),
+        law,
+    )
+    assert tabled == pytest.approx(direct, rel=5e-4)
