@@ -23,8 +23,10 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 TURBINE = SCENARIOS / "turbine"
 TABLE = "francis-fit5.csv"
 EQ3_TABLE = "eq3-paper.csv"
-FIT_SET = "francis-fit5-fit.toml"
-"""The parameter set of the surface-cluster fit of the table (``hydrocosim turbine fit``)."""
+FIT_SETS = {"closure": "francis-fit5-fit.toml", "load": "francis-table1-fit.toml"}
+"""The parameter sets of the surface-cluster fit of the runner (``hydrocosim turbine fit`` on
+francis-fit5-points.csv, ``--base fit5`` for the closure laws, ``--base table1`` for the load
+steps: the paper's T_w and T_ab of each)."""
 SOURCES = {"closure": SCENARIOS / "closure" / "fit5", "load": SCENARIOS / "load"}
 
 
@@ -72,7 +74,7 @@ def fit(text: str, kind: str) -> str:
     text = re.sub(
         r"^# (.*?)\. Schema",
         r"# \1, with the surface-cluster fit of the Francis runner of fit5"
-        r" (scenarios/turbine/francis-fit5-fit.toml). Schema",
+        r" (scenarios/turbine/francis-fit5-points.csv). Schema",
         text,
         count=1,
         flags=re.M,
@@ -86,7 +88,7 @@ def fit(text: str, kind: str) -> str:
     )
     return re.sub(
         r'^parameter_set = "(fit5|table1)"$',
-        f'parameter_set = "../../{FIT_SET}"',
+        f'parameter_set = "../../{FIT_SETS[kind]}"',
         text,
         count=1,
         flags=re.M,

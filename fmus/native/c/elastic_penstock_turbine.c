@@ -45,8 +45,10 @@ int model_check(const void *model, char *why, size_t size)
         snprintf(why, size, "N_p = %d reaches (1 to %d)", e->N_p, HC_MOC_MAX_REACHES);
         return 1;
     }
+    int characteristic = ((const Model *)model)->characteristic;
     if ((e->per_unit != HC_DEVIATION && e->per_unit != HC_PER_UNIT) ||
         (e->surge_tank != 0 && e->surge_tank != 1) ||
+        (characteristic != 0 && characteristic != 1) ||
         (e->region.per_unit != HC_DEVIATION && e->region.per_unit != HC_PER_UNIT)) {
         snprintf(why, size, "a switch that is not 0 or 1");
         return 1;

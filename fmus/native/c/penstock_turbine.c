@@ -24,6 +24,18 @@ size_t model_data_size(void) { return sizeof(Model); }
 int model_check(const void *model, char *why, size_t size)
 {
     const Model *m = (const Model *)model;
+    if (m->characteristic != 0 && m->characteristic != 1) {
+        snprintf(why, size, "turbine switch %d", m->characteristic);
+        return 1;
+    }
+    if (m->characteristic) {
+        if ((m->chart.per_unit == HC_DEVIATION || m->chart.per_unit == HC_PER_UNIT) &&
+            (m->chart.stepped == 0 || m->chart.stepped == 1))
+            return 0;
+        snprintf(why, size, "formulation switch %d, step switch %d", m->chart.per_unit,
+                 m->chart.stepped);
+        return 1;
+    }
     if (m->turbine.per_unit == HC_DEVIATION || m->turbine.per_unit == HC_PER_UNIT) return 0;
     snprintf(why, size, "formulation switch %d", m->turbine.per_unit);
     return 1;
