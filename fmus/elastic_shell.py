@@ -28,6 +28,7 @@ class ElasticPenstockTurbineCore(_Core):
     surge_tank: bool
     moc_step: float
     characteristic_turbine: bool
+    _model: ElasticPenstockTurbineModel
     speed: float
     opening: float
     _start_time = 0.0

@@ -183,4 +183,11 @@ def test_the_shipped_scenarios_are_what_their_script_writes(tmp_path, monkeypatc
             shipped = ROOT / "turbine" / "characteristic" / kind / source.name
             assert shipped.read_text() == script["characteristic"](source.read_text(), kind)
             assert load_scenario(shipped).stops_at_standstill is False
+            fit = ROOT / "turbine" / "fit" / kind / source.name
+            assert fit.read_text() == script["fit"](source.read_text(), kind)
+            paper = load_scenario(source)
+            fitted = load_scenario(fit)  # the surface cluster: the paper's standstill stop
+            assert fitted.stops_at_standstill is paper.stops_at_standstill
+            assert fitted.runner() != paper.runner()
+            assert fitted.governor == paper.governor and fitted.load == paper.load
     assert math.isclose(len(CLOSURES), 11)

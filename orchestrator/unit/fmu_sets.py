@@ -71,11 +71,10 @@ def prepare(scenarios: Iterable[Scenario], files: Iterable[Path | None] | None =
         with contextlib.suppress(HydrocosimError):
             built_fmus(kind, fmi)
     for s, file in zip(chosen, files if files is not None else [], strict=False):
-        if s.fmus.turbine == "characteristic" and PENSTOCK_TURBINE not in s.fmus.files():
-            kind = s.fmus.kind_of(PENSTOCK_TURBINE)
+        chosen_kind = s.fmus.kind_of(PENSTOCK_TURBINE)
+        if s.fmus.turbine == "characteristic" and chosen_kind is not None:
             with contextlib.suppress(HydrocosimError):
-                assert kind is not None
-                characteristic_fmus(characteristic_text(s, file), kind, s.fmus.fmi)
+                characteristic_fmus(characteristic_text(s, file), chosen_kind, s.fmus.fmi)
 
 
 def resolve_fmu_paths(

@@ -70,10 +70,10 @@ def comparison_table(variants: Mapping[str, Sequence[Mapping[str, Any]]]) -> pd.
             if rec.get("case") is None:
                 continue
             case = str(rec["case"])
-            row = by_case.setdefault(case, {})
-            if variant in row:
+            entry = by_case.setdefault(case, {})
+            if variant in entry:
                 raise ValueError(f"two records of case {case!r} among the {variant} records")
-            row[variant] = {**quantities(rec), "complete": bool(rec.get("complete"))}
+            entry[variant] = {**quantities(rec), "complete": bool(rec.get("complete"))}
     rows = []
     for case in sorted(by_case, key=_case_order):
         row: dict[str, Any] = {"case": case}
