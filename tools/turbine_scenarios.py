@@ -24,9 +24,10 @@ TURBINE = SCENARIOS / "turbine"
 TABLE = "francis-fit5.csv"
 EQ3_TABLE = "eq3-paper.csv"
 FIT_SETS = {"closure": "francis-fit5-fit.toml", "load": "francis-table1-fit.toml"}
-"""The parameter sets of the surface-cluster fit of the runner (``hydrocosim turbine fit`` on
-francis-fit5-points.csv, ``--base fit5`` for the closure laws, ``--base table1`` for the load
-steps: the paper's T_w and T_ab of each)."""
+"""The parameter sets of the surface-cluster fit of the runner in ``runners/`` (``hydrocosim
+turbine fit`` on scenarios/turbine/francis-fit5-points.csv, ``--base fit5`` for the closure
+laws, ``--base table1`` for the load steps: the paper's T_w and T_ab of each; outside
+``scenarios/``, whose every TOML file is a scenario)."""
 SOURCES = {"closure": SCENARIOS / "closure" / "fit5", "load": SCENARIOS / "load"}
 
 
@@ -88,7 +89,7 @@ def fit(text: str, kind: str) -> str:
     )
     return re.sub(
         r'^parameter_set = "(fit5|table1)"$',
-        f'parameter_set = "../../{FIT_SETS[kind]}"',
+        f'parameter_set = "../../../../runners/{FIT_SETS[kind]}"',
         text,
         count=1,
         flags=re.M,
