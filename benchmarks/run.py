@@ -14,7 +14,9 @@
     factor, and libcosim against our master on the same native FMUs (benchmarks/native.py);
 (g) the master: the step loop, adaptive steps against fixed ones and the monolithic solver,
     and whole ``hydrocosim`` processes (benchmarks/master.py);
-(h) a plant of four units (13 native FMUs) against the unit alone (benchmarks/plant_bench.py).
+(h) a plant of four units (13 native FMUs) against the unit alone (benchmarks/plant_bench.py);
+(i) the characteristic turbine's native step against the surface cluster's
+    (benchmarks/characteristic_bench.py).
 
 Ratios are of figures measured in this one run. See benchmarks/README.md.
 
@@ -40,6 +42,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
+import characteristic_bench  # noqa: E402
 import loadstep  # noqa: E402
 import master  # noqa: E402
 import native_bench  # noqa: E402
@@ -68,6 +71,8 @@ REQUIRED_KEYS = (
     "monolithic_run_process_s",
     "native_elastic_closure_s",
     "pythonfmu_elastic_closure_s",
+    "characteristic_native_step_ratio",
+    "characteristic_turbine_step_ratio",
     "study_runs_per_s_1",
     "study_runs_per_s_2",
     "study_overhead",
@@ -121,6 +126,7 @@ SECTIONS: tuple[Section, ...] = (
     native_bench.SECTION,
     master.SECTION,
     plant_bench.SECTION,
+    characteristic_bench.SECTION,
     suite_bench.MEMORY,
     studies.SECTION,
 )

@@ -184,6 +184,16 @@ MOC_STEP_DESCRIPTION = (
     "number a_p*moc_step*N_p/L_p equal to 1"
 )
 
+CHARACTERISTIC_MODELS: tuple[str, ...] = ("PenstockTurbine", "ElasticPenstockTurbine")
+"""The models that can run the characteristic turbine (a Suter table in their resources)."""
+CHARACTERISTIC_RESOURCE = "characteristic.csv"
+CHARACTERISTIC_DESCRIPTION = (
+    "Turbine model: the surface cluster of Eq. 2-3 (false) or the complete characteristic in "
+    "Suter form of resources/characteristic.csv (true; an FMU built with a table)"
+)
+"""The file of the characteristic table in an FMU's ``resources/`` folder
+(:mod:`hydrocosim.fmus.physics.suter_file`; the native FMUs read it at instantiation)."""
+
 InputSpec = tuple[str, str, float, str]
 """(name, unit, start, description) of an input."""
 OutputSpec = tuple[str, str, str]
@@ -357,7 +367,8 @@ def block_parameters(block: str) -> list[Variable]:
     """The parameters of ``block`` beyond the catalogue: ``formulation``, ``substep`` and the
     block's own (GovernorServo: ``mode`` and the closure law, ``closure_law_points``,
     ``closure_law_time``, ``closure_law_opening``; Shafting: ``start_on_rated_orbit``;
-    ElasticPenstockTurbine: ``surge_tank``, ``moc_step``; Waterway: ``surge_tank``,
+    PenstockTurbine: ``characteristic_turbine``; ElasticPenstockTurbine:
+    ``characteristic_turbine``, ``surge_tank``, ``moc_step``; Waterway: ``surge_tank``,
     ``elastic_tunnel``, ``outlets``); LoadSchedule has only its own, ``initial`` and the
     changes ``change_count``, ``change_time``, ``change_value``, ``change_ramp``."""
     if block == "LoadSchedule":
@@ -472,6 +483,16 @@ def block_parameters(block: str) -> list[Variable]:
     if block == "Shafting":
         out.append(
             Variable("start_on_rated_orbit", "Boolean", "parameter", ORBIT_DESCRIPTION, start=True)
+        )
+    if block in CHARACTERISTIC_MODELS:
+        out.append(
+            Variable(
+                "characteristic_turbine",
+                "Boolean",
+                "parameter",
+                CHARACTERISTIC_DESCRIPTION,
+                start=False,
+            )
         )
     if block == "ElasticPenstockTurbine":
         out += [

@@ -18,8 +18,11 @@ import numpy as np
 
 from . import penstock, turbine
 from .blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
-from .formulation import Formulation, rated_value
+from .characteristic import is_closed
+from .characteristic_blocks import CharacteristicPenstockTurbineModel
+from .formulation import Formulation, rated_value, to_per_unit
 from .governor import ClosureLaw
+from .suter import SuterTable
 
 #: Output names of the coupled model, as ``Block.variable`` (the co-simulation's result columns).
 OUTPUTS = (
@@ -53,13 +56,22 @@ class CoupledSystem:
         load: Callable[[float], float],
         load_breakpoints: Sequence[float] = (),
         start_on_rated_orbit: bool = True,
+        characteristic: SuterTable | None = None,
     ):
         """``load`` gives the load torque m_g(t) (M_g) [pu]; ``load_breakpoints`` are the times
-        where it is not smooth (steps, ends of ramps), where the integration restarts."""
+        where it is not smooth (steps, ends of ramps), where the integration restarts.
+        ``characteristic``: the turbine is that table's (the characteristic turbine, no region
+        switches) instead of the surface cluster."""
         self.formulation = formulation
         self.runner = turbine.SurfaceCluster.from_mapping(values)
         """The runner's coefficients of Eq. 2 (catalogue values, as the FMU takes them)."""
         self.turbine = PenstockTurbineModel(values["T_w"], self.runner, formulation)
+        self.characteristic = (
+            None
+            if characteristic is None
+            else CharacteristicPenstockTurbineModel(characteristic, values["T_w"], formulation)
+        )
+        """The characteristic turbine, or None for the surface cluster."""
         self.governor = GovernorServoModel(
             values["k_p"],
             values["k_i"],
@@ -95,11 +107,16 @@ class CoupledSystem:
         shaft = s[3:9]
         speed = shaft[0]
         opening = self.governor.opening_at(t, y)
-        head = self.turbine.head(q, speed, opening)
-        torque = turbine.turbine_torque(
-            self.runner, speed, opening, head, self.offset, self.formulation, self.region
-        )
-        dq = self.turbine.flow_derivative(q, speed, opening, inlet_head)
+        if self.characteristic is not None:  # closed vanes: the column at rest, dq = 0
+            head = self.characteristic.head(q, speed, opening)
+            torque = self.characteristic.torque(q, speed, opening)
+            dq = penstock.flow_derivative(head, self.turbine.T_w, self.formulation, inlet_head)
+        else:
+            head = self.turbine.head(q, speed, opening)
+            torque = turbine.turbine_torque(
+                self.runner, speed, opening, head, self.offset, self.formulation, self.region
+            )
+            dq = self.turbine.flow_derivative(q, speed, opening, inlet_head)
         sm = self.shafting.model
         qpu, hpu = self.shafting.per_unit(q), self.shafting.per_unit(head)
         load = self.load(t)
@@ -151,7 +168,10 @@ class CoupledSystem:
         return points
 
     def region_events(self) -> list[Callable[[float, Sequence[float]], float]]:
-        """The region-switch events (opening through y_b1 and y_b2)."""
+        """The region-switch events (opening through y_b1 and y_b2); none for the
+        characteristic turbine, which has no regions (its flow stops with the vanes closed)."""
+        if self.characteristic is not None:
+            return []
         return [self.region_event(0), self.region_event(1)]
 
     def standstill_events(self) -> list[Callable[[float, Sequence[float]], float]]:
@@ -173,10 +193,22 @@ class CoupledSystem:
         At an event the opening sits on the limit, so the new region is that of the opening a
         moment (1 ns) ahead along the solution; D changes so the torque stays continuous.
         """
+        if self.characteristic is not None:
+            return
         dt = 1e-9
         ds = self.rhs(t, s)
         ahead = [si + dt * di for si, di in zip(s, ds, strict=True)]
         self.switch_to(self.opening_region(t + dt, ahead), s[3])
+
+    def restart_state(self, t: float, s: Sequence[float]) -> list[float]:
+        """The state an integration segment starts from at t: ``s``, but with the
+        characteristic turbine's vanes closed no flow (the column at rest)."""
+        out = list(s)
+        if self.characteristic is not None and is_closed(
+            to_per_unit(self.opening(t, s), self.formulation)
+        ):
+            out[0] = rated_value(self.formulation) - 1.0  # no flow through closed vanes
+        return out
 
     def opening_region(self, t: float, s: Sequence[float]) -> int:
         """The region of Eq. 2 of the opening at (t, s)."""
@@ -207,6 +239,7 @@ class MonolithicSystem(Protocol):
     def region_events(self) -> list[Callable[[float, Sequence[float]], float]]: ...
     def standstill_events(self) -> list[Callable[[float, Sequence[float]], float]]: ...
     def switch_region(self, t: float, s: Sequence[float]) -> None: ...
+    def restart_state(self, t: float, s: Sequence[float]) -> list[float]: ...
 
 
 class MonolithicSolution:
@@ -288,6 +321,7 @@ def integrate_monolithic(
     while t0 < t_end - 1e-12:
         t1 = next(b for b in edges if b > t0 + 1e-12)
         system.switch_region(t0, s0)
+        s0 = system.restart_state(t0, s0)
         sol = solve_ivp(
             rhs,
             (t0, t1),

@@ -143,6 +143,11 @@ class PlantSystem:
         for u, d in zip(self.units, value, strict=True):
             u.discrete_state = d
 
+    def restart_state(self, t: float, s: Sequence[float]) -> list[float]:
+        """The state an integration segment starts from: ``s`` (the units have the surface
+        cluster, which needs no reset at a restart)."""
+        return list(s)
+
     def switch_region(self, t: float, s: Sequence[float]) -> None:
         """Bring every unit's region and offset D up to date (see
         :meth:`~.coupled.CoupledSystem.switch_region`: the region of the opening 1 ns ahead)."""

@@ -189,7 +189,7 @@ def ssp_execution(
             )
         if scenario.load.changes and not system.master_inputs:  # an earlier export
             manipulators.append(LoadJumps(scenario.load.schedule()))
-        if scenario.scenario.stop_at_standstill:
+        if scenario.stops_at_standstill:
             stops += [standstill_stop(f"{p}{SHAFTING}") for p in _prefixes(scenario)]
     return Execution(
         sims,

@@ -36,6 +36,6 @@ def crossings(scenario: Scenario) -> list[Crossing]:
     runner = scenario.runner()
     limits = (runner.y_b1, runner.y_b2)
     out = [Crossing(VariableRef(GOVERNOR_SERVO, "opening"), limit) for limit in limits]
-    if scenario.scenario.stop_at_standstill:
+    if scenario.stops_at_standstill:
         out.append(Crossing(VariableRef(SHAFTING, "omega"), 0.0))
     return out

@@ -15,6 +15,8 @@
   the hydraulic forces on the rotor turn. Measured (native FMUs, load decrease of 5 %,
   table1): stable up to 0.05 s = 2.5 T_y, NaN from 0.08 s; with k_d = 0 up to 0.4 s = T_w/2.
   A longer step is refused unless forced, with the largest safe step that divides the run.
+  Adaptive steps (``step = "adaptive"``) are not checked: their error control shortens a
+  step the coupling does not resolve; their cost is priced at ``max_step``.
 
 Both are :class:`~hydrocosim.errors.ScenarioError` (exit 2) before any FMU starts, on the
 field that decides (``parameters.substep``, ``parameters.N_p``, ``parameters.omega_r``,
@@ -77,7 +79,9 @@ def _kind(scenario: Any, block: str) -> str:
 
 def estimated_cost(scenario: Any) -> Cost:
     """The run's computing [s] by term (see the module docstring)."""
-    end, step = scenario.scenario.end_time, scenario.coupling.step
+    c = scenario.coupling
+    # adaptive steps: their longest step, so the cost stays a lower bound
+    end, step = scenario.scenario.end_time, c.max_step if c.is_adaptive else c.fixed_step
     params = scenario.parameters
     values = scenario.model_values()
     substep = float(params.get("substep", DEFAULT_SUBSTEP))
@@ -146,8 +150,9 @@ def check_run(scenario: Any, name: str, force: bool = False) -> None:
     ``force``."""
     if force:
         return
-    step = scenario.coupling.step
     safe, why = largest_safe_step(scenario)
+    # adaptive steps: the error control shortens a step the coupling does not resolve
+    step = math.nan if scenario.coupling.is_adaptive else scenario.coupling.fixed_step
     if step > safe * (1 + 1e-9):
         suggestion = divisor_step(scenario.scenario.end_time, safe)
         raise ScenarioError(

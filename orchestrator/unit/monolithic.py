@@ -38,6 +38,10 @@ REFERENCE_OPTIONS: dict[str, float | str] = {
 }
 
 
+CHARACTERISTIC_METHOD = "LSODA"
+"""The reference's solver with the characteristic turbine (stiff where the vanes close)."""
+
+
 def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> CoupledSystem:
     """The scenario's unit as a :class:`CoupledSystem`.
 
@@ -69,6 +73,14 @@ def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> Couple
     breakpoints = schedule.breakpoints()
     law = scenario.governor.closure_law() if scenario.is_closure_law else None
     start = bool(scenario.parameters.get("start_on_rated_orbit", True))
+    table = None
+    if scenario.fmus.turbine == "characteristic":
+        from hydrocosim.fmus.physics.suter_file import parse_table
+
+        from .characteristic import characteristic_text
+
+        file = Path(scenario_file) if scenario_file else None
+        table = parse_table(characteristic_text(scenario, file))
     return CoupledSystem(
         values,
         scenario.scenario.formulation,
@@ -77,6 +89,7 @@ def coupled_system(scenario: Scenario, scenario_file: Path | str = "") -> Couple
         schedule.value,
         breakpoints,
         start,
+        table,
     )
 
 
@@ -112,18 +125,25 @@ def plant_system(scenario: PlantScenario, scenario_file: Path | str = "") -> Pla
 def reference_solution(
     scenario: Scenario, scenario_file: Path | str = "", **options: float | str
 ) -> MonolithicSolution:
-    """Dense monolithic solution of the scenario (a unit's or a plant's) over [0, end_time]."""
+    """Dense monolithic solution of the scenario (a unit's or a plant's) over [0, end_time].
+
+    With the characteristic turbine the water column is stiff where the vanes close (its
+    stiffness grows as 1/Y), so the reference takes LSODA (which switches to BDF there) in
+    place of DOP853 unless ``method`` is given.
+    """
     system: MonolithicSystem = (
         plant_system(scenario, scenario_file)
         if isinstance(scenario, PlantScenario)
         else coupled_system(scenario, scenario_file)
     )
     settings: dict[str, Any] = {**REFERENCE_OPTIONS, **options}
+    if getattr(system, "characteristic", None) is not None and "method" not in options:
+        settings["method"] = CHARACTERISTIC_METHOD
     with phase(REFERENCE, f"monolithic reference of case {scenario.scenario.case}") as p:
         return integrate_monolithic(
             system,
             scenario.scenario.end_time,
-            stop_at_standstill=scenario.scenario.stop_at_standstill,
+            stop_at_standstill=scenario.stops_at_standstill,
             progress=p.advance,
             **settings,
         )

@@ -145,6 +145,13 @@ class PlantScenario(Scenario):
                 "coupling.order::a plant's transfer order comes from its FMUs' declared "
                 "dependencies; leave it out"
             )
+        if self.fmus.turbine != "surface-cluster":
+            # the plant's monolithic reference and its units' FMU sets have the surface
+            # cluster only (docs/plant.md, Limits)
+            raise ValueError(
+                f"fmus.turbine::a plant's units have the surface-cluster turbine; expected "
+                f'"surface-cluster", got {self.fmus.turbine!r}'
+            )
         waterway_only = set(WATERWAY_OWN)
         for name in self.parameters:
             if name in waterway_only:

@@ -58,6 +58,7 @@ from .interface import (
     DERIVATIVE_OUTPUTS,
     GOVERNOR_SERVO,
     LOAD_TORQUE_INPUT,
+    PENSTOCK_TURBINE,
     UNIT_INTERFACE,
     standstill_stop,
     unit_connections,
@@ -76,6 +77,7 @@ MANAGED_PARAMETERS = {
     "closure_law_time": "[governor] law",
     "closure_law_opening": "[governor] law",
     "closure_law": "[governor] law",
+    "characteristic_turbine": "[fmus] turbine",
 }
 """FMU parameters the scenario sets from its own fields, not from ``[parameters]``
 (``closure_law``: the String form of FMUs of hydrocosim 0.2)."""
@@ -186,6 +188,14 @@ def block_parameters(
         params.update({n: v for n, v in extra.items() if n in fmu_params[block]})
         if "formulation" in fmu_params[block]:
             params["formulation"] = _choice(model, "formulation", scenario.scenario.formulation)
+        if block == PENSTOCK_TURBINE and scenario.fmus.turbine == "characteristic":
+            if "characteristic_turbine" in fmu_params[block]:
+                params["characteristic_turbine"] = True
+            else:
+                raise ModelError(
+                    "FMU of block PenstockTurbine has no characteristic_turbine parameter "
+                    '([fmus] turbine = "characteristic")'
+                )
         if block == GOVERNOR_SERVO:
             if "mode" in fmu_params[block]:
                 params["mode"] = _choice(model, "mode", scenario.governor.mode)
@@ -374,7 +384,7 @@ def build_execution(
         ),
         parameters=params,
         progress=progress,
-        stop_conditions=[standstill_stop()] if scenario.scenario.stop_at_standstill else [],
+        stop_conditions=[standstill_stop()] if scenario.stops_at_standstill else [],
         events=event_times(scenario),
         crossings=crossings(scenario),
         output_interval=scenario.output.interval if control is not None else None,

@@ -47,7 +47,7 @@ static Library open_library(const char *path) { return dlopen(path, RTLD_NOW | R
 static void *symbol(Library lib, const char *name) { return dlsym(lib, name); }
 #endif
 
-#define MAX_ITEMS 256
+#define MAX_ITEMS 4096
 #define MAX_ARRAY_VALUES 4096
 
 typedef struct {

@@ -25,7 +25,16 @@ static const unsigned RUNNER[HC_SURFACE_CLUSTER_N] = {
 
 typedef struct {
     HcElastic elastic;
+    int characteristic; /* the characteristic turbine (characteristic_turbine = true) */
 } Model;
+
+/* the table before every kernel call (it is the instance's, not in the model data) */
+static int attach_table(Instance *S, Model *m)
+{
+    m->elastic.table = NULL;
+    if (!m->characteristic) return 1;
+    return (m->elastic.table = hc_instance_table(S, "ElasticPenstockTurbine")) != NULL;
+}
 
 size_t model_data_size(void) { return sizeof(Model); }
 
@@ -36,8 +45,10 @@ int model_check(const void *model, char *why, size_t size)
         snprintf(why, size, "N_p = %d reaches (1 to %d)", e->N_p, HC_MOC_MAX_REACHES);
         return 1;
     }
+    int characteristic = ((const Model *)model)->characteristic;
     if ((e->per_unit != HC_DEVIATION && e->per_unit != HC_PER_UNIT) ||
         (e->surge_tank != 0 && e->surge_tank != 1) ||
+        (characteristic != 0 && characteristic != 1) ||
         (e->region.per_unit != HC_DEVIATION && e->region.per_unit != HC_PER_UNIT)) {
         snprintf(why, size, "a switch that is not 0 or 1");
         return 1;
@@ -59,11 +70,13 @@ Status model_reset(Instance *S)
     for (i = 0; i < HC_ELASTIC_N_PARAMETERS; ++i) values[i] = S->reals[PARAMETERS[i]];
     for (i = 0; i < HC_SURFACE_CLUSTER_N; ++i) runner_values[i] = S->reals[RUNNER[i]];
     hc_surface_cluster_from_values(&runner, runner_values);
+    m->characteristic = S->booleans[VR_characteristic_turbine];
     if (hc_elastic_init(&m->elastic, values, &runner, S->booleans[VR_surge_tank],
                         S->reals[VR_moc_step], S->integers[VR_formulation], S->start_time, &err)) {
         hc_log(S, Error, "ElasticPenstockTurbine: %s", err.message);
         return Error;
     }
+    if (!attach_table(S, m)) return Error;
     return OK;
 }
 
@@ -87,6 +100,7 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
             hc_log(S, Error, "ElasticPenstockTurbine: %u is not an output", vr);
             return Error;
     }
+    if (!attach_table(S, m)) return Error;
     /* every one of the three brings the region (offset D) up to date, as Python's outputs() */
     if (hc_elastic_outputs(&m->elastic, S->reals[VR_speed], S->reals[VR_opening], out, &err)) {
         hc_log(S, Warning,
@@ -105,6 +119,7 @@ Status model_do_step(Instance *S, double t, double h)
     HcError err;
     int code;
     m->elastic.time = t; /* the model's clock follows the master's */
+    if (!attach_table(S, m)) return Error;
     code = hc_elastic_step(&m->elastic, S->reals[VR_speed], S->reals[VR_opening], h,
                            S->reals[VR_inlet_head], &err);
     if (code == HC_RANGE) { /* the shell returns False: Discard */

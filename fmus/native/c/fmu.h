@@ -40,6 +40,7 @@ typedef struct {
 typedef enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED, FAILED } Phase;
 
 #include "config.h"
+#include "hc_kernel.h"
 
 extern const VariableInfo VARIABLES[N_VARIABLES];
 
@@ -61,6 +62,9 @@ struct Instance {
     char *strings[N_VARIABLES];
     unsigned long inputs_version; /* changes with every input set (output caches) */
     void *model;                  /* the model's data: plain data, model_data_size() bytes */
+    char *resources;              /* the resources folder as a path ending in '/', or NULL */
+    void *resource_data;          /* what the model read from it (not in the FMU state) */
+    void (*free_resource_data)(void *);
 };
 
 /* ---- provided by the model file ------------------------------------------------------- */
@@ -80,8 +84,16 @@ int model_check(const void *model, char *why, size_t size);
 /* ---- provided by fmu_instance.c for the model and the glue ---------------------------- */
 void hc_log(Instance *S, Status status, const char *fmt, ...);
 
-Instance *hc_instantiate(const char *name, const char *token, LogFunction log,
-                         AnyFunction callback, void *environment, int logging_on);
+/* resources: the resources folder as a native path (FMI 3.0 resourcePath), or NULL */
+Instance *hc_instantiate(const char *name, const char *token, const char *resources,
+                         LogFunction log, AnyFunction callback, void *environment,
+                         int logging_on);
+/* The characteristic table of the FMU's resources (read once per instance, kept in
+   S->resource_data); NULL with the reason logged (status Error) if it is missing or malformed */
+const HcSuter *hc_instance_table(Instance *S, const char *block);
+/* The path of an FMI 2.0 fmuResourceLocation (a file: URI), malloc'd; NULL if it is not a
+   file: URI (or NULL) */
+char *hc_resource_path_from_uri(const char *uri);
 void hc_free_instance(Instance *S);
 Status hc_enter_initialization(Instance *S, double start_time);
 Status hc_exit_initialization(Instance *S);
