@@ -69,12 +69,15 @@ def dotted_overrides(
         elif key in names or key in FMU_PARAMETERS:
             out.set(f"parameters.{key}", value, "keyword argument", key)
         else:
+            from .unit.hints import did_you_mean
+
+            hint = did_you_mean(key, [*SHORT_OVERRIDES, *names, *FMU_PARAMETERS])
             raise ScenarioError(
                 "keyword argument",
                 key,
                 f"expected one of {', '.join(SHORT_OVERRIDES)}, a model parameter "
                 f"({', '.join(list(names)[:4])}, ...) or {', '.join(FMU_PARAMETERS)}; "
-                "other fields through overrides={'section.field': value}",
+                "other fields through overrides={'section.field': value}" + hint,
             )
     return out
 
@@ -89,7 +92,6 @@ def run(
     fmu_paths: Mapping[str, Path] | None = None,
     overrides: Mapping[str, Any] | None = None,
     force: bool = False,
-    out_option: str = "out",
     **keywords: Any,
 ) -> RunOutput:
     """Run one scenario: the co-simulation of its FMUs, or with ``monolithic`` the monolithic
@@ -111,7 +113,6 @@ def run(
     overrides : dotted scenario fields, e.g. ``{"output.interval": 0.1}``
     force : replace an ``out`` folder that holds another scenario's results (without it,
         :class:`~hydrocosim.results.OutputError`, exit status 2 on the command line)
-    out_option : how messages name ``out`` (the command line passes ``"--out"``)
     **keywords : overrides by name, e.g. ``step=0.005, T_w=2.0, fmus="native"``
 
     Returns
@@ -130,7 +131,6 @@ def run(
         write=out is not None,
         monolithic=monolithic,
         force=force,
-        out_option=out_option,
     )
 
 
@@ -198,44 +198,36 @@ def suite(
     root: Path | str | None = None,
     **keywords: Any,
 ) -> SuiteResult:
-    """Run every scenario of a folder (recursively) or list, in ``jobs`` processes.
+    """Run every scenario of the folders or files given (folders searched recursively), in
+    ``jobs`` processes.
 
-    With ``out`` each run's results go to ``out/<the scenario's path relative to the folder
-    (for a list: to the files' common folder), without .toml>/`` (the scenario tree mirrored:
-    ``scenarios/closure/fit5/case-1.1.toml`` -> ``out/closure/fit5/case-1.1/``) and the tables
-    and figures to ``out/suite/``; every folder is checked before the first run, as in
-    :func:`run` (``force`` as there). ``root`` sets the folder the results tree mirrors
-    (default: the folder given, or the files' common folder). Keyword overrides as for
-    :func:`run` apply to every scenario.
+    With ``out`` each run's results go where :func:`run` would put them under ``out``:
+    ``out/<the scenario's path below the nearest folder named scenarios, without .toml>/``
+    (``scenarios/closure/fit5/case-1.1.toml`` -> ``out/closure/fit5/case-1.1/``; for a file
+    outside any such folder, its path below ``root``), and the tables, figures and
+    ``report.html`` to ``out/suite/``; every folder is checked before the first run, as in
+    :func:`run` (``force`` as there). ``root`` is the folder the results tree mirrors for
+    files outside a ``scenarios`` folder (default: the folder given, or the files' deepest
+    common folder). Keyword overrides as for :func:`run` apply to every scenario.
     """
     from .unit import suite as suite_module
 
-    if isinstance(scenarios, str | Path):
-        folder = Path(scenarios)
-        paths = suite_module.discover(folder)
-        if not paths:
-            raise ScenarioError(str(scenarios), "(folder)", "expected scenario files (*.toml)")
-        scenario_root = folder.parent if folder.is_file() else folder
-    else:
-        paths = [Path(p) for p in scenarios]
-        scenario_root = suite_module.scenario_root(paths)
-    if root is not None:
-        scenario_root = Path(root)
-    root = Path(out) if out is not None else None
+    paths, mirrored = suite_module.collect(scenarios)
+    out_root = Path(out) if out is not None else None
     summaries = suite_module.run_suite(
         paths,
         dotted_overrides(keywords, overrides),
-        root,
+        out_root,
         jobs,
         plots=plots,
         on_done=on_done,
-        root=scenario_root,
+        root=Path(root) if root is not None else mirrored,
         force=force,
     )
     result = SuiteResult(summaries)
-    if root is not None:
+    if out_root is not None:
         result.files = suite_module.write_outputs(
-            summaries, root / suite_module.TABLES_FOLDER, plots
+            summaries, out_root / suite_module.TABLES_FOLDER, plots
         )
     return result
 
@@ -270,7 +262,6 @@ def steps(
     plots: bool = True,
     progress: bool = False,
     overrides: Mapping[str, Any] | None = None,
-    out_option: str = "out",
     **keywords: Any,
 ) -> StepStudy:
     """Run ``scenario`` at every communication step [s] (or ``"1,2,5,10ms"``) and scheme
@@ -289,7 +280,7 @@ def steps(
         step_list = sorted(float(s) for s in steps)
     writer = None
     if out is not None:  # checked and locked before the first run
-        writer = ResultFolder(Path(out), files=("steps.csv",), option=out_option)
+        writer = ResultFolder(Path(out), files=("steps.csv",), option="out")
         writer.open()
     try:
         rows, orders, ref_wall = steps_module.run_study(
@@ -323,7 +314,6 @@ def export(
     *,
     fmu_paths: Mapping[str, Path] | None = None,
     overrides: Mapping[str, Any] | None = None,
-    out_option: str = "output",
     **keywords: Any,
 ) -> Path:
     """Write the scenario's coupled system as an SSP 1.0 package at ``output``: its FMUs
@@ -331,9 +321,7 @@ def export(
     before anything is built: not the scenario itself nor one of its FMUs, not a folder."""
     from .interop.ssp import export_ssp
 
-    return export_ssp(
-        scenario, output, dotted_overrides(keywords, overrides), fmu_paths, out_option
-    )
+    return export_ssp(scenario, output, dotted_overrides(keywords, overrides), fmu_paths)
 
 
 def build(

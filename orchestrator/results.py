@@ -56,7 +56,7 @@ METADATA_KEY = "hydrocosim"
 CSV_PREFIX = f"# {METADATA_KEY}: "
 """First line of the CSV files of earlier versions (metadata as a comment); still read."""
 
-RUN_FILES = ("results.csv", "results.json", "results.parquet", "summary.json")
+RUN_FILES = ("results.csv", "results.json", "results.parquet", "summary.json", "report.html")
 """The files of a run's output folder (plus its ``*.png`` plots)."""
 PREVIOUS_SUFFIX = ".previous"
 """``<out>.previous``: the set an incomplete run replaced."""
@@ -427,8 +427,9 @@ def _set_complete(folder: Path) -> bool:
 
 
 def result_owner(folder: Path) -> dict[str, Any] | None:
-    """What a run's output folder holds: ``{"scenario": file name, "case": case}`` from its
-    ``results.json`` (or ``summary.json``); None if neither says."""
+    """What a run's output folder holds: ``{"scenario": its name, "case": case, "sha256":
+    digest of its content}`` from its ``results.json`` (or ``summary.json``); the digest is
+    ``None`` for a folder of an earlier version, None if neither file says."""
     with contextlib.suppress(OSError, ValueError):
         meta = json.loads((folder / "results.json").read_text())
         if isinstance(meta, dict):
@@ -438,20 +439,23 @@ def result_owner(folder: Path) -> dict[str, Any] | None:
             sc = meta.get("scenario") or {}
             case = sc.get("scenario", {}).get("case") if isinstance(sc, dict) else None
             file = meta.get("scenario_file") or meta.get("ssp")
-            return {"scenario": Path(file).name if file else None, "case": case}
+            return {"scenario": file, "case": case, "sha256": None}
     with contextlib.suppress(OSError, ValueError):
         summary = json.loads((folder / "summary.json").read_text())
         if isinstance(summary, dict) and "case" in summary:
             file = summary.get("scenario") or summary.get("ssp")
-            return {"scenario": Path(file).name if file else None, "case": summary.get("case")}
+            return {"scenario": file, "case": summary.get("case"), "sha256": None}
     return None
 
 
 def _same_owner(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
-    def name(x: Any) -> str | None:
-        return Path(x).name if x else None
-
-    return name(a.get("scenario")) == name(b.get("scenario")) and a.get("case") == b.get("case")
+    """Whether two owners are one scenario: the same name (its path below the scenarios
+    root, never just the file name), the same case, and, where both know it, the same content
+    digest (an edited file, or another file of the same name elsewhere, is another
+    scenario)."""
+    if a.get("scenario") != b.get("scenario") or a.get("case") != b.get("case"):
+        return False
+    return not (a.get("sha256") and b.get("sha256")) or a["sha256"] == b["sha256"]
 
 
 def _describe(owner: Mapping[str, Any]) -> str:
@@ -460,6 +464,8 @@ def _describe(owner: Mapping[str, Any]) -> str:
         parts.append(f"case {owner['case']!r}")
     if owner.get("scenario"):
         parts.append(f"from {owner['scenario']}")
+    if owner.get("sha256"):
+        parts.append(f"(content {str(owner['sha256'])[:12]})")
     return " ".join(parts) or "an unnamed scenario"
 
 
@@ -472,8 +478,9 @@ class ResultFolder:
     :attr:`staging` and put in place by :meth:`commit`. Leaving the block without a commit
     (an exception, Ctrl-C) removes the staging folder and leaves ``folder`` as it was.
 
-    ``owner`` identifies what the set holds (``{"scenario": file name, "case": case}``) and is
-    compared with the folder's; ``None`` skips the comparison (steps, suite tables). ``files``
+    ``owner`` identifies what the set holds (``{"scenario": name, "case": case, "sha256":
+    digest}``, :func:`~hydrocosim.unit.runner.run_owner`) and is compared with the folder's
+    (:func:`_same_owner`); ``None`` skips the comparison (steps, suite tables). ``files``
     and ``suffixes`` are what such a set may hold.
     """
 
@@ -608,11 +615,19 @@ class ResultFolder:
                 f"use {self._force_hint()} to replace them",
             )
         if not _same_owner(there, self.owner):
+            edited = there.get("scenario") == self.owner.get("scenario") and there.get(
+                "case"
+            ) == self.owner.get("case")
+            what = (
+                f"an earlier content of {there.get('scenario')} (the file has changed since, "
+                "or another file of that name ran)"
+                if edited
+                else f"another scenario ({_describe(there)}), not of {_describe(self.owner)}"
+            )
             raise OutputError(
                 str(self.folder),
                 self.option,
-                f"holds the results of another scenario ({_describe(there)}), not of "
-                f"{_describe(self.owner)}; use {self._force_hint()} to replace them",
+                f"holds the results of {what}; use {self._force_hint()} to replace them",
             )
 
     def _force_hint(self) -> str:

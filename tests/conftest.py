@@ -29,6 +29,42 @@ if not os.environ.get("HYPOTHESIS_STORAGE_DIRECTORY"):
     atexit.register(shutil.rmtree, _HYPOTHESIS, ignore_errors=True)
 
 
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "extra(name): needs the optional extra hydrocosim[name] (tests/extras.py)"
+    )
+
+
+def pytest_collection_modifyitems(config, items):
+    """Skip the tests of an extra that is not installed (tests/extras.py)."""
+    from extras import absent_reason, missing
+
+    for item in items:
+        for mark in item.iter_markers("extra"):
+            absent = missing(mark.args[0])
+            if absent:
+                item.add_marker(pytest.mark.skip(reason=absent_reason(mark.args[0], absent)))
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    """Name every extra whose absence skipped tests (tests/extras.py), with the count and the
+    command that installs it, so that a skip is never mistaken for a pass."""
+    import re
+
+    counts: dict[str, int] = {}
+    for report in terminalreporter.stats.get("skipped", []):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        found = re.search(r"needs hydrocosim\[(\w+)\]", reason)
+        if found:
+            counts[found.group(1)] = counts.get(found.group(1), 0) + 1
+    for extra, n in sorted(counts.items()):
+        terminalreporter.write_line(
+            f"SKIPPED {n}: hydrocosim[{extra}] is not installed "
+            f"(pip install '.[{extra}]' runs them)",
+            yellow=True,
+        )
+
+
 @pytest.fixture(scope="session", autouse=True)
 def only_the_hydrocosim_namespace():
     """The tests import the installed package ``hydrocosim``, never the source folders
@@ -54,9 +90,9 @@ def built_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 @pytest.fixture(scope="session")
 def built_fmus3(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """The three pythonfmu3 (FMI 3.0) FMUs built from the current sources (once per session)."""
-    pytest.importorskip(
-        "pythonfmu3", reason="pythonfmu3 not installed (pip install 'hydrocosim[interop]')"
-    )
+    from extras import importorskip
+
+    importorskip("pythonfmu3", "interop")
     from hydrocosim.fmus.build import build_fmus
 
     return build_fmus(tmp_path_factory.mktemp("fmus3"), fmi_version=3)

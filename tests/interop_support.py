@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 import numpy as np
-import pytest
+from extras import importorskip
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -36,9 +37,7 @@ def max_abs_diff(a, b) -> float:
 
 def require_libcosim():
     """Skip unless libcosimpy imports."""
-    return pytest.importorskip(
-        "libcosimpy", reason="libcosimpy not installed (pip install 'hydrocosim[interop]')"
-    )
+    return importorskip("libcosimpy", "interop")
 
 
 def require_ecos():
@@ -48,4 +47,6 @@ def require_ecos():
     try:
         return load_ecospy()
     except (ImportError, OSError) as exc:
-        pytest.skip(f"ecospy cannot be imported ({exc}); pip install 'hydrocosim[interop]'")
+        if importlib.util.find_spec("ecospy") is None:
+            importorskip("ecospy", "interop")
+        raise AssertionError(f"ecospy is installed but cannot be imported: {exc}") from None

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from extras import importorskip
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
@@ -192,7 +193,7 @@ def test_ssp_export_carries_the_elastic_geometry(built_fmus, tmp_path):
 
 
 def test_fmi3_elastic_fmu_gives_the_fmi2_numbers(built_fmus, tmp_path_factory):
-    pytest.importorskip("pythonfmu3", reason="pythonfmu3 not installed (hydrocosim[interop])")
+    importorskip("pythonfmu3", "interop")
     from hydrocosim.fmus.build import build_fmus
 
     fmi3 = build_fmus(tmp_path_factory.mktemp("fmi3-elastic"), fmi_version=3)

@@ -1,5 +1,5 @@
 """The elastic penstock's MOC against an independent solver, RTHYM-MOC (C++ core, PyPI
-``rthym-moc``, a test dependency), on the same reservoir-pipe-valve closure.
+``rthym-moc``, of the extra ``crosscheck``), on the same reservoir-pipe-valve closure.
 
 The line: reservoir 300 ft, 4000 ft of 12-inch pipe, 1000 gpm, steady friction as RTHYM's
 distributed minor loss K = f L/D = 80 (its Hazen-Williams term made negligible with C = 1e6,
@@ -19,9 +19,11 @@ import math
 
 import numpy as np
 import pytest
-import rthym_moc
+from extras import importorskip
 
 from hydrocosim.fmus.physics import moc
+
+rthym_moc = importorskip("rthym_moc", "crosscheck")
 
 FT = 0.3048
 G = 32.2 * FT  # RTHYM's g

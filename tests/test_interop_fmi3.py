@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from extras import importorskip
 from fmpy import read_model_description
 from interop_support import short_scenario
 
@@ -15,9 +16,7 @@ BLOCKS = ("PenstockTurbine", "GovernorServo", "Shafting", "ElasticPenstockTurbin
 
 @pytest.fixture(scope="module")
 def fmi3_fmus(tmp_path_factory):
-    pytest.importorskip(
-        "pythonfmu3", reason="pythonfmu3 not installed (pip install 'hydrocosim[interop]')"
-    )
+    importorskip("pythonfmu3", "interop")
     from hydrocosim.fmus.build import build_fmus
 
     return build_fmus(tmp_path_factory.mktemp("fmi3"), fmi_version=3)

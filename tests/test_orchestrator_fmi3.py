@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 import pytest
+from extras import importorskip
 from orchestrator_mocks import oscillator
 
 from hydrocosim.cosim.algorithms import make_algorithm
@@ -48,7 +49,7 @@ class Fmi3Integrator(Fmi3Slave):
 
 @pytest.fixture(scope="module")
 def fmi3_fmu(tmp_path_factory):
-    pytest.importorskip("pythonfmu3")
+    importorskip("pythonfmu3", "interop")
     folder = tmp_path_factory.mktemp("fmi3")
     (folder / "fmi3integrator.py").write_text(SLAVE)
     subprocess.run(

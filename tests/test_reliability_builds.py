@@ -8,6 +8,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from extras import importorskip
 from interop_support import short_scenario
 from reliability_support import CLOSURE, write
 
@@ -25,7 +26,7 @@ def test_building_twice_gives_byte_identical_fmus(tmp_path, fmi):
     from hydrocosim.fmus.build import content_guid
 
     if fmi == 3:
-        pytest.importorskip("pythonfmu3", reason="FMI 3.0 builds need pythonfmu3")
+        importorskip("pythonfmu3", "interop")
     a = build_fmus(tmp_path / "a", fmi_version=fmi)
     b = build_fmus(tmp_path / "b", fmi_version=fmi)
     assert {"PenstockTurbine", "GovernorServo", "Shafting"} <= set(a)

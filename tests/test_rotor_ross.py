@@ -27,10 +27,12 @@ import pytest
 
 from hydrocosim.unit.rotor import rotor_analysis, shaft_parameters
 
+pytestmark = pytest.mark.extra("crosscheck")
+
 
 @pytest.fixture(scope="module")
 def rs():
-    """ROSS (a test dependency; its import takes ~9 s, so only when this test runs)."""
+    """ROSS (of the extra ``crosscheck``; its import takes ~9 s, so only when this test runs)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         import ross

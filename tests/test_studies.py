@@ -32,6 +32,7 @@ from hydrocosim.unit.runner import run_scenario
 from hydrocosim.unit.scenario import load_scenario
 from hydrocosim.unit.summary import RECORD_KEYS
 
+pytestmark = pytest.mark.extra("studies")
 SHORT = {"scenario.end_time": 1.0}
 
 

@@ -17,6 +17,7 @@ from hydrocosim.cli import main
 from hydrocosim.studies import read_study
 from hydrocosim.unit.summary import RECORD_KEYS
 
+pytestmark = pytest.mark.extra("studies")
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "scenarios" / "closure" / "fit5" / "case-1.1.toml"
 T_W = [1.8, 2.0, 2.2]

@@ -32,10 +32,10 @@ from ..cosim.manipulators import Manipulator, Schedule, ScheduleManipulator
 from ..cosim.observers import TimeSeriesObserver
 from ..cosim.simulators import FMUSimulator, Simulator
 from ..cosim.stopping import StopCondition
-from ..errors import HydrocosimError, ScenarioError
+from ..errors import ScenarioError
 from ..signals import Pending
 from ..unit.interface import DERIVATIVE_OUTPUTS, standstill_stop
-from ..unit.runner import RunOutput, commit_run_files
+from ..unit.runner import RunOutput, commit_run_files, override_record, scenario_name
 from ..unit.scenario import Scenario, validate_scenario
 from ..unit.summary import summarize
 from .ssp import (
@@ -246,18 +246,26 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
 
 
 def default_ssp_out_dir(path: Path | str, scenario: dict[str, Any] | None = None) -> Path:
-    """``results/<parameter_set>/<package stem>`` (``results/ssp/<stem>`` for a package
-    without the hydrocosim scenario annotation)."""
-    path = Path(path)
-    if scenario is None:
-        with contextlib.suppress(HydrocosimError):
-            scenario = read_ssp(path).scenario
-    parameter_set = "ssp"
-    if isinstance(scenario, dict):
-        info = scenario.get("scenario")
-        if isinstance(info, dict) and isinstance(info.get("parameter_set"), str):
-            parameter_set = info["parameter_set"]
-    return Path("results") / parameter_set / path.stem
+    """``results/<the package's name without .ssp>``, by the rule of ``hydrocosim run`` for a
+    scenario file (:func:`~hydrocosim.unit.runner.default_out_dir`): its path below the nearest
+    folder named ``scenarios``, else its file name. ``scenario`` is unused (kept for callers
+    that pass the package's annotation)."""
+    rel = Path(scenario_name(path) or Path(path).name)
+    return Path("results") / rel.with_name(Path(rel.name).stem)
+
+
+def package_digest(path: Path) -> str:
+    """The SHA-256 of what a package holds: the name, size and CRC-32 of each member (read
+    from the zip's directory, without reading the members), so that a result folder knows the
+    package it came from (:func:`~hydrocosim.results._same_owner`)."""
+    import hashlib
+    import zipfile
+
+    digest = hashlib.sha256()
+    with contextlib.suppress(OSError, zipfile.BadZipFile), zipfile.ZipFile(path) as z:
+        for info in z.infolist():
+            digest.update(f"{info.filename}\0{info.file_size}\0{info.CRC}\n".encode())
+    return digest.hexdigest()
 
 
 def run_ssp(
@@ -270,7 +278,6 @@ def run_ssp(
     algorithm: CouplingAlgorithm | None = None,
     overrides: Mapping[str, Any] | None = None,
     force: bool = False,
-    out_option: str = "out",
 ) -> RunOutput:
     """Run an SSP package with the master and write its results like ``hydrocosim run``
     (the output folder checked, locked and written as a whole, as there).
@@ -297,9 +304,13 @@ def run_ssp(
         )
         writer = results_io.ResultFolder(
             folder,
-            owner={"scenario": path.name, "case": scenario.scenario.case if scenario else None},
+            owner={
+                "scenario": scenario_name(path),
+                "case": scenario.scenario.case if scenario else None,
+                "sha256": package_digest(path),
+            },
             force=force,
-            option=out_option,
+            option="out",
             inputs=[path],
         )
         writer.open()
@@ -342,6 +353,8 @@ def run_ssp(
                 "error": result.message,
                 "steps_done": result.steps_done,
                 "n_steps": result.n_steps,
+                "overrides": override_record(overrides),
+                "result_set": writer.owner,
             }
             pending = commit_run_files(writer, out, meta, plots)
     finally:

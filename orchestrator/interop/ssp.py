@@ -354,7 +354,6 @@ def export_ssp(
     out: Path | str,
     overrides: Mapping[str, Any] | None = None,
     fmu_paths: Mapping[str, Path] | None = None,
-    out_option: str = "output",
 ) -> Path:
     """``hydrocosim export``: the scenario's coupled system as an SSP 1.0 package at ``out``.
 
@@ -362,7 +361,7 @@ def export_ssp(
     ones; the LoadSchedule FMU (``fmu_paths["LoadSchedule"]``, else :func:`load_schedule_fmu`)
     is built on demand. Raises the scenario's bad-input errors, and an
     :class:`~hydrocosim.results.OutputError` (before anything is built) if ``out`` cannot be
-    written or is the scenario or one of its FMUs (``out_option`` names it in the message).
+    written or is the scenario or one of its FMUs (the message names it ``output``).
     """
     from ..results import check_output_file
     from ..unit.fmu_sets import resolve_fmu_paths
@@ -372,7 +371,7 @@ def export_ssp(
     base = scenario_file.parent if scenario_file is not None else Path.cwd()
     given += [base / f for f in scenario.fmus.files().values()]
     inputs = ([scenario_file] if scenario_file is not None else []) + given
-    check_output_file(Path(out), out_option, inputs=inputs)
+    check_output_file(Path(out), "output", inputs=inputs)
     paths: dict[str, Path] = dict(resolve_fmu_paths(scenario, scenario_file, fmu_paths))
     if scenario.load.changes:
         schedule = (fmu_paths or {}).get(LOAD_SCHEDULE)

@@ -122,9 +122,14 @@ def block_parameters(
             )
         owners = [b for b, names in fmu_params.items() if name in names]
         if not owners:
+            from .hints import did_you_mean
+
             known = sorted(set().union(*fmu_params.values()) - set(MANAGED_PARAMETERS))
             raise ScenarioError(
-                file, f"parameters.{name}", f"expected a parameter of the FMUs ({', '.join(known)})"
+                file,
+                f"parameters.{name}",
+                f"expected a parameter of the FMUs ({', '.join(known)})"
+                + did_you_mean(name, known),
             )
         if name in cat:
             if isinstance(value, bool):
@@ -271,21 +276,35 @@ def build_execution(
     )
 
 
+SCENARIOS_FOLDER = "scenarios"
+"""A scenario's results path starts below the nearest enclosing folder of this name."""
+
+
 def default_out_dir(
-    scenario: Scenario, scenario_file: Path | None, root: Path = Path("results")
+    scenario: Scenario,
+    scenario_file: Path | None,
+    root: Path = Path("results"),
+    scenario_root: Path | None = None,
+    monolithic: bool = False,
 ) -> Path:
-    """``results/<parameter_set>/<file stem>``, e.g. ``results/fit5/case-1.1`` (the case
-    name, made safe for a folder name, for a scenario built in code). With the elastic
-    waterway the set's folder ends in ``-elastic`` (``results/fit5-elastic/case-1.1``), so that
-    a rigid and an elastic run of one file do not overwrite each other."""
+    """Where a run's results go unless told: ``root`` / the scenario's name
+    (:func:`scenario_name`) without ``.toml``, the same for ``run`` and ``suite``
+    (``scenarios/closure/fit5/case-1.1.toml`` -> ``results/closure/fit5/case-1.1``); for a
+    scenario built in code its case, made safe for a folder name. With the elastic waterway
+    the folder ends in ``-elastic``, with the monolithic solver in ``-monolithic``, so that
+    such a run of one file does not replace the other's results."""
     if scenario_file is not None:
-        stem = Path(scenario_file).stem
+        rel = Path(scenario_name(scenario_file, scenario_root) or Path(scenario_file).name)
+        rel = rel.with_name(Path(rel.name).stem)
     else:
-        stem = "".join(c if c.isalnum() or c in "-_.+" else "_" for c in scenario.scenario.case)
-    folder = scenario.scenario.parameter_set
-    if scenario.fmus.waterway == "elastic" and not folder.endswith("-elastic"):
-        folder += "-elastic"
-    return root / folder / stem
+        case = scenario.scenario.case
+        rel = Path("".join(c if c.isalnum() or c in "-_.+" else "_" for c in case))
+    leaf = rel.name
+    if scenario.fmus.waterway == "elastic" and not leaf.endswith("-elastic"):
+        leaf += "-elastic"
+    if monolithic:
+        leaf += "-monolithic"
+    return Path(root) / rel.with_name(leaf)
 
 
 def result_metadata(
@@ -358,24 +377,67 @@ def run_monolithic(
     return result, meta
 
 
-def run_owner(scenario: Scenario, scenario_name: str | None) -> dict[str, Any]:
-    """What a run's output folder holds, compared with what a later run would put there:
-    the scenario file's name and the case."""
-    return {"scenario": scenario_name, "case": scenario.scenario.case}
+def run_owner(
+    scenario: Scenario, scenario_name: str | None, digest: str | None = None
+) -> dict[str, Any]:
+    """What a run's output folder holds, compared with what a later run would put there: the
+    scenario's name (its path below the scenarios root, :func:`scenario_name`), its case and
+    the digest of its content (:func:`scenario_digest`)."""
+    return {"scenario": scenario_name, "case": scenario.scenario.case, "sha256": digest}
 
 
-def scenario_name(scenario_file: Path | None, root: Path | None = None) -> str | None:
-    """How result files name the scenario: its path relative to the scenario ``root`` (a
-    suite's folder), by default its file name; never the path as typed (identical runs give
-    identical files wherever they were started from)."""
+def scenario_digest(scenario: ScenarioLike) -> str:
+    """The SHA-256 of a scenario's content: the bytes of its file, or for a scenario built in
+    code its fields (before any overrides, which the result metadata records instead)."""
+    import hashlib
+    import json
+
+    if isinstance(scenario, Scenario):
+        data = json.dumps(scenario.model_dump(mode="json"), sort_keys=True).encode()
+    else:
+        try:
+            data = Path(scenario).read_bytes()
+        except OSError:  # unreadable: load_scenario says why
+            data = b""
+    return hashlib.sha256(data).hexdigest()
+
+
+def scenarios_anchor(scenario_file: Path | str) -> Path | None:
+    """The nearest folder named ``scenarios`` (:data:`SCENARIOS_FOLDER`) that holds the
+    file, or None."""
+    for parent in Path(scenario_file).resolve().parents:
+        if parent.name == SCENARIOS_FOLDER:
+            return parent
+    return None
+
+
+def scenario_name(scenario_file: Path | str | None, root: Path | None = None) -> str | None:
+    """How result files name the scenario, and where its results go: its path below the
+    nearest enclosing folder named ``scenarios`` (``closure/fit5/case-1.1.toml``); for a file
+    outside any, its path below ``root`` (the folder a suite was given), else its file name.
+    Never the path as typed (identical runs give identical files wherever they were started
+    from)."""
     if scenario_file is None:
         return None
-    if root is not None:
-        try:
-            return Path(scenario_file).resolve().relative_to(Path(root).resolve()).as_posix()
-        except ValueError:
-            pass
-    return Path(scenario_file).name
+    path = Path(scenario_file).resolve()
+    for base in (scenarios_anchor(path), Path(root).resolve() if root is not None else None):
+        if base is not None:
+            try:
+                return path.relative_to(base).as_posix()
+            except ValueError:
+                pass
+    return path.name
+
+
+def override_record(overrides: Mapping[str, Any] | None) -> dict[str, dict[str, Any]]:
+    """The overrides of a run as the result metadata keeps them: per dotted field, the value
+    and where it was given (``command line --set T_w``, ``keyword argument T_w``)."""
+    origins = origins_of(overrides)
+    out = {}
+    for key, value in (overrides or {}).items():
+        where = origins.get(key)
+        out[key] = {"value": value, "from": " ".join(where) if where else "overrides"}
+    return out
 
 
 def run_scenario(
@@ -391,7 +453,6 @@ def run_scenario(
     monolithic: bool = False,
     force: bool = False,
     scenario_root: Path | None = None,
-    out_option: str = "out",
 ) -> RunOutput:
     """Run one scenario (a file or a :class:`Scenario`) and write its results (unless
     ``write`` is False) into ``out_dir`` (default :func:`default_out_dir`).
@@ -403,26 +464,30 @@ def run_scenario(
 
     The output folder is checked and locked before anything runs and written as a whole
     (:class:`~hydrocosim.results.ResultFolder`): a folder holding another scenario's results
-    is refused unless ``force``. ``scenario_root`` is the folder the result files name the
-    scenario file relative to (default: its own folder); ``out_option`` names the output in
-    messages (``--out`` on the command line).
+    is refused unless ``force``. ``scenario_root`` is the folder the result files name a
+    scenario file outside any ``scenarios`` folder relative to (:func:`scenario_name`).
 
     Raises :class:`ScenarioError`/:class:`ModelError`/:class:`InvalidConnectionError` for bad
     input (an :class:`~hydrocosim.results.OutputError` for the output folder); an FMU failure,
     Ctrl-C, SIGTERM or SIGHUP gives a :class:`RunOutput` with ``complete = False``.
     """
+    digest = scenario_digest(scenario)
     scenario, scenario_file = resolve_scenario(scenario, overrides)
     name = scenario_name(scenario_file, scenario_root)
     writer: results_io.ResultFolder | None = None
     if write:
-        folder = Path(out_dir) if out_dir is not None else default_out_dir(scenario, scenario_file)
-        if monolithic and out_dir is None:
-            folder = folder.with_name(folder.name + "-monolithic")
+        folder = (
+            Path(out_dir)
+            if out_dir is not None
+            else default_out_dir(
+                scenario, scenario_file, scenario_root=scenario_root, monolithic=monolithic
+            )
+        )
         writer = results_io.ResultFolder(
             folder,
-            owner=run_owner(scenario, name),
+            owner=run_owner(scenario, name, digest),
             force=force,
-            option=out_option,
+            option="out",
             inputs=[scenario_file] if scenario_file is not None else [],
         )
         writer.open()  # checked and locked before the first FMU starts
@@ -449,6 +514,8 @@ def run_scenario(
         if writer is not None:
             if not monolithic:
                 meta = result_metadata(scenario, name, execution, result)
+            meta["overrides"] = override_record(overrides)
+            meta["result_set"] = writer.owner
             pending = commit_run_files(writer, out, meta, plots)
     finally:
         if writer is not None:
@@ -484,12 +551,17 @@ def write_run_files(
     scenario: Scenario | None,
     plots: bool,
 ) -> dict[str, Path]:
-    """Write the files of a run into ``folder``: results (CSV, JSON, Parquet), summary and,
-    with ``plots`` and a scenario, the plots; returns them by kind."""
+    """Write the files of a run into ``folder``: results (CSV, JSON, Parquet), summary, with
+    ``plots`` and a scenario the plots, and with a scenario ``report.html`` (made from those
+    files); returns them by kind."""
     files = dict(results_io.write_results(folder, frame, meta))
     files["summary"] = results_io.write_json(folder / "summary.json", summary)
     if plots and scenario is not None and len(frame):
         from .plotting import save_run_plots
 
         files.update(save_run_plots(frame, scenario, folder))
+    if scenario is not None:  # a package of other FMUs has no metrics to report
+        from .report import write_report
+
+        files["report"] = write_report(folder)
     return files

@@ -488,7 +488,12 @@ def _format_error(exc: ValidationError) -> tuple[str, str]:
         loc = f"{loc}.{field}" if loc else field
     loc = loc or "(file)"
     if err["type"] == "extra_forbidden":
-        msg = "unknown field (not in the schema, see scenarios/README.md)"
+        from .hints import did_you_mean, field_names
+
+        names = field_names(Scenario, err["loc"][:-1])
+        msg = "unknown field (not in the schema, see scenarios/README.md)" + did_you_mean(
+            str(err["loc"][-1]), names
+        )
     elif err["type"] == "missing":
         msg = "required field is missing"
     elif "input" in err and not isinstance(err["input"], dict | list):
@@ -629,12 +634,15 @@ def load_scenario(path: Path | str, overrides: Mapping[str, Any] | None = None) 
     except OSError as exc:
         raise ScenarioError(name, "(file)", f"cannot read: {exc}") from None
     try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
+        raw = path.read_bytes()
+        data = tomllib.loads(raw.decode("utf-8"))
     except FileNotFoundError:
         raise ScenarioError(name, "(file)", "file does not exist") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(name, "(syntax)", f"not valid TOML: {exc}") from None
+        from .hints import toml_error
+
+        message = toml_error(raw.decode("utf-8"), exc)
+        raise ScenarioError(name, "(syntax)", f"not valid TOML: {message}") from None
     except UnicodeDecodeError as exc:
         raise ScenarioError(name, "(syntax)", f"not UTF-8 text, as TOML must be: {exc}") from None
     except RecursionError:

@@ -1,10 +1,11 @@
 """Run many scenarios (``hydrocosim suite``): discovery, parallel runs, the comparison table
 beside the paper's values and the Fig. 13 comparison figure.
 
-Each scenario's results go to ``<out>/<its path relative to the scenario folder, without
-.toml>/`` (with ``-elastic`` appended for the elastic waterway): the results tree mirrors the
-scenario tree, so two files of the same name in two folders never share an output folder.
-Every output folder is checked before the first run."""
+Each scenario's results go where ``hydrocosim run`` puts them: ``<out>/<its path below the
+nearest folder named scenarios (else below the folder given), without .toml>/`` (with
+``-elastic`` appended for the elastic waterway): the results tree mirrors the scenario tree, so
+two files of the same name in two folders never share an output folder. Every output folder is
+checked before the first run."""
 
 from __future__ import annotations
 
@@ -33,6 +34,29 @@ def discover(folder: Path) -> list[Path]:
     return sorted(p for p in folder.rglob("*.toml") if p.is_file())
 
 
+def collect(items: Path | str | Sequence[Path | str]) -> tuple[list[Path], Path]:
+    """The scenarios of a suite and the folder its results tree mirrors, from the folders
+    and files given (the one place the suite's discovery is made: ``hydrocosim suite`` and
+    :func:`hydrocosim.suite` call it). Each folder is searched recursively (:func:`discover`);
+    a file is taken as it is; a scenario named twice runs once. The folder mirrored is the
+    folder given (a file's own folder), or for several their files' deepest common folder.
+    :class:`ScenarioError` for an item without scenarios."""
+    given = [Path(items)] if isinstance(items, str | Path) else [Path(i) for i in items]
+    paths: list[Path] = []
+    for item in given:
+        found = discover(item)
+        if not found:
+            raise ScenarioError(str(item), "(folder)", "expected scenario files (*.toml)")
+        paths.extend(p for p in found if p not in paths)
+    if not paths:
+        raise ScenarioError("suite", "(folder)", "expected scenario files (*.toml)")
+    if len(given) == 1:
+        root = given[0].parent if given[0].is_file() else given[0]
+    else:
+        root = scenario_root(paths)
+    return paths, root
+
+
 TABLES_FOLDER = "suite"
 """Sub-folder of the results root with the suite's tables and figures."""
 
@@ -44,18 +68,19 @@ def scenario_root(paths: Sequence[Path]) -> Path:
 
 
 def case_out_dirs(paths: Sequence[Path], out_root: Path, root: Path | None = None) -> list[Path]:
-    """The output folder of each scenario: ``out_root`` / its path relative to ``root``
-    (default :func:`scenario_root`) without the suffix. :class:`ScenarioError` if two
-    scenarios would share a folder, or one would fall in the tables folder."""
+    """The output folder of each scenario: ``out_root`` / its name without the suffix
+    (:func:`~hydrocosim.unit.runner.scenario_name`: its path below the nearest folder named
+    ``scenarios``, else below ``root``, default :func:`scenario_root`), as ``hydrocosim run``
+    puts it. :class:`ScenarioError` if two scenarios would share a folder, or one would fall in
+    the tables folder."""
+    from .runner import scenario_name
+
     root = Path(root).resolve() if root is not None else scenario_root(paths)
     seen: dict[Path, Path] = {}
     out = []
     for p in paths:
-        try:
-            rel = Path(p).resolve().relative_to(root)
-        except ValueError:
-            rel = Path(Path(p).name)
-        folder = Path(out_root) / rel.with_suffix("")
+        rel = Path(scenario_name(p, root) or Path(p).name)
+        folder = Path(out_root) / rel.with_name(Path(rel.name).stem)
         if folder in seen:
             raise ScenarioError(
                 str(p),
@@ -134,14 +159,14 @@ def run_suite(
     first run starts (:class:`~hydrocosim.results.OutputError`: exit 2, nothing runs)."""
     from ..results import ResultFolder
     from .fmu_sets import prepare
-    from .runner import run_owner, scenario_name
+    from .runner import run_owner, scenario_digest, scenario_name
     from .scenario import Overrides, load_scenario
 
     root = Path(root) if root is not None else scenario_root(paths)
     out_dirs: list[Path | None] = [None] * len(paths)
     if out_root is not None:
         out_dirs = list(case_out_dirs(paths, Path(out_root), root))
-        ResultFolder(Path(out_root) / TABLES_FOLDER, files=TABLE_FILES).check()
+        ResultFolder(Path(out_root) / TABLES_FOLDER, files=TABLE_FILES, option="out").check()
         for i, p in enumerate(paths):
             try:
                 scenario = load_scenario(p, overrides)
@@ -151,8 +176,8 @@ def run_suite(
             assert d is not None
             if scenario.fmus.waterway == "elastic":  # a rigid and an elastic run of one file
                 d = out_dirs[i] = d.with_name(d.name + ELASTIC_SUFFIX)
-            owner = run_owner(scenario, scenario_name(Path(p), root))
-            ResultFolder(d, owner=owner, force=force, inputs=[Path(p)]).check()
+            owner = run_owner(scenario, scenario_name(Path(p), root), scenario_digest(Path(p)))
+            ResultFolder(d, owner=owner, force=force, option="out", inputs=[Path(p)]).check()
     overrides = Overrides(overrides)  # keeps where each came from
     if fmu_paths is None:  # build every kind the scenarios need once, before workers start
         scenarios = []
@@ -381,8 +406,16 @@ def records(summaries: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return [record(s) for s in summaries]
 
 
-TABLE_FILES = ("closure.csv", "load.csv", "rejections.csv", "waterways.csv")
-"""The tables of the suite folder (besides its ``*.png`` figures)."""
+TABLE_FILES = (
+    "closure.csv",
+    "load.csv",
+    "rejections.csv",
+    "waterways.csv",
+    "suite.json",
+    "report.html",
+)
+"""The files of the suite folder (besides its ``*.png`` figures): the tables, the records and
+versions (``suite.json``) and the report made from them (``report.html``)."""
 
 
 def _table_csv(table: pd.DataFrame, path: Path) -> None:
@@ -393,12 +426,12 @@ def write_outputs(
     summaries: Sequence[dict[str, Any]], out_dir: Path, plots: bool = True
 ) -> dict[str, Path]:
     """Write the suite tables (``closure.csv``, ``load.csv``, ``rejections.csv``, and
-    ``waterways.csv`` when cases ran with both waterways) and figures (``comparison.png``,
-    ``rejections.png``) into ``out_dir``, as a whole
-    (:class:`~hydrocosim.results.ResultFolder`); returns the files by name."""
+    ``waterways.csv`` when cases ran with both waterways), figures (``comparison.png``,
+    ``rejections.png``), records (``suite.json``) and ``report.html`` into ``out_dir``, as a
+    whole (:class:`~hydrocosim.results.ResultFolder`); returns the files by name."""
     from ..results import ResultFolder
 
-    with ResultFolder(out_dir, files=TABLE_FILES) as folder:
+    with ResultFolder(out_dir, files=TABLE_FILES, option="out") as folder:
         files = _write_tables(summaries, folder.staging, plots)
         folder.commit(True)
         return {name: folder.final(p) for name, p in files.items()}
@@ -429,4 +462,10 @@ def _write_tables(
         )
     if plots and not windows.empty:
         files["rejections.png"] = save_figure(plot_windows(summaries), out_dir / "rejections.png")
+    from ..results import package_versions, write_json
+    from .report import REPORT, SUITE_RECORDS, write_report
+
+    data = {"records": records(summaries), "versions": package_versions()}
+    files[SUITE_RECORDS] = write_json(out_dir / SUITE_RECORDS, data)
+    files[REPORT] = write_report(out_dir)
     return files

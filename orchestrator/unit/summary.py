@@ -23,6 +23,8 @@ from .scenario import Scenario
 SPEED = "Shafting.speed"
 OPENING = "GovernorServo.opening"
 HEAD = "PenstockTurbine.head"
+TANK_LEVEL = "PenstockTurbine.tank_level"
+"""The surge tank level [m] (the elastic waterway with ``surge_tank = true``)."""
 ROTOR = ("Shafting.x1", "Shafting.y1")
 RUNNER = ("Shafting.x2", "Shafting.y2")
 MM = 1e3
@@ -140,6 +142,8 @@ def summarize(
         _closure_metrics(out, frame, rated, scenario, complete, end_reason)
     if scenario.is_load_step:
         _load_step_metrics(out, frame, scenario, rated, complete)
+    if scenario.parameters.get("surge_tank") is True:
+        out.update(surge_tank_metrics(frame))
     for name, (w0, w1) in scenario.metrics.windows.items():
         out.update(_amplitudes(frame, ROTOR, w0, w1, f"window_{name}"))
     from .vibration import critical_passage_keys, vibration_keys
@@ -149,6 +153,35 @@ def summarize(
     if info.formulation == "deviation":
         out["validity_warnings"] = deviation_validity(frame)
     out["paper"] = scenario.paper.model_dump(exclude_defaults=True)
+    return out
+
+
+def surge_tank_metrics(frame: pd.DataFrame) -> dict[str, Any]:
+    """Upsurge and downsurge of the surge tank level z [m]: the highest and lowest level and
+    their times, the rise above and the fall below the initial (steady) level, and a note
+    when an extreme lies at the end of the run (the mass oscillation is slower than the run, so
+    the true extreme comes later). Empty without a tank level in the results."""
+    z, t = _col(frame, TANK_LEVEL), frame["time"].to_numpy()
+    if z is None or not z.size:
+        return {}
+    high, t_high = metrics.peak(t, z)
+    low, t_low = metrics.peak(t, -z)
+    out: dict[str, Any] = {
+        "tank_level_initial": _num(z[0]),
+        "tank_level_max": _num(high),
+        "tank_level_max_time": _num(t_high),
+        "tank_level_min": _num(-low),
+        "tank_level_min_time": _num(t_low),
+        "tank_upsurge_m": _num(high - z[0]),
+        "tank_downsurge_m": _num(z[0] + low),
+        "tank_level_note": None,
+    }
+    ends = [name for name, when in (("upsurge", t_high), ("downsurge", t_low)) if when == t[-1]]
+    if ends and t.size > 1:
+        out["tank_level_note"] = (
+            f"the level is still {'rising' if ends[0] == 'upsurge' else 'falling'} at the end of "
+            f"the run (t = {t[-1]:g} s): the {ends[0]} peak comes later"
+        )
     return out
 
 
@@ -295,9 +328,24 @@ def _load_step_metrics(
         out["response_time_1pct"] = _num(metrics.response_time(t, x, t_step, reference, 0.01))
 
 
+INTERNAL_KEYS = frozenset({"out_dir", "bad_input"})
+"""Keys a suite adds to a summary for its own use (where the files went), not metrics."""
+
+
 def record(summary: dict[str, Any]) -> dict[str, Any]:
-    """The machine-readable record of ``--json``: the contract keys, then scenario and error."""
+    """The machine-readable record of ``--json``: the contract keys (:data:`RECORD_KEYS`), then
+    scenario and error, then every other single-valued metric of the summary, the paper's
+    values (``paper``) and the validity warnings, so that the tables of a suite can be made
+    from its records alone (``docs/results.md`` is)."""
     rec = {k: summary.get(k) for k in RECORD_KEYS}
     rec["scenario"] = summary.get("scenario")
     rec["error"] = summary.get("error")
+    for key, value in summary.items():
+        if key in rec or key in INTERNAL_KEYS:
+            continue
+        if value is None or isinstance(value, bool | int | float | str):
+            rec[key] = value
+    rec["paper"] = dict(summary.get("paper") or {})
+    if "validity_warnings" in summary:
+        rec["validity_warnings"] = list(summary["validity_warnings"] or [])
     return rec
