@@ -15,7 +15,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import EXIT_OK, EXIT_RUN_FAILURE, HydrocosimError, ScenarioError, one_line, printable
+from .errors import (
+    EXIT_BAD_INPUT,
+    EXIT_OK,
+    EXIT_RUN_FAILURE,
+    HydrocosimError,
+    ScenarioError,
+    one_line,
+    printable,
+)
 
 PROG = "hydrocosim"
 
@@ -60,70 +68,11 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     return out
 
 
-def _fmt(v: Any, spec: str = ".4f") -> str:
-    return "n/a" if v is None else format(v, spec)
-
-
 def format_summary(s: dict[str, Any]) -> str:
-    """Human-readable lines of a run summary, with the paper's values where given."""
-    p = s.get("paper", {})
+    """Human-readable lines of a run summary (:func:`hydrocosim.unit.describe.format_summary`)."""
+    from .unit.describe import format_summary as describe
 
-    def vs(key: str, pkey: str | None = None, spec: str = ".4f") -> str:
-        ref = p.get(pkey or key)
-        return _fmt(s.get(key), spec) + (f" (paper {ref:g})" if ref is not None else "")
-
-    lines = [
-        f"case {s['case']} ({s['parameter_set']}, {s['formulation']}): "
-        + (
-            "complete"
-            if s["complete"]
-            else f"INCOMPLETE, results up to t = {_fmt(s.get('last_time'), '.6g')} s "
-            f"(the last good point): {s.get('error')}"
-        )
-        + (f", ended early: {s['end_reason']}" if s.get("end_reason") else "")
-    ]
-    law = ""
-    if s.get("closing_time") is not None and (
-        s.get("speed_max_law") != s.get("speed_max") or s.get("head_max_law") != s.get("head_max")
-    ):
-        law = (
-            f"; over the law's [0, {s['closing_time']:g}] s: speed "
-            f"{_fmt(s.get('speed_max_law'))}, head {_fmt(s.get('head_max_law'))}"
-        )
-    lines.append(f"  max speed {vs('speed_max')} at {vs('speed_max_time', spec='.2f')} s{law}")
-    lines.append(f"  max head  {vs('head_max')} at {vs('head_max_time', spec='.2f')} s")
-    lines.append(
-        f"  rotor  max |x1| {vs('rotor_x_max_mm', spec='.3f')} mm, max |y1| "
-        f"{vs('rotor_y_max_mm', spec='.3f')} mm, radial "
-        f"{_fmt(s.get('rotor_radial_max_mm'), '.3f')} mm"
-    )
-    lines.append(
-        f"  runner max |x2| {_fmt(s.get('runner_x_max_mm'), '.3f')} mm, max |y2| "
-        f"{_fmt(s.get('runner_y_max_mm'), '.3f')} mm, radial "
-        f"{_fmt(s.get('runner_radial_max_mm'), '.3f')} mm"
-    )
-    if "load_change_time" in s:
-        lines.append(
-            f"  steady |x1| {vs('steady_x_max_mm', 'steady_x_mm', '.3f')} mm; settled "
-            f"|x1| {vs('settled_x_max_mm', 'settled_x_mm', '.3f')} mm, change "
-            f"{vs('settled_change_x', spec='+.3f')}; response time "
-            f"{vs('response_time', spec='.2f')} s"
-        )
-    if s.get("guarantee_note"):
-        lines.append(f"  guarantee: {s['guarantee_note']}")
-    if s.get("guarantee_pass") is not None:
-        verdict = "PASS" if s["guarantee_pass"] else "FAIL"
-        if s["guarantee_pass"] != s.get("guarantee_pass_strict", s["guarantee_pass"]):
-            verdict += " (marginal: fails without rounding)"
-        ref = p.get("guarantee_pass")
-        lines.append(
-            f"  guarantee: {verdict} (speed rise {100 * s['speed_rise']:.2f} % <= "
-            f"{100 * s['speed_rise_limit']:g} %, head rise {100 * s['head_rise']:.2f} "
-            f"% <= {100 * s['head_rise_limit']:g} %, rises rounded to "
-            f"{100 * s['guarantee_resolution']:g} %)"
-            + ("" if ref is None else f" (paper {'pass' if ref else 'fail'})")
-        )
-    return "\n".join(lines)
+    return describe(s)
 
 
 def _progress_bar(disable: bool):
@@ -171,18 +120,15 @@ def cmd_run(args: argparse.Namespace) -> int:
                 plots=not args.no_plots,
                 overrides=_overrides(args),
                 force=args.force,
-                out_option="--out",
             )
         else:
             from .unit.runner import default_out_dir
             from .unit.scenario import load_scenario
 
             overrides = _overrides(args)
-            if out_dir is None:
+            if out_dir is None:  # the rule of hydrocosim suite (unit/runner.py)
                 scenario = load_scenario(scenario_path, overrides)
-                out_dir = default_out_dir(scenario, scenario_path)
-                if args.monolithic:
-                    out_dir = out_dir.with_name(out_dir.name + "-monolithic")
+                out_dir = default_out_dir(scenario, scenario_path, monolithic=args.monolithic)
             if args.json:  # checked before anything runs
                 check_output_file(
                     Path(args.json), "--json", inputs=[scenario_path], folders=[out_dir]
@@ -195,14 +141,13 @@ def cmd_run(args: argparse.Namespace) -> int:
                 monolithic=args.monolithic,
                 overrides=overrides,
                 force=args.force,
-                out_option="--out",
             )
     finally:
         close()
     cause = out.result.error.__cause__ if out.result.error is not None else None
     if getattr(args, "debug", False) and cause is not None:
         traceback.print_exception(cause, file=sys.stderr)
-    _say(f"results written to {out.out_dir}")
+    _say(f"results written to {out.out_dir}" + _report_note(out.files))
     if out.previous is not None:
         _say(f"the results this incomplete run replaced are kept in {out.previous}")
     if out.scenario is not None:
@@ -221,20 +166,8 @@ def cmd_suite(args: argparse.Namespace) -> int:
     from .results import write_json
     from .unit import suite as suite_module
 
-    paths: list[Path] = []
-    for name in args.folder or ["scenarios"]:
-        found = suite_module.discover(Path(name))
-        if not found:
-            raise ScenarioError(str(name), "(folder)", "expected scenario files (*.toml)")
-        paths.extend(p for p in found if p not in paths)
+    paths, root = suite_module.collect(args.folder or ["scenarios"])
     out_root = Path(args.out) if args.out else Path("results")
-    folders = [Path(name) for name in args.folder or ["scenarios"]]
-    # one folder: the results mirror the tree under it; several: under their common folder
-    root = (
-        (folders[0].parent if folders[0].is_file() else folders[0])
-        if len(folders) == 1
-        else suite_module.scenario_root(paths)
-    )
     if args.json:  # checked before anything runs
         from .results import check_output_file
 
@@ -286,11 +219,29 @@ def cmd_suite(args: argparse.Namespace) -> int:
     for s in summaries:
         if s.get("error"):
             _say("\n" + _error_line(s))
-    _say(f"\nsuite tables and figure written to {out_root / 'suite'}")
+    _say(
+        f"\nsuite tables and figures written to {out_root / suite_module.TABLES_FOLDER}"
+        + _report_note(result.files)
+    )
     if args.json:
         write_json(Path(args.json), result.records)
         _say(f"JSON records written to {args.json}")
     return result.exit_code
+
+
+def _report_note(files: dict[str, Path]) -> str:
+    """``; open report.html`` naming the report, if one was written."""
+    report = files.get("report") or files.get("report.html")
+    return f"; open {report}" if report else ""
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """``hydrocosim report DIR``: rebuild ``report.html`` of a run or suite result folder."""
+    from .unit.report import write_report
+
+    for folder in args.folder:
+        _say(f"report written to {write_report(Path(folder))}")
+    return EXIT_OK
 
 
 def _error_line(summary: dict[str, Any]) -> str:
@@ -324,7 +275,6 @@ def cmd_steps(args: argparse.Namespace) -> int:
         plots=not args.no_plots,
         progress=not args.no_progress,
         overrides=overrides,
-        out_option="--out",
     )
     _say(steps_module.format_table(study.rows, study.orders))
     _say(f"monolithic reference (DOP853, rtol 1e-10): {study.reference_wall_s:.2f} s")
@@ -367,9 +317,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     """``hydrocosim export SCENARIO -o system.ssp``."""
     from . import api
 
-    out = api.export(
-        Path(args.scenario), Path(args.output), overrides=_overrides(args), out_option="-o"
-    )
+    out = api.export(Path(args.scenario), Path(args.output), overrides=_overrides(args))
     _say(f"SSP package written to {out}")
     return EXIT_OK
 
@@ -453,7 +401,12 @@ def _add_rotor_parser(sub: Any, debug: argparse.ArgumentParser) -> None:
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--step", type=float, help="coupling step [s] (coupling.step)")
     p.add_argument("--scheme", choices=["jacobi", "gauss-seidel"], help="coupling scheme")
-    p.add_argument("--extrapolation", choices=["none", "linear"], help="input option")
+    p.add_argument(
+        "--extrapolation",
+        choices=["none", "linear"],
+        help="inputs over a coupling step: held (none) or extrapolated (linear) "
+        "(coupling.extrapolation)",
+    )
     p.add_argument("--end", type=float, help="end time [s] (scenario.end_time)")
     p.add_argument(
         "--set", action="append", metavar="NAME=VALUE", help="override one parameter (repeatable)"
@@ -689,6 +642,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="build the native (C) FMUs, which run in any FMI host (needs a C compiler)",
     )
     p_build.set_defaults(func=cmd_build)
+    p_report = sub.add_parser(
+        "report", parents=[debug], help="rebuild report.html of a run or suite result folder"
+    )
+    p_report.add_argument(
+        "folder",
+        nargs="+",
+        help="a run's result folder (summary.json) or a suite's tables folder (suite.json)",
+    )
+    p_report.set_defaults(func=cmd_report)
     p_export = sub.add_parser(
         "export", parents=[debug], help="write a scenario's coupled system as an SSP 1.0 package"
     )
@@ -710,6 +672,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+OPTIONS = {"out": "--out", "output": "-o"}
+"""The command line's names of the API's output keywords, for messages."""
+
+
+def _as_option(exc: HydrocosimError) -> HydrocosimError:
+    """An output error of the API named as the command line names it (``--out``, ``-o``,
+    ``--force``): the API's messages use its keyword names."""
+    from .results import OutputError
+
+    if isinstance(exc, OutputError) and exc.field in OPTIONS:
+        expected = exc.expected.replace("force=True", "--force")
+        return OutputError(exc.file, OPTIONS[exc.field], expected)
+    return exc
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     parser = build_parser()
@@ -725,7 +702,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HydrocosimError as exc:
         if debug:
             traceback.print_exc()
-        _say(f"{PROG}: error: {exc}", file=sys.stderr)
+        _say(f"{PROG}: error: {_as_option(exc)}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         _say(f"{PROG}: interrupted", file=sys.stderr)
@@ -733,6 +710,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:
         if debug:
             traceback.print_exc()
+        from .errors import missing_extra
+
+        extra = missing_extra(exc)
+        if extra is not None:  # an optional package this command needs: bad input, exit 2
+            _say(f"{PROG}: error: {extra}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         _say(
             f"{PROG}: internal error: {type(exc).__name__}: {one_line(str(exc))}"
             + ("" if debug else " (use --debug for the traceback)"),

@@ -149,3 +149,33 @@ class RunError(HydrocosimError):
         self.reason = reason
         """The exception, as ``Type: message``."""
         super().__init__(f"run stopped at t = {time:.6g} s by an unexpected error: {reason}")
+
+
+OPTIONAL_PACKAGES: dict[str, tuple[str, str]] = {
+    "dask": ("studies", "the study verbs (sweep, optimize, calibrate)"),
+    "distributed": ("studies", "the study verbs (sweep, optimize, calibrate)"),
+    "pymoo": ("studies", "hydrocosim optimize"),
+    "bokeh": ("studies", "the Dask dashboard"),
+    "tomli_w": ("studies", "the scenario files a study writes"),
+    "pythonfmu3": ("interop", "FMI 3.0 pythonfmu FMUs (--fmi 3)"),
+    "libcosimpy": ("interop", "libcosim"),
+    "ecospy": ("interop", "ecos"),
+    "pyinstrument": ("bench", "profiling"),
+}
+"""The packages of hydrocosim's extras (pyproject.toml): import name -> (extra, what needs it)."""
+
+
+def missing_extra(exc: BaseException) -> str | None:
+    """For a :class:`ModuleNotFoundError` of a package of an extra, the one-line message that
+    says which extra to install (the command line exits 2 with it); None for anything else."""
+    if not isinstance(exc, ModuleNotFoundError) or not exc.name:
+        return None
+    top = exc.name.split(".")[0]
+    if top not in OPTIONAL_PACKAGES:
+        return None
+    extra, what = OPTIONAL_PACKAGES[top]
+    return (
+        f"{what} needs the package {top!r}, which is not installed: install "
+        f"hydrocosim[{extra}] (pip install 'hydrocosim[{extra}]', or '.[{extra}]' in the "
+        "source folder)"
+    )

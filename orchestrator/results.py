@@ -464,9 +464,10 @@ def _describe(owner: Mapping[str, Any]) -> str:
         parts.append(f"case {owner['case']!r}")
     if owner.get("scenario"):
         parts.append(f"from {owner['scenario']}")
+    text = " ".join(parts) or "an unnamed scenario"
     if owner.get("sha256"):
-        parts.append(f"(content {str(owner['sha256'])[:12]})")
-    return " ".join(parts) or "an unnamed scenario"
+        text += f", content {str(owner['sha256'])[:12]}"
+    return text
 
 
 class ResultFolder:

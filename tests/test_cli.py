@@ -75,7 +75,7 @@ def test_run_default_out_dir(tmp_path, monkeypatch, capsys):
         ["run", str(ROOT / "load" / "steady.toml"), "--end", "0.2", "--no-plots", "--no-progress"]
     )
     assert code == 0
-    assert (tmp_path / "results" / "table1" / "steady" / "summary.json").is_file()
+    assert (tmp_path / "results" / "load" / "steady" / "summary.json").is_file()
 
 
 @pytest.mark.parametrize(
@@ -151,7 +151,7 @@ def test_run_failure_exits_1_and_writes_partial_results(tmp_path, capsys):
     assert meta["complete"] is False and len(frame) >= 1
     # the complete set it replaced is kept beside it
     previous = json.loads((tmp_path / "out.previous" / "summary.json").read_text())
-    assert previous["complete"] is True and previous["scenario"] == "steady.toml"
+    assert previous["complete"] is True and previous["scenario"] == "load/steady.toml"
 
 
 def test_suite_runs_a_folder_in_parallel(tmp_path, capsys):

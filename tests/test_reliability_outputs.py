@@ -87,6 +87,7 @@ def test_a_failing_run_keeps_the_complete_result_it_replaces(tmp_path):
     assert not second.complete
     # the folder holds the new (incomplete) set only: no plot of the old run beside it
     assert sorted(p.name for p in out.iterdir()) == [
+        "report.html",
         "results.csv",
         "results.json",
         "results.parquet",
@@ -271,12 +272,18 @@ def test_a_folder_of_another_scenario_is_refused_unless_forced(tmp_path, monkeyp
     args = ["run", str(load), "--no-plots", "--out", str(out), "--no-progress"]
     assert cli.main(args) == 2
     err = capsys.readouterr().err
-    assert "holds the results of another scenario (case '1.1' from case-1.1.toml)" in err
+    assert "holds the results of another scenario (case '1.1' from case-1.1.toml, content " in err
     assert "use --force" in err
     assert factory.made == [] and _snapshot(out) == before
     assert cli.main([*args, "--force"]) == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["results.csv", "results.json", "results.parquet", "summary.json"]
+    assert names == [
+        "report.html",
+        "results.csv",
+        "results.json",
+        "results.parquet",
+        "summary.json",
+    ]
     assert json.loads((out / "summary.json").read_text())["case"] == "load-5"
 
 

@@ -47,12 +47,15 @@ class RiseCheck:
     def text(self, le: str = "<=") -> str:
         """``speed rise 50.05 % > 45 %: FAIL`` (``le`` is the sign for "at most")."""
         shown = f"{self.rise_pct:.2f} %"
-        if self.resolution_pct and self.rounded_pct != round(self.rise_pct, 2):
+        unrounded = round(self.rise_pct, 9) <= round(self.limit_pct, 9)
+        if unrounded != self.passed:  # the rounding decides: show what was compared
             shown += f" ({self.rounded_pct:g} % rounded)"
         sign = le if self.passed else ">"
         verdict = "pass" if self.passed else "FAIL"
         if self.marginal:
-            verdict += f", marginal: {self.rise_pct:.2f} % > {self.limit_pct:g} % unrounded"
+            verdict += (
+                f", marginal: it fails unrounded ({self.rise_pct:.2f} % > {self.limit_pct:g} %)"
+            )
         return f"{self.quantity} rise {shown} {sign} {self.limit_pct:g} %: {verdict}"
 
 

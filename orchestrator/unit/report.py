@@ -187,37 +187,38 @@ def verdict_box(s: Mapping[str, Any]) -> str:
     )
 
 
-SUMMARY_ROWS: tuple[tuple[str, str, str | None, str], ...] = (
-    ("max speed", "speed_max", "speed_max", "pu"),
-    ("  at", "speed_max_time", "speed_max_time", "s"),
-    ("max head", "head_max", "head_max", "pu"),
-    ("  at", "head_max_time", "head_max_time", "s"),
-    ("max |x1| rotor", "rotor_x_max_mm", "rotor_x_max_mm", "mm"),
-    ("max |y1| rotor", "rotor_y_max_mm", "rotor_y_max_mm", "mm"),
-    ("max radial rotor", "rotor_radial_max_mm", None, "mm"),
-    ("max radial rotor, whole run", "rotor_radial_max_full_mm", None, "mm"),
-    ("  at", "rotor_peak_full_time", None, "s"),
-    ("max |x2| runner", "runner_x_max_mm", None, "mm"),
-    ("max |y2| runner", "runner_y_max_mm", None, "mm"),
-    ("max radial runner", "runner_radial_max_mm", None, "mm"),
-    ("steady |x1| before the step", "steady_x_max_mm", "steady_x_mm", "mm"),
-    ("settled |x1|", "settled_x_max_mm", "settled_x_mm", "mm"),
-    ("settled change of |x1|", "settled_change_x", "settled_change_x", "fraction"),
-    ("response time (2 %)", "response_time", "response_time", "s"),
-    ("surge tank upsurge", "tank_upsurge_m", None, "m"),
-    ("  highest level at", "tank_level_max_time", None, "s"),
-    ("surge tank downsurge", "tank_downsurge_m", None, "m"),
-    ("  lowest level at", "tank_level_min_time", None, "s"),
+SUMMARY_ROWS: tuple[tuple[str, str, str | None, str, str], ...] = (
+    ("max speed", "speed_max", "speed_max", "pu", ".4f"),
+    ("  at", "speed_max_time", "speed_max_time", "s", ".2f"),
+    ("max head", "head_max", "head_max", "pu", ".4f"),
+    ("  at", "head_max_time", "head_max_time", "s", ".2f"),
+    ("max |x1| rotor", "rotor_x_max_mm", "rotor_x_max_mm", "mm", ".3f"),
+    ("max |y1| rotor", "rotor_y_max_mm", "rotor_y_max_mm", "mm", ".3f"),
+    ("max radial rotor", "rotor_radial_max_mm", None, "mm", ".3f"),
+    ("max radial rotor, whole run", "rotor_radial_max_full_mm", None, "mm", ".3f"),
+    ("  at", "rotor_peak_full_time", None, "s", ".2f"),
+    ("max |x2| runner", "runner_x_max_mm", None, "mm", ".3f"),
+    ("max |y2| runner", "runner_y_max_mm", None, "mm", ".3f"),
+    ("max radial runner", "runner_radial_max_mm", None, "mm", ".3f"),
+    ("steady |x1| before the step", "steady_x_max_mm", "steady_x_mm", "mm", ".3f"),
+    ("settled |x1|", "settled_x_max_mm", "settled_x_mm", "mm", ".3f"),
+    ("settled change of |x1|", "settled_change_x", "settled_change_x", "%", "+.1%"),
+    ("response time (2 %)", "response_time", "response_time", "s", ".2f"),
+    ("surge tank upsurge", "tank_upsurge_m", None, "m", ".3f"),
+    ("  highest level at", "tank_level_max_time", None, "s", ".2f"),
+    ("surge tank downsurge", "tank_downsurge_m", None, "m", ".3f"),
+    ("  lowest level at", "tank_level_min_time", None, "s", ".2f"),
 )
-"""Rows of a run's summary table: label, summary key, key of the paper's value, unit."""
+"""Rows of a run's summary table: label, summary key, key of the paper's value, unit, format."""
 
 
 def summary_table(s: Mapping[str, Any]) -> str:
-    """The run's metrics beside the paper's values, with the difference in %."""
+    """The run's metrics beside the paper's values, with the difference (in % of the paper's
+    value; in seconds for a time)."""
     paper = s.get("paper") or {}
     t_close = s.get("closing_time")
     rows = []
-    for label, key, pkey, unit in SUMMARY_ROWS:
+    for label, key, pkey, unit, spec in SUMMARY_ROWS:
         value = s.get(key)
         if value is None:
             continue
@@ -225,10 +226,16 @@ def summary_table(s: Mapping[str, Any]) -> str:
         if t_close is not None and windowed:
             label += f" over [0, {t_close:g}] s"
         ref = paper.get(pkey) if pkey else None
-        diff = None
-        if isinstance(ref, int | float) and not isinstance(ref, bool) and ref:
-            diff = f"{100.0 * (value - ref) / abs(ref):+.1f} %"
-        rows.append((label.strip(), value, "" if ref is None else ref, diff or "", unit))
+        diff = ""
+        if isinstance(ref, int | float) and not isinstance(ref, bool):
+            if unit == "s":
+                diff = f"{value - ref:+.2f} s"
+            elif unit == "%":
+                diff = f"{100.0 * (value - ref):+.1f} points"
+            elif ref:
+                diff = f"{100.0 * (value - ref) / abs(ref):+.1f} %"
+        shown_ref = "" if ref is None else format(ref, spec)
+        rows.append((label.strip(), format(value, spec), shown_ref, diff, unit))
     return _table(["quantity", "simulated", "paper", "difference", "unit"], rows, (0, 4))
 
 
@@ -247,9 +254,8 @@ def run_report_html(folder: Path) -> str:
     body = [
         f"<h1>hydrocosim: {_e(title)}</h1>",
         f'<p class="status">{_e(status_line(s))}</p>',
-        f"<p>Scenario <code>{_e(scenario_name)}</code>",
-        f"; {_e(s.get('scheme'))}, extrapolation {_e(s.get('extrapolation'))}, step "
-        f"{_num(s.get('step'), 'g')} s.</p>",
+        f"<p>Scenario <code>{_e(scenario_name)}</code>; coupling {_e(s.get('scheme'))}, "
+        f"extrapolation {_e(s.get('extrapolation'))}, step {_num(s.get('step'), 'g')} s.</p>",
         verdict_box(s),
         "<h2>Summary</h2>",
         summary_table(s),
