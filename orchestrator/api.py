@@ -299,7 +299,14 @@ def steps(
                 )
             }
             if plots:
-                staged.update(steps_module.plot_study(rows, writer.staging))
+                from .unit.scenario import Scenario
+
+                title = (
+                    f"Coupling step study: case {scenario.scenario.case}"
+                    if isinstance(scenario, Scenario)
+                    else f"Coupling step study: {Path(scenario).name}"
+                )
+                staged.update(steps_module.plot_study(rows, writer.staging, title))
             writer.commit(all(r.complete for r in rows))
             study.files.update({k: writer.final(p) for k, p in staged.items()})
     finally:

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ..results import atomic_write
+from ..unit.describe import metric_label
 
 SWEEP_METRICS = ("speed_max", "head_max", "rotor_amplitude_max", "settled_amplitude")
 """Metrics plotted by :func:`sweep_plots` (those a run has)."""
@@ -53,9 +54,9 @@ def sweep_plots(
                 )  # fmt: skip
             else:
                 mesh = ax.scatter(ok[x], ok[y], c=ok[m], s=30)
-            fig.colorbar(mesh, ax=ax, label=m)
-            ax.set_xlabel(x)
-            ax.set_ylabel(y)
+            fig.colorbar(mesh, ax=ax, label=metric_label(m))
+            ax.set_xlabel(metric_label(x))
+            ax.set_ylabel(metric_label(y))
             ax.set_title(f"{m} over {x}, {y}")
             name = f"heatmap-{m}"
             out[name] = _save(fig, folder / f"{name}.png")
@@ -66,9 +67,9 @@ def sweep_plots(
         order = ok.sort_values(x)
         for ax, m in zip(axes, metrics, strict=True):
             ax.plot(order[x], order[m], "o-" if len(inputs) == 1 else "o", ms=3)
-            ax.set_ylabel(m)
+            ax.set_ylabel(metric_label(m).replace(" [", "\n["), fontsize="small")
             ax.grid(alpha=0.3)
-        axes[-1].set_xlabel(x)
+        axes[-1].set_xlabel(metric_label(x))
         fig.suptitle(f"metrics against {x}")
         name = f"metrics-vs-{x}"
         out[name] = _save(fig, folder / f"{name}.png")
@@ -138,7 +139,7 @@ def residual_plot(table: pd.DataFrame, path: Path) -> Path:
         ax.plot(x, sub["start"], "o", mfc="none", c="0.4", label="start")
         ax.plot(x, sub["fitted"], "o", c="C0", label="fitted")
         ax.set_xticks(x, sub["scenario"], rotation=45, fontsize=7)
-        ax.set_ylabel(key)
+        ax.set_ylabel(metric_label(key))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     return _save(fig, path)

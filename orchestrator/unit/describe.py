@@ -59,6 +59,61 @@ class RiseCheck:
         return f"{self.quantity} rise {shown} {sign} {self.limit_pct:g} %: {verdict}"
 
 
+UNITS_BY_SUFFIX = (
+    ("_mm", "mm"),
+    ("_um", "µm"),
+    ("_time", "s"),
+    ("_times", "s"),
+    ("_pu", "pu"),
+    ("_m", "m"),
+    ("_pct", "%"),
+)
+"""Units of summary keys by the end of their name."""
+UNITS = {
+    "speed_max": "pu",
+    "speed_min": "pu",
+    "head_max": "pu",
+    "head_min": "pu",
+    "speed_max_law": "pu",
+    "head_max_law": "pu",
+    "speed_max_full": "pu",
+    "head_max_full": "pu",
+    "rotor_amplitude_max": "mm",
+    "runner_amplitude_max": "mm",
+    "settled_amplitude": "mm",
+    "response_time": "s",
+    "response_time_1pct": "s",
+    "closing_time": "s",
+    "step": "s",
+    "end_time": "s",
+    "tank_level_max": "m",
+    "tank_level_min": "m",
+    "tank_level_initial": "m",
+}
+"""Units of summary keys whose name does not end in one (:data:`UNITS_BY_SUFFIX`)."""
+FRACTIONS = ("_rise", "_margin", "settled_change_")
+"""Keys that are fractions of rated (a rise of 0.3 is 30 %)."""
+
+
+def metric_label(key: str) -> str:
+    """``key [unit]`` for an axis: the unit of a summary key, a study input (``T_w``: the
+    catalogue's unit; ``law.1.time`` [s]; ``law.1.opening``, ``load.change`` [pu]) or a
+    fraction of rated; the key alone if it has none (a count, a verdict)."""
+    unit = UNITS.get(key)
+    if unit is None:
+        unit = next((u for suffix, u in UNITS_BY_SUFFIX if key.endswith(suffix)), None)
+    if unit is None and any(f in key for f in FRACTIONS):
+        unit = "fraction of rated"
+    if unit is None and key.startswith(("law.", "load.")):
+        unit = "s" if key.endswith(".time") else "pu"
+    if unit is None:
+        from hydrocosim.fmus.physics.parameters import catalogue
+
+        entry = catalogue().get(key)
+        unit = getattr(entry, "unit", None) if entry is not None else None
+    return f"{key} [{unit}]" if unit else key
+
+
 def rise_checks(s: dict[str, Any]) -> list[RiseCheck]:
     """The speed and head rise checks of a judged closure-law summary ([] if not judged)."""
     if s.get("guarantee_pass") is None or s.get("speed_rise") is None:

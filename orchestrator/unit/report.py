@@ -53,6 +53,7 @@ td.pass { color: #1a7f37; }
 figure { margin: 1em 0; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { color: #555; font-size: 0.9em; }
+.wide { overflow-x: auto; }
 pre { background: #f6f6f6; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
 """
 
@@ -109,7 +110,7 @@ def _frame_table(frame: pd.DataFrame) -> str:
         return "<p>(none)</p>"
     rows = frame.astype(object).where(frame.notna(), None).itertuples(index=False)
     text = [i for i, c in enumerate(frame.columns) if frame[c].dtype == object]
-    return _table([str(c) for c in frame.columns], rows, text)
+    return '<div class="wide">' + _table([str(c) for c in frame.columns], rows, text) + "</div>"
 
 
 def _figures(folder: Path, names: Iterable[str] | None = None) -> str:

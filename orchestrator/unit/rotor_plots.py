@@ -114,5 +114,20 @@ def plot_unbalance_response(a: RotorAnalysis, fig: Figure | None = None) -> Figu
     ph.set_xlabel("rotation speed X [pu of rated]")
     ph.grid(True, alpha=0.3)
     ph.set_xlim(x[0], x[-1])
-    ax.set_title(f"Unbalance response U_e w^2 - k2 r - K_h Q^2 ({a.label()})", fontsize="medium")
+    ax.set_title(
+        "Steady 1x response to the rotating forces: mass unbalance (∝ ω²), misalignment and "
+        f"hydraulic imbalance\n({a.label()})",
+        fontsize="medium",
+    )
+    if x.size and x[0] < 0.05:  # at standstill only the forces that do not grow with ω remain
+        held = "held at rated flow" if a.hydraulics == "rated" else "with Q = X"
+        ax.annotate(
+            f"{a.frame['rotor_amplitude_mm'].iloc[0]:.2f} mm at 0 pu: the static deflection\n"
+            "under misalignment k2·r and hydraulic imbalance\n"
+            f"K_h·Q² ({held}); the unbalance force vanishes",
+            (x[0], float(a.frame["rotor_amplitude_mm"].iloc[0])),
+            xytext=(0.36, 0.1), textcoords="axes fraction", fontsize="x-small",
+            arrowprops={"arrowstyle": "->", "lw": 0.7},
+            bbox={"boxstyle": "round", "fc": "white", "alpha": 0.9},
+        )  # fmt: skip
     return fig

@@ -232,37 +232,57 @@ def format_table(rows: Sequence[StepRow], orders: dict[str, float | None]) -> st
     return "\n".join(lines)
 
 
-def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
-    """Log-log plots: error versus step, and error versus wall time."""
+def plot_study(rows: Sequence[StepRow], out_dir: Path, title: str = "") -> dict[str, Path]:
+    """Log-log plots: error versus step (with order-1 and order-2 guide slopes, ticks at the
+    steps run) and error versus wall time; ``title`` names the scenario."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator
 
     from .plotting import save_figure
 
     frame = rows_frame(rows)
     files = {}
+    steps = np.array(sorted(frame["step"].unique()), dtype=float)
     for xkey, xlabel, fname in (
-        ("step", "communication step [s]", "error_vs_step.png"),
+        ("step", "communication step [ms]", "error_vs_step.png"),
         ("wall_s", "wall time [s]", "error_vs_wall.png"),
     ):
-        fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
+        fig, axes = plt.subplots(1, 3, figsize=(13, 4.3), constrained_layout=True)
         for ax, (col, label) in zip(
             axes,
             (
-                ("speed_error_max", "speed error [pu]"),
-                ("head_error_max", "head error [pu]"),
-                ("displacement_error_max", "rotor displacement error [m]"),
+                ("speed_error_max", "speed error, max [pu]"),
+                ("head_error_max", "head error, max [pu]"),
+                ("displacement_error_max", "rotor displacement error, max [m]"),
             ),
             strict=True,
         ):
             for scheme, group in frame.groupby("scheme", sort=False):
                 ax.loglog(group[xkey], group[col], "o-", label=scheme)
+            if xkey == "step" and steps.size > 1:
+                errors = frame[col].to_numpy(dtype=float)
+                errors = errors[np.isfinite(errors) & (errors > 0)]
+                if errors.size:  # guides through the geometric middle of the errors
+                    anchor = float(np.exp(np.mean(np.log(errors))))
+                    mid = float(np.exp(np.mean(np.log(steps))))
+                    for order, style in ((1, ":"), (2, "-.")):
+                        ax.loglog(
+                            steps, anchor * (steps / mid) ** order, style, color="0.45",
+                            lw=1.0, label=f"order {order} (slope {order})",
+                        )  # fmt: skip
+                ax.xaxis.set_major_locator(FixedLocator(steps))
+                ax.xaxis.set_minor_locator(NullLocator())
+                ax.xaxis.set_minor_formatter(NullFormatter())
+                ax.set_xticks(steps, [f"{1e3 * h:g}" for h in steps])
             ax.set_xlabel(xlabel)
             ax.set_ylabel(label)
             ax.grid(True, which="both", alpha=0.3)
         axes[0].legend(fontsize=8)
+        if title:
+            fig.suptitle(title)
         path = out_dir / fname
         save_figure(fig, path)  # atomically
         plt.close(fig)
