@@ -133,6 +133,8 @@ def test_elastic_waterway_native_gives_the_pythonfmu_run(scenario, built_fmus, n
             if isinstance(value, float):
                 assert a[key] == pytest.approx(value, rel=REL, abs=1e-12), key
                 compared += 1
+            elif isinstance(value, list) and all(isinstance(v, float) for v in value):
+                assert a[key] == pytest.approx(value, rel=REL, abs=1e-12), key
             else:
                 assert a[key] == value, key
     assert compared > 30  # the record's maxima and the summary's figures
@@ -328,7 +330,9 @@ def test_every_record_of_the_paper_suite_is_the_pythonfmu_one(tmp_path, native_f
         assert a["scenario"] == b["scenario"]
         assert a.keys() == b.keys()
         for key, value in b.items():
-            if isinstance(value, float):
+            if isinstance(value, float) or (
+                isinstance(value, list) and all(isinstance(v, float) for v in value)
+            ):
                 assert a[key] == pytest.approx(value, rel=REL, abs=1e-12), (b["case"], key)
             else:
                 assert a[key] == value, (b["case"], key)

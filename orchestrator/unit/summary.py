@@ -334,9 +334,10 @@ INTERNAL_KEYS = frozenset({"out_dir", "bad_input"})
 
 def record(summary: dict[str, Any]) -> dict[str, Any]:
     """The machine-readable record of ``--json``: the contract keys (:data:`RECORD_KEYS`), then
-    scenario and error, then every other single-valued metric of the summary, the paper's
-    values (``paper``) and the validity warnings, so that the tables of a suite can be made
-    from its records alone (``docs/results.md`` is)."""
+    scenario and error, then every other metric of the summary (numbers, texts and lists of
+    them: the critical passage times, the validity warnings) and the paper's values
+    (``paper``), so that the tables of a suite can be made from its records alone
+    (``docs/results.md`` is)."""
     rec = {k: summary.get(k) for k in RECORD_KEYS}
     rec["scenario"] = summary.get("scenario")
     rec["error"] = summary.get("error")
@@ -345,7 +346,7 @@ def record(summary: dict[str, Any]) -> dict[str, Any]:
             continue
         if value is None or isinstance(value, bool | int | float | str):
             rec[key] = value
+        elif isinstance(value, list) and all(isinstance(v, int | float | str) for v in value):
+            rec[key] = list(value)  # critical passage times, validity warnings
     rec["paper"] = dict(summary.get("paper") or {})
-    if "validity_warnings" in summary:
-        rec["validity_warnings"] = list(summary["validity_warnings"] or [])
     return rec
