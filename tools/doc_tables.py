@@ -41,7 +41,8 @@ DATA = ROOT / "docs" / "data"
 PAGES = ("docs/*.md", "benchmarks/README.md")
 """The pages whose generated tables this command writes."""
 BLOCK = re.compile(
-    r"(?P<head><!-- generated: (?P<name>[\w.-]+) -->\n)(?P<body>.*?)(?P<tail><!-- end generated -->)",
+    r"(?P<head><!-- generated: (?P<name>[\w.-]+) -->\n)(?P<body>.*?)"
+    r"(?P<tail><!-- end generated -->)",
     re.DOTALL,
 )
 
@@ -156,7 +157,9 @@ def _case_key(r: dict[str, Any]) -> tuple:
 def pick(records: list[dict[str, Any]], folder: str) -> list[dict[str, Any]]:
     """The records of the scenarios below ``folder`` (a path below scenarios/), in case order."""
     prefix = folder.rstrip("/") + "/"
-    return sorted((r for r in records if str(r.get("scenario", "")).startswith(prefix)), key=_case_key)
+    return sorted(
+        (r for r in records if str(r.get("scenario", "")).startswith(prefix)), key=_case_key
+    )
 
 
 def records(data: Any) -> list[dict[str, Any]]:
@@ -178,7 +181,14 @@ def closure_fit5(suite: list[dict[str, Any]]) -> str:
         )
         for r in pick(suite, "closure/fit5")
     ]
-    header = ("case", "X_max (paper)", "t [s] (paper)", "H_max (paper)", "t [s]", "NB/T 10342 (paper)")
+    header = (
+        "case",
+        "X_max (paper)",
+        "t [s] (paper)",
+        "H_max (paper)",
+        "t [s]",
+        "NB/T 10342 (paper)",
+    )
     return markdown(header, rows)
 
 
@@ -230,18 +240,22 @@ def load_steps(suite: list[dict[str, Any]]) -> str:
             (
                 r["case"],
                 beside(r.get("steady_x_max_mm"), p.get("steady_x_mm")),
-                beside(r.get("step_x_max_mm"), p.get("rotor_x_max_mm")) if r.get(
-                    "step_x_max_mm"
-                ) is not None and p.get("rotor_x_max_mm") is not None else num(
-                    r.get("step_x_max_mm")
-                ),
+                beside(r.get("step_x_max_mm"), p.get("rotor_x_max_mm"))
+                if r.get("step_x_max_mm") is not None and p.get("rotor_x_max_mm") is not None
+                else num(r.get("step_x_max_mm")),
                 beside(r.get("settled_x_max_mm"), p.get("settled_x_mm")),
                 f"{100 * change:+.1f} %" + (f" ({100 * ref:+.1f} %)" if ref is not None else "")
                 if change is not None
                 else "",
             )
         )
-    header = ("case", "steady", "max after the step (paper)", "settled (paper)", "settled change (paper)")
+    header = (
+        "case",
+        "steady",
+        "max after the step (paper)",
+        "settled (paper)",
+        "settled change (paper)",
+    )
     return markdown(header, rows)
 
 
@@ -420,7 +434,8 @@ def _rotor_quantities(rotor: dict[str, Any]) -> list[tuple[str, str]]:
     out.append(
         (
             f"steady resonance, hydraulics {rotor['hydraulics']}",
-            f"{rotor['unbalance_peak_rotor_mm']:.1f} mm at {rotor['unbalance_peak_speed_pu']:.4f} pu",
+            f"{rotor['unbalance_peak_rotor_mm']:.1f} mm at "
+            f"{rotor['unbalance_peak_speed_pu']:.4f} pu",
         )
     )
     out.append(("runaway (zero torque, Y = H = 1)", f"{rotor['runaway_speed_pu']:.3f} pu"))
@@ -441,7 +456,8 @@ def coupling_steps(*studies: dict[str, Any]) -> str:
             rows.append(
                 (
                     name,
-                    scheme.replace("gauss-seidel", "Gauss-Seidel").replace("jacobi", "Jacobi")
+                    scheme.replace("gauss-seidel", "Gauss-Seidel")
+                    .replace("jacobi", "Jacobi")
                     .replace("+extrapolation", " + extrapolation"),
                     "10 ms / 1 ms",
                     f"{a['speed_error_rel']:.1e} / {b['speed_error_rel']:.1e}",
@@ -474,7 +490,14 @@ def benchmark_targets(bench: dict[str, Any]) -> str:
             met = bench.get("targets_met", {}).get(t.key)
             value = bench.get(t.key)
             shown = "n/a" if value is None else f"{value:.3g}"
-            rows.append((t.label, f"`{t.key}`", shown, "n/a" if met is None else ("met" if met else "not met")))
+            rows.append(
+                (
+                    t.label,
+                    f"`{t.key}`",
+                    shown,
+                    "n/a" if met is None else ("met" if met else "not met"),
+                )
+            )
     return markdown(("target", "key", "value", "met"), rows)
 
 
