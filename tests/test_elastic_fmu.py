@@ -262,7 +262,7 @@ def test_suite_of_two_folders_prints_the_rigid_against_elastic_table(tmp_path, c
     assert code == 0
     stdout = capsys.readouterr().out
     assert "Rigid against elastic waterway" in stdout
-    # the results tree mirrors the scenario folders (issue 16), elastic runs marked -elastic
+    # the results tree mirrors the scenario folders, elastic runs marked -elastic
     assert (out / "rigid" / "case-1.1" / "summary.json").is_file()
     assert (out / "elastic" / "case-1.1-elastic" / "summary.json").is_file()
     table = (out / "suite" / "waterways.csv").read_text().splitlines()
@@ -275,9 +275,10 @@ def test_waterway_elastic_on_a_rigid_file_writes_its_own_folder(built_fmus, tmp_
     from hydrocosim.unit.runner import default_out_dir
 
     rigid, elastic = load_scenario(CASE_11), load_scenario(CASE_11, ELASTIC)
-    assert default_out_dir(rigid, CASE_11, tmp_path) == tmp_path / "fit5" / "case-1.1"
-    assert default_out_dir(elastic, CASE_11, tmp_path) == tmp_path / "fit5-elastic" / "case-1.1"
+    fit5 = tmp_path / "closure" / "fit5"
+    assert default_out_dir(rigid, CASE_11, tmp_path) == fit5 / "case-1.1"
+    assert default_out_dir(elastic, CASE_11, tmp_path) == fit5 / "case-1.1-elastic"
     bundled = SCENARIOS / "elastic" / "closure" / "case-1.1.toml"
     assert default_out_dir(load_scenario(bundled), bundled, tmp_path) == (
-        tmp_path / "fit5-elastic" / "case-1.1"
+        tmp_path / "elastic" / "closure" / "case-1.1-elastic"
     )

@@ -122,7 +122,7 @@ def plot_displacements(
             ax.axvline(closing_time, color="0.4", ls="--", lw=0.8, label="T_close")
         ax.set_ylabel(f"{label} [mm]")
         ax.grid(True, alpha=0.3)
-    if panels and (long or closing_time is not None):
+    if axes[0].get_legend_handles_labels()[0]:
         axes[0].legend(loc="upper left", fontsize="x-small")
     axes[-1].set_xlabel("time [s]")
     if title:
