@@ -526,7 +526,11 @@ def coupling_figure(path: Path) -> Path:
     from hydrocosim.unit.interface import LOAD_TORQUE_INPUT, unit_connections
     from hydrocosim.unit.plotting import save_figure
 
-    where = {"GovernorServo": (0.5, 0.78), "PenstockTurbine": (0.18, 0.36), "Shafting": (0.82, 0.36)}
+    where = {
+        "GovernorServo": (0.5, 0.78),
+        "PenstockTurbine": (0.18, 0.36),
+        "Shafting": (0.82, 0.36),
+    }
     what = {
         "GovernorServo": "PID governor and servomotor\n(or a closure law)",
         "PenstockTurbine": "water column and\nsurface-cluster turbine",

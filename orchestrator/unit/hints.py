@@ -52,8 +52,9 @@ def field_names(model: Any, path: Iterable[str | int]) -> list[str]:
 
 
 def _unclosed_opening(text: str, line: int, column: int) -> int | None:
-    """The line (1-based) of the outermost ``[`` or ``{`` still open at (line, column) of
-    ``text``, skipping strings and comments; None if every bracket is closed there."""
+    """The line (1-based) of the outermost ``[`` or ``{`` still open at the start of line
+    ``line`` of ``text`` (or at ``column`` of it for an error inside the line), skipping strings
+    and comments; None if every bracket is closed there."""
     lines = text.splitlines(keepends=True)
     end = sum(len(x) for x in lines[: line - 1]) + column - 1
     stack: list[int] = []
@@ -92,12 +93,16 @@ def toml_error(text: str, exc: Exception) -> str:
     line that opened it."""
     message = str(exc)
     at = _AT.search(message)
-    if at is None or not message.startswith(_UNCLOSED):
+    if at is None:
         return message
-    opened = _unclosed_opening(text, int(at.group(1)), int(at.group(2)))
-    if opened is None:
+    line, column = int(at.group(1)), int(at.group(2))
+    opened = _unclosed_opening(text, line, column)
+    lines = text.splitlines()
+    # a table header read as a value: the array before it was never closed
+    header = 0 < line <= len(lines) and lines[line - 1].lstrip().startswith("[")
+    if opened is None or not (message.startswith(_UNCLOSED) or (header and opened < line)):
         return message
-    what, closer = ("array", "]") if message.startswith("Unclosed array") else ("table", "}")
+    what, closer = ("table", "}") if "inline table" in message else ("array", "]")
     return (
         f"the {what} opened at line {opened} is not closed (a '{closer}' is missing after "
         f"it; the parser stopped at line {at.group(1)}, column {at.group(2)})"

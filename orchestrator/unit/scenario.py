@@ -524,7 +524,9 @@ _FIELD_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
 
 
 def _format_error(exc: ValidationError) -> tuple[str, str]:
-    err = exc.errors()[0]
+    # a misspelt field is an unknown one (and, if required, a missing one): name it first
+    errors = exc.errors()
+    err = min(errors, key=lambda e: e["type"] != "extra_forbidden")
     loc = ".".join(str(p) for p in err["loc"])
     msg = err["msg"].removeprefix("Value error, ")
     field, sep, rest = msg.partition("::")
@@ -532,18 +534,21 @@ def _format_error(exc: ValidationError) -> tuple[str, str]:
         msg = rest
         loc = f"{loc}.{field}" if loc else field
     loc = loc or "(file)"
+    others = [e for e in errors if e is not err]
     if err["type"] == "extra_forbidden":
-        from .hints import did_you_mean, field_names
+        from .hints import close_names, did_you_mean, field_names
 
         names = field_names(Scenario, err["loc"][:-1])
         msg = "unknown field (not in the schema, see scenarios/README.md)" + did_you_mean(
             str(err["loc"][-1]), names
         )
+        meant = {(*err["loc"][:-1], n) for n in close_names(str(err["loc"][-1]), names)}
+        others = [e for e in others if not (e["type"] == "missing" and e["loc"] in meant)]
     elif err["type"] == "missing":
         msg = "required field is missing"
     elif "input" in err and not isinstance(err["input"], dict | list):
         msg += f" (got {err['input']!r})"
-    more = len(exc.errors()) - 1
+    more = len(others)
     if more:
         msg += f" (and {more} more error{'s' if more > 1 else ''})"
     return loc, msg
