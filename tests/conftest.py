@@ -49,20 +49,14 @@ def pytest_collection_modifyitems(config, items):
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
     """Name every extra whose absence skipped tests (tests/extras.py), with the count and the
     command that installs it, so that a skip is never mistaken for a pass."""
-    import re
+    from extras import summary_lines
 
-    counts: dict[str, int] = {}
-    for report in terminalreporter.stats.get("skipped", []):
-        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
-        found = re.search(r"needs hydrocosim\[(\w+)\]", reason)
-        if found:
-            counts[found.group(1)] = counts.get(found.group(1), 0) + 1
-    for extra, n in sorted(counts.items()):
-        terminalreporter.write_line(
-            f"SKIPPED {n}: hydrocosim[{extra}] is not installed "
-            f"(pip install '.[{extra}]' runs them)",
-            yellow=True,
-        )
+    reasons = [
+        r.longrepr[2] if isinstance(r.longrepr, tuple) else str(r.longrepr)
+        for r in terminalreporter.stats.get("skipped", [])
+    ]
+    for line in summary_lines(reasons):
+        terminalreporter.write_line(line, yellow=True)
 
 
 @pytest.fixture(scope="session", autouse=True)

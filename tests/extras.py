@@ -29,6 +29,26 @@ STRICT = "HYDROCOSIM_REQUIRE_EXTRAS"
 """Environment variable: set to 1, a missing extra fails instead of skipping (CI)."""
 
 
+def skipped_by_extra(reasons: list[str]) -> dict[str, int]:
+    """How many of the skips with these ``reasons`` each missing extra caused."""
+    import re
+
+    counts: dict[str, int] = {}
+    for reason in reasons:
+        found = re.search(r"needs hydrocosim\[(\w+)\]", reason)
+        if found:
+            counts[found.group(1)] = counts.get(found.group(1), 0) + 1
+    return counts
+
+
+def summary_lines(reasons: list[str]) -> list[str]:
+    """The lines the test summary ends with: each missing extra, its skips, how to install it."""
+    return [
+        f"SKIPPED {n}: hydrocosim[{extra}] is not installed (pip install '.[{extra}]' runs them)"
+        for extra, n in sorted(skipped_by_extra(reasons).items())
+    ]
+
+
 def missing(extra: str) -> list[str]:
     """The packages of ``extra`` that cannot be found."""
     return [name for name in EXTRAS[extra] if importlib.util.find_spec(name) is None]

@@ -1,4 +1,4 @@
-"""Issue 6: the benchmark script runs, writes its JSON keys, and reports libcosim as
+"""The benchmark script runs, writes its JSON keys, and reports libcosim as
 unavailable, with the reason, where libcosimpy cannot run (the figures are not tested here:
 they are the benchmark's output, benchmarks/README.md)."""
 

@@ -217,7 +217,7 @@ def test_transfer_order_matters_for_a_direct_feedthrough_output(package):
 def test_run_ssp_of_a_foreign_package_uses_the_generic_master_only(package, tmp_path):
     out = run_ssp(package, tmp_path / "out")
     assert out.complete and out.scenario is None
-    # the package by its file name, not the path as typed (issue 16: identical files)
+    # the package by its file name, not the path as typed (identical files)
     assert out.summary == {"ssp": package.name, "complete": True, "error": None}
     assert list(out.frame.columns) == [
         "time",

@@ -337,6 +337,6 @@ def test_every_record_of_the_paper_suite_is_the_pythonfmu_one(tmp_path, native_f
             else:
                 assert a[key] == value, (b["case"], key)
         compared += 1
-        # records name the scenario relative to the suite folder (issue 16)
+        # records name the scenario relative to the scenarios folder
         elastic += load_scenario(SCENARIOS / b["scenario"]).fmus.waterway == "elastic"
     assert compared >= 50 and elastic >= 21  # scenarios/elastic: 11 closures, 7 loads, 3 tanks

@@ -1,4 +1,4 @@
-"""Issue 6: the master's hot loop made cheaper without changing results — partial reads of the
+"""The master's hot loop made cheaper without changing results — partial reads of the
 outputs another block takes, fmpy's ctypes functions called directly, a cheaper NaN check, the
 observer's slice copies, and the FMU shells' batched get/set of reals."""
 

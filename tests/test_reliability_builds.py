@@ -1,4 +1,4 @@
-"""Issue 16, finding 16: the same sources and inputs give byte-identical FMUs, packages and
+"""The same sources and inputs give byte-identical FMUs, packages and
 result files (GUIDs derived from the content, fixed zip timestamps, no path as typed)."""
 
 from __future__ import annotations

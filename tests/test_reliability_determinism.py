@@ -1,4 +1,4 @@
-"""Issue 7, reproducibility: identical inputs give bit-identical results, in one process and in
+"""Reproducibility: identical inputs give bit-identical results, in one process and in
 two (each with its own hash seed)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Issue 7, failing FMUs and numerical blow-ups: an FMU that returns Discard, Error or Fatal,
+"""Failing FMUs and numerical blow-ups: an FMU that returns Discard, Error or Fatal,
 raises inside Python, or produces NaN/Inf stops the run with a message naming the FMU, the
 variable and the time; the results up to the last good step are written and marked incomplete.
 The shaft model's singularities (seal eccentricity >= 1, oil film) are reported the same way."""

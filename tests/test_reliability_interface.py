@@ -1,4 +1,4 @@
-"""Issue 7, swapped FMUs: an FMU whose interface does not match (missing variable, wrong
+"""Swapped FMUs: an FMU whose interface does not match (missing variable, wrong
 causality, wrong unit) is refused before the run starts, with the mismatch named."""
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ def test_swapped_fmu_with_another_interface_is_refused_before_the_run(
         run_scenario(scenario, out_dir=out, fmu_paths=real_fmus())
     text = str(exc.value)
     assert expected.format(fmu=fmu) in text, text
-    # issue 16, finding 15: the scenario file and the field that named the FMU
+    # the scenario file and the field that named the FMU
     prefix = f"{scenario}: fmus.{block}: expected an FMU with the interface of {block}: "
     assert text.startswith(prefix + "interface mismatch: ") and len(text.splitlines()) == 1
     assert exc.value.exit_code == EXIT_BAD_INPUT

@@ -1,4 +1,4 @@
-"""Issue 7, interrupted runs: Ctrl-C writes the partial results, marked incomplete; results are
+"""Interrupted runs: Ctrl-C writes the partial results, marked incomplete; results are
 written atomically, so an interrupted write (Ctrl-C, kill) never leaves a truncated file that
 looks complete. Tested in process (background processes here may ignore SIGINT)."""
 

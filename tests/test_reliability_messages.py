@@ -1,4 +1,4 @@
-"""Issue 16, finding 15: messages that name the file and the field, say what happened, and
+"""Messages that name the file and the field, say what happened, and
 cannot be turned against the terminal. (The NaN of ``--set T_w=nan``:
 test_reliability_ranges.py; an unknown ``[output]`` variable: test_reliability_outputs.py;
 an interface swap: test_reliability_interface.py; the suite's file named once:

@@ -1,4 +1,4 @@
-"""Issue 16, findings 1-8: a completed result is never destroyed or mixed.
+"""A completed result is never destroyed or mixed.
 
 An output folder is written as a whole (staged beside it, swapped in with one rename), locked
 against a second writer, refused when it holds another scenario's results (unless --force) or
@@ -75,7 +75,7 @@ def _run(path, out, factory=None, overrides=None, **kw):
     )
 
 
-# -- finding 1: a failed run never destroys a complete result ------------------------------
+# -- a failed run never destroys a complete result ------------------------------
 def test_a_failing_run_keeps_the_complete_result_it_replaces(tmp_path):
     path = write(tmp_path, LOAD_STEP)
     out = tmp_path / "out" / "x"
@@ -106,7 +106,7 @@ def test_a_failing_run_keeps_the_complete_result_it_replaces(tmp_path):
     assert _leftovers(tmp_path / "out") == []
 
 
-# -- finding 2: a set is replaced as a whole or not at all ---------------------------------
+# -- a set is replaced as a whole or not at all ---------------------------------
 def test_a_write_that_dies_half_way_leaves_the_previous_set_whole(tmp_path, monkeypatch):
     path = write(tmp_path, LOAD_STEP)
     out = tmp_path / "x"
@@ -157,7 +157,7 @@ def test_a_writer_killed_with_sigkill_leaves_the_previous_set_whole(tmp_path):
     assert _leftovers(tmp_path) == []
 
 
-# -- finding 3: one writer at a time ---------------------------------------------------------
+# -- one writer at a time ---------------------------------------------------------
 def test_a_second_writer_is_refused_with_exit_2_before_any_fmu_starts(
     tmp_path, monkeypatch, capsys
 ):
@@ -259,7 +259,7 @@ def test_the_fmus_temporary_folders_are_removed_on_every_way_out(
     assert list(tmp.iterdir()) == []
 
 
-# -- finding 4: another scenario's results are not mixed in -------------------------------
+# -- another scenario's results are not mixed in -------------------------------
 def test_a_folder_of_another_scenario_is_refused_unless_forced(tmp_path, monkeypatch, capsys):
     closure, load = write(tmp_path, CLOSURE, "case-1.1.toml"), write(tmp_path, LOAD_STEP, "d5.toml")
     out = tmp_path / "d"
@@ -302,7 +302,7 @@ def test_a_folder_with_other_files_is_never_replaced(tmp_path):
         _run(path, tmp_path)  # the scenario's own folder
 
 
-# -- finding 6: the input is never an output ------------------------------------------------
+# -- the input is never an output ------------------------------------------------
 def test_the_scenario_is_never_overwritten_by_export_or_json(tmp_path, monkeypatch, capsys):
     path = write(tmp_path, CLOSURE, "X.toml")
     text = path.read_text()
@@ -318,7 +318,7 @@ def test_the_scenario_is_never_overwritten_by_export_or_json(tmp_path, monkeypat
     assert path.read_text() == text and factory.made == []
 
 
-# -- finding 7: outputs checked before the first FMU starts --------------------------------
+# -- outputs checked before the first FMU starts --------------------------------
 def _unwritable(tmp_path: Path) -> Path:
     if os.geteuid() == 0:  # root writes anywhere a mode allows: take a place no one can
         return Path("/proc/hydrocosim-no-such-folder/out")
@@ -377,7 +377,7 @@ def test_bad_outputs_are_refused_before_the_first_fmu_starts(tmp_path, monkeypat
     assert not out.exists() or out == a_file or (out.is_dir() and not any(out.iterdir()))
 
 
-# -- finding 8: SIGTERM and SIGHUP end a run as Ctrl-C does ---------------------------------
+# -- SIGTERM and SIGHUP end a run as Ctrl-C does ---------------------------------
 @pytest.mark.parametrize("signame", ["SIGTERM", "SIGHUP"])
 def test_sigterm_and_sighup_write_the_partial_results_and_leave_nothing_behind(
     tmp_path, built_fmus, signame

@@ -1,4 +1,4 @@
-"""Issue 16, finding 10 (and the NaN message of finding 15): every parameter has a physical
+"""Every parameter has a physical
 range, checked with exit 2 before any FMU starts, naming where the value came from; the FMU
 shells refuse a value outside it set by another host."""
 
@@ -117,7 +117,7 @@ def test_set_outside_a_range_exits_2_naming_the_command_line(
     path = write(tmp_path, LOAD_STEP)
     out = tmp_path / "out"
     args = ["run", str(path), "--out", str(out), "--no-progress", "--no-plots"]
-    assert cli.main(args) == 0  # a complete result first (finding 1: it must survive)
+    assert cli.main(args) == 0  # a complete result first (it must survive)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     made.clear()
     assert cli.main([*args, "--set", setting]) == 2

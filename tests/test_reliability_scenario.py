@@ -1,4 +1,4 @@
-"""Issue 7, bad input: every error in a scenario file is one line naming the file, the field and
+"""Bad input: every error in a scenario file is one line naming the file, the field and
 what was expected; the CLI exits 2 with no traceback unless --debug. A property-based test feeds
 random and mutated scenario files to the loader."""
 

@@ -1,4 +1,4 @@
-"""Issue 16, findings 11-14: SSP packages from elsewhere.
+"""SSP packages from elsewhere.
 
 Only referenced members are read, sizes checked first; the step count is bounded before
 anything is allocated; every malformed package is a one-line exit 2 naming the package, the
@@ -88,7 +88,7 @@ def ssv_edit(component: str, parameter: str, new: str) -> Callable[[str, bytes],
     return edit
 
 
-# -- finding 14: the package runs like its scenario, for every scheme --------------------
+# -- the package runs like its scenario, for every scheme --------------------
 @pytest.mark.parametrize("kind", ["load", "closure"])
 @pytest.mark.parametrize(("scheme", "extrapolation"), SCHEMES)
 def test_the_package_runs_like_the_scenario_to_the_last_bit(
@@ -119,7 +119,7 @@ def test_the_package_runs_like_the_scenario_to_the_last_bit(
         )
 
 
-# -- finding 11: bounded reading ---------------------------------------------------------------
+# -- bounded reading ---------------------------------------------------------------
 def test_only_referenced_members_are_read(package, tmp_path, monkeypatch):
     # an unreferenced parameter set (of 64 MiB) and another member nothing names
     extra = {"resources/unused.ssv": bytes(64 << 20), "junk/huge.bin": bytes(64 << 20)}
@@ -180,7 +180,7 @@ def test_too_many_steps_are_refused_before_any_allocation(package, tmp_path):
     assert proc.returncode == 2 and "expected at most 10000000 steps" in proc.stderr
 
 
-# -- finding 12: malformed packages --------------------------------------------------------------
+# -- malformed packages --------------------------------------------------------------
 CASES = {
     "fmu missing": (
         lambda n, d: None if n == "resources/Shafting.fmu" else d,
@@ -290,7 +290,7 @@ def test_a_fifo_is_not_read_as_a_package(tmp_path):
         read_ssp(tmp_path)  # nor a folder
 
 
-# -- finding 13: components unpack into folders of their own --------------------------------
+# -- components unpack into folders of their own --------------------------------
 def test_two_components_with_fmus_of_one_file_name_keep_both(package, fmus, tmp_path):
     def same_name(name, data):
         if name == "SystemStructure.ssd":

@@ -1,4 +1,4 @@
-"""Issue 16, finding 5 (and the suite's message of finding 15): a suite never writes two
+"""A suite never writes two
 scenarios into one folder; its results tree mirrors the scenario tree."""
 
 from __future__ import annotations

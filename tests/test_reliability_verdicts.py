@@ -1,4 +1,4 @@
-"""Issue 16, finding 9, and issue 15: a safety verdict is never wrong.
+"""A safety verdict is never wrong.
 
 The guarantee judges the maxima of the whole run, and refuses to judge (``guarantee_pass =
 None`` with a ``guarantee_note``) a run that cannot support a verdict; the rises are rounded
@@ -20,7 +20,7 @@ from hydrocosim.unit.runner import run_scenario
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
-# -- rounding (issue 15) ----------------------------------------------------------------------
+# -- rounding --------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("speed", "head", "passed"),
     [
@@ -66,7 +66,7 @@ def test_case_1_3_stays_a_marginal_pass(tmp_path):
     assert s["guarantee_note"] is None
 
 
-# -- finding 9: the verdict covers the whole transient, or is refused --------------------------
+# -- the verdict covers the whole transient, or is refused --------------------------
 LAW = """\
 [scenario]
 case = "hostile"

@@ -46,7 +46,7 @@ def test_parquet_round_trip_is_exact_with_metadata(tmp_path):
 
 
 def test_csv_round_trip_is_exact_with_metadata(tmp_path):
-    """Issue 15: a plain CSV, the header line first, the metadata in the JSON beside it."""
+    """A plain CSV, the header line first, the metadata in the JSON beside it."""
     frame = sample_frame()
     path = results.write_csv(tmp_path / "r.csv", frame, META)
     assert path.read_text().startswith("time,Shafting.speed,")
@@ -71,7 +71,7 @@ def test_csv_of_an_earlier_version_still_reads(tmp_path):
 
 @pytest.mark.parametrize("umask", [0o022, 0o002, 0o077])
 def test_files_honour_the_umask(tmp_path, umask):
-    """Issue 15: result files get the mode the umask gives, not the 0600 of a temporary."""
+    """Result files get the mode the umask gives, not the 0600 of a temporary."""
     old = os.umask(umask)
     try:
         out = run_scenario(

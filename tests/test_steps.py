@@ -1,4 +1,4 @@
-"""Coupling step-size study against the monolithic reference (issue 4): convergence orders,
+"""Coupling step-size study against the monolithic reference: convergence orders,
 Gauss-Seidel no worse than Jacobi, and agreement at 1 ms. Short closure-law run (4 s, both
 turbine region switches... the first at t = 2 s) so the test stays fast."""
 

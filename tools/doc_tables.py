@@ -338,6 +338,34 @@ def waterways_load(suite: list[dict[str, Any]], smooth: list[dict[str, Any]]) ->
     return markdown(header, rows)
 
 
+@table("waterways-summary", "suite.json", "suite-elastic-f0.json")
+def waterways_summary(suite: list[dict[str, Any]], smooth: list[dict[str, Any]]) -> str:
+    rigid = {r["case"]: r for r in pick(suite, "closure/fit5")}
+    rough = {r["case"]: r for r in pick(suite, "elastic/closure")}
+    f0 = {r["case"]: r for r in pick(smooth, "elastic/closure")}
+    cases = [c for c in rigid if c in rough and c in f0]
+
+    def spread(by: dict[str, dict[str, Any]], k: int) -> tuple[float, float]:
+        d = [_rises(by[c])[k] - _rises(rigid[c])[k] for c in cases]
+        return min(d), max(d)
+
+    (h0a, h0b), (x0a, x0b) = spread(f0, 1), spread(f0, 0)
+    (ha, hb), flips = spread(rough, 1), [c for c in cases if verdict(rough[c]) != verdict(rigid[c])]
+    over = [c for c in cases if _rises(rough[c])[1] - _rises(rigid[c])[1] >= 1.0]
+    text = (
+        f"elasticity alone raises the head rise by {h0a:.2f}–{h0b:.2f} points and the speed rise "
+        f"by {x0a:.2f}–{x0b:.2f} points; with friction the head rise grows by {ha:.2f}–{hb:.2f} "
+        f"points, by the resolution or more for {', '.join(over) or 'none'}"
+    )
+    for c in flips:
+        text += (
+            f"; case {c}'s verdict turns from {verdict(rigid[c])} "
+            f"({pct(rigid[c].get('head_rise'))} %) to {verdict(rough[c])} "
+            f"({pct(rough[c].get('head_rise'))} %)"
+        )
+    return text[0].upper() + text[1:] + "."
+
+
 @table("surge-tank", "suite.json")
 def surge_tank(suite: list[dict[str, Any]]) -> str:
     tanks = pick(suite, "elastic/surge-tank")
@@ -387,6 +415,33 @@ def closure_passages(suite: list[dict[str, Any]]) -> str:
         "max over the run [mm] at t [s], X",
     )  # fmt: skip
     return markdown(header, rows)
+
+
+@table("closure-passages-summary", "suite.json")
+def closure_passages_summary(suite: list[dict[str, Any]]) -> str:
+    runs = [r for r in pick(suite, "closure/fit5") if r.get("critical_passage_times")]
+    early = [r for r in runs if r["critical_passage_times"][0] <= r["closing_time"]]
+    late = [r for r in runs if r not in early]
+
+    def span(values: list[float], spec: str = ".2f") -> str:
+        lo, hi = min(values), max(values)
+        return f"{lo:{spec}}" if f"{lo:{spec}}" == f"{hi:{spec}}" else f"{lo:{spec}}–{hi:{spec}}"
+
+    delay = [r["rotor_peak_full_time"] - r["critical_passage_times"][0] for r in runs]
+    ratio = [r["rotor_peak_full_speed_pu"] / r["critical_speed_pu"] for r in runs]
+    lines = [
+        f"* Cases {', '.join(r['case'] for r in early)} pass the critical speed "
+        f"({runs[0]['critical_speed_pu']:.3f} pu) before T_close: their maximum over "
+        f"[0, T_close] is the resonance, {span([r['rotor_radial_max_mm'] for r in early], '.1f')} "
+        f"mm against {span([r['rotor_radial_max_mm'] for r in late])} mm for the "
+        f"{len(late)} others, whose window maximum lies in the overspeed or just before the "
+        "passage.",
+        "* The run-downs are fast: the amplitude does not peak at the critical speed but "
+        f"**{span(delay)} s after the passage, at {span([100 * x for x in ratio], '.0f')} % of "
+        f"the critical speed**, with {span([r['rotor_radial_max_full_mm'] for r in runs])} mm in "
+        "every case.",
+    ]
+    return "\n".join(lines)
 
 
 @table("rotor-results", "rotor-table1.json")
@@ -514,6 +569,21 @@ def benchmark_machine(bench: dict[str, Any]) -> str:
         f"{m.get('memory_gb')} GB, Python {m.get('python')}; {packages}; load average at the "
         f"start {', '.join(f'{x:.2f}' for x in load) if load else 'unknown'}."
     )
+
+
+def _section_table(section: Any) -> Callable[[dict[str, Any]], str]:
+    def render(bench: dict[str, Any]) -> str:
+        rows = section.rows(bench)
+        if not rows:
+            return f"(section {section.name} was not measured: `--no-{section.name}`)"
+        header, *body = rows
+        return markdown([c or " " for c in header], [[c.strip() for c in r] for r in body])
+
+    return render
+
+
+for _section in _benchmark_module().SECTIONS:  # one table per section: a new section, a new table
+    table(f"benchmark-{_section.name}", "bench.json")(_section_table(_section))
 
 
 # -- figures ----------------------------------------------------------------------------------
