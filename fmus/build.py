@@ -25,6 +25,7 @@ import shutil
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 BLOCK_SLAVES: dict[str, str] = {
@@ -260,14 +261,21 @@ def build_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[
     return paths
 
 
-def ensure_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[str, Path]:
-    """Paths of FMUs built from the current sources, building them first if missing or stale."""
+def ensure_fmus(
+    out_dir: Path | str | None = None,
+    fmi_version: int = 2,
+    on_build: Callable[[Path], None] | None = None,
+) -> dict[str, Path]:
+    """Paths of FMUs built from the current sources, building them first if missing or stale
+    (``on_build(folder)`` is called first, to announce the build)."""
     out = Path(out_dir) if out_dir is not None else default_fmu_dir(fmi_version)
     paths = {block: out / f"{block}.fmu" for block in _slaves(fmi_version)[1]}
     stamp = out / "SOURCE_HASH"
     fresh = stamp.exists() and stamp.read_text().strip() == source_hash(fmi_version)
     if fresh and all(p.exists() for p in paths.values()):
         return paths
+    if on_build is not None:
+        on_build(out)
     return build_fmus(out, fmi_version)
 
 

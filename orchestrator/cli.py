@@ -102,10 +102,31 @@ def _progress_bar(disable: bool):
         bar.update(k - bar.n)
 
     def close() -> None:
+        nonlocal bar
         if bar is not None:
             bar.close()
+            bar = None
 
     return update, close
+
+
+def _phases(quiet: bool, before: Any = None, only: tuple[str, ...] = ()) -> Any:
+    """Show each long phase (:mod:`hydrocosim.phases`; those in ``only`` if given) on stderr as
+    it starts, ``before(phase)`` first (e.g. to close a finished progress bar); silent with
+    ``quiet``."""
+    import contextlib
+
+    from .phases import listening
+    from .unit.describe import phase_text
+
+    def show(phase: str, detail: dict[str, Any]) -> None:
+        if only and phase not in only:
+            return
+        if before is not None:
+            before(phase)
+        _say(f"{PROG}: {phase_text(phase, detail)}", file=sys.stderr)
+
+    return contextlib.nullcontext() if quiet else listening(show)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -116,49 +137,50 @@ def cmd_run(args: argparse.Namespace) -> int:
     update, close = _progress_bar(args.no_progress)
     out_dir = Path(args.out) if args.out else None
     scenario_path = Path(args.scenario)
-    try:
-        if scenario_path.suffix.lower() == ".ssp":  # an SSP package (interop/ssp.py)
-            from .interop.run import default_ssp_out_dir, run_ssp
+    with _phases(args.no_progress, before=lambda phase: close()):
+        try:
+            if scenario_path.suffix.lower() == ".ssp":  # an SSP package (interop/ssp.py)
+                from .interop.run import default_ssp_out_dir, run_ssp
 
-            if args.monolithic:
-                raise ScenarioError(args.scenario, "--monolithic", "expected a scenario file")
-            if out_dir is None:
-                out_dir = default_ssp_out_dir(scenario_path)
-            if args.json:  # checked before anything runs
-                check_output_file(
-                    Path(args.json), "--json", inputs=[scenario_path], folders=[out_dir]
+                if args.monolithic:
+                    raise ScenarioError(args.scenario, "--monolithic", "expected a scenario file")
+                if out_dir is None:
+                    out_dir = default_ssp_out_dir(scenario_path)
+                if args.json:  # checked before anything runs
+                    check_output_file(
+                        Path(args.json), "--json", inputs=[scenario_path], folders=[out_dir]
+                    )
+                out = run_ssp(
+                    scenario_path,
+                    out_dir,
+                    progress=update,
+                    plots=not args.no_plots,
+                    overrides=_overrides(args),
+                    force=args.force,
                 )
-            out = run_ssp(
-                scenario_path,
-                out_dir,
-                progress=update,
-                plots=not args.no_plots,
-                overrides=_overrides(args),
-                force=args.force,
-            )
-        else:
-            from .unit.runner import default_out_dir
-            from .unit.scenario import load_scenario
+            else:
+                from .unit.runner import default_out_dir
+                from .unit.scenario import load_scenario
 
-            overrides = _overrides(args)
-            if out_dir is None:  # the rule of hydrocosim suite (unit/runner.py)
-                scenario = load_scenario(scenario_path, overrides)
-                out_dir = default_out_dir(scenario, scenario_path, monolithic=args.monolithic)
-            if args.json:  # checked before anything runs
-                check_output_file(
-                    Path(args.json), "--json", inputs=[scenario_path], folders=[out_dir]
+                overrides = _overrides(args)
+                if out_dir is None:  # the rule of hydrocosim suite (unit/runner.py)
+                    scenario = load_scenario(scenario_path, overrides)
+                    out_dir = default_out_dir(scenario, scenario_path, monolithic=args.monolithic)
+                if args.json:  # checked before anything runs
+                    check_output_file(
+                        Path(args.json), "--json", inputs=[scenario_path], folders=[out_dir]
+                    )
+                out = api.run(
+                    scenario_path,
+                    out=out_dir,
+                    progress=update,
+                    plots=not args.no_plots,
+                    monolithic=args.monolithic,
+                    overrides=overrides,
+                    force=args.force,
                 )
-            out = api.run(
-                scenario_path,
-                out=out_dir,
-                progress=update,
-                plots=not args.no_plots,
-                monolithic=args.monolithic,
-                overrides=overrides,
-                force=args.force,
-            )
-    finally:
-        close()
+        finally:
+            close()
     cause = out.result.error.__cause__ if out.result.error is not None else None
     if getattr(args, "debug", False) and cause is not None:
         traceback.print_exception(cause, file=sys.stderr)
@@ -196,19 +218,21 @@ def cmd_suite(args: argparse.Namespace) -> int:
             ],
         )
     bar = tqdm(total=len(paths), unit="case", file=sys.stderr, disable=args.no_progress)
-    try:
-        result = api.suite(
-            paths,
-            root=root,
-            out=out_root,
-            jobs=args.jobs,
-            plots=not args.no_plots,
-            on_done=lambda s: bar.update(1),
-            overrides=_overrides(args),
-            force=args.force,
-        )
-    finally:
-        bar.close()
+    # a case's own phases would be a line per case: the bar counts the cases
+    with _phases(args.no_progress, before=lambda phase: bar.clear(), only=("build",)):
+        try:
+            result = api.suite(
+                paths,
+                root=root,
+                out=out_root,
+                jobs=args.jobs,
+                plots=not args.no_plots,
+                on_done=lambda s: bar.update(1),
+                overrides=_overrides(args),
+                force=args.force,
+            )
+        finally:
+            bar.close()
     summaries = result.summaries
     _say(
         "Closure laws (maxima over the whole run; verdict NB/T 10342-2019: speed rise <= 45 %,"
@@ -282,15 +306,16 @@ def cmd_steps(args: argparse.Namespace) -> int:
         from .results import check_output_file
 
         check_output_file(Path(args.json), "--json", inputs=[Path(args.scenario)], folders=[out])
-    study = api.steps(
-        Path(args.scenario),
-        args.steps,
-        schemes=schemes,
-        out=out,
-        plots=not args.no_plots,
-        progress=not args.no_progress,
-        overrides=overrides,
-    )
+    with _phases(args.no_progress):
+        study = api.steps(
+            Path(args.scenario),
+            args.steps,
+            schemes=schemes,
+            out=out,
+            plots=not args.no_plots,
+            progress=not args.no_progress,
+            overrides=overrides,
+        )
     _say(steps_module.format_table(study.rows, study.orders))
     _say(f"monolithic reference (DOP853, rtol 1e-10): {study.reference_wall_s:.2f} s")
     files = [n for n in study.files if n.endswith(".png")]

@@ -26,7 +26,7 @@ import subprocess
 import sys
 import tempfile
 import zipfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -414,9 +414,14 @@ def _locked(folder: Path) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def ensure_native_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[str, Path]:
+def ensure_native_fmus(
+    out_dir: Path | str | None = None,
+    fmi_version: int = 2,
+    on_build: Callable[[Path], None] | None = None,
+) -> dict[str, Path]:
     """Paths of native FMUs built from the current sources, building them first if missing
-    or stale (keyed by :func:`source_hash`, stamped in ``NATIVE_HASH``)."""
+    or stale (keyed by :func:`source_hash`, stamped in ``NATIVE_HASH``; ``on_build(folder)``
+    is called first, to announce the build)."""
     out = Path(out_dir) if out_dir is not None else default_native_dir(fmi_version)
     paths = {name: out / f"{name}.fmu" for name in NATIVE_MODELS}
     digest = source_hash()
@@ -434,4 +439,6 @@ def ensure_native_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) 
     with _locked(out):
         if fresh():  # built by another process meanwhile
             return paths
+        if on_build is not None:
+            on_build(out)
         return build_native_fmus(out, fmi_version)

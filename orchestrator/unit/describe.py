@@ -245,3 +245,21 @@ def format_summary(s: dict[str, Any]) -> str:
         )
     lines.extend(guarantee_lines(s))
     return "\n".join(lines)
+
+
+def phase_text(phase: str, detail: dict[str, Any]) -> str:
+    """The console's line for a long phase as it starts (:mod:`hydrocosim.phases`)."""
+    if phase == "build":
+        kind = "native (C)" if detail.get("kind") == "native" else str(detail.get("kind"))
+        return (
+            f"building the {kind} FMUs (FMI {detail.get('fmi')}) from the sources into "
+            f"{detail.get('folder')}: about 15 s, once for this version"
+        )
+    if phase == "reference":
+        return (
+            "solving the monolithic reference (DOP853, rtol 1e-10) to "
+            f"t = {detail.get('end_time'):g} s: a minute or so, before the first run"
+        )
+    if phase == "plots":
+        return "writing the plots and report.html" if detail.get("plots") else "writing report.html"
+    return phase

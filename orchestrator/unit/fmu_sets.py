@@ -33,15 +33,21 @@ def block_model(block: str, waterway: str = "rigid") -> str:
 def built_fmus(kind: str, fmi_version: int = 2) -> dict[str, Path]:
     """The FMUs hydrocosim builds of ``kind`` (``pythonfmu`` or ``native``), by model name,
     built from the installed sources first if missing or stale."""
+    from ..phases import announce
+
+    def on_build(folder: Path) -> None:
+        announce("build", kind=kind, fmi=fmi_version, folder=folder)
+
     if kind == "pythonfmu":
         from hydrocosim.fmus.build import ensure_fmus
 
-        return {k: Path(v) for k, v in ensure_fmus(fmi_version=fmi_version).items()}
+        paths = ensure_fmus(fmi_version=fmi_version, on_build=on_build)
+        return {k: Path(v) for k, v in paths.items()}
     if kind == "native":
         from hydrocosim.fmus.native.build import NativeBuildError, ensure_native_fmus
 
         try:
-            built = ensure_native_fmus(fmi_version=fmi_version)
+            built = ensure_native_fmus(fmi_version=fmi_version, on_build=on_build)
         except NativeBuildError as exc:
             raise ModelError(f"cannot build the native FMUs: {exc}") from None
         return {k: Path(v) for k, v in built.items()}

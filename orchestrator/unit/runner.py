@@ -559,8 +559,12 @@ def write_run_files(
     """Write the files of a run into ``folder``: results (CSV, JSON, Parquet), summary, with
     ``plots`` and a scenario the plots, and with a scenario ``report.html`` (made from those
     files); returns them by kind."""
+    from ..phases import announce
+
     files = dict(results_io.write_results(folder, frame, meta))
     files["summary"] = results_io.write_json(folder / "summary.json", summary)
+    if scenario is not None:
+        announce("plots", folder=folder, plots=plots and bool(len(frame)))
     if plots and scenario is not None and len(frame):
         from .plotting import save_run_plots
 

@@ -155,6 +155,9 @@ def run_study(
     source = scenario  # each run re-reads a file, so that relative [fmus] paths still hold
     scenario, scenario_file = resolve_scenario(scenario, base_overrides)
     t0 = time.perf_counter()
+    from ..phases import announce
+
+    announce("reference", end_time=scenario.scenario.end_time)
     reference = reference_solution(scenario, name)
     reference_wall = time.perf_counter() - t0
     end_time = scenario.scenario.end_time
