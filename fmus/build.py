@@ -151,9 +151,10 @@ def _builder(fmi_version: int):
     if fmi_version == 3:
         try:
             from pythonfmu3 import FmuBuilder
-        except ImportError:
-            raise ImportError(
-                "FMI 3.0 FMUs need pythonfmu3: pip install 'hydrocosim[interop]'"
+        except ImportError:  # named, so that the command line says which extra to install
+            raise ModuleNotFoundError(
+                "FMI 3.0 FMUs need pythonfmu3: pip install 'hydrocosim[interop]'",
+                name="pythonfmu3",
             ) from None
         return FmuBuilder
     from pythonfmu.builder import FmuBuilder

@@ -152,12 +152,12 @@ class RunError(HydrocosimError):
 
 
 OPTIONAL_PACKAGES: dict[str, tuple[str, str]] = {
-    "dask": ("studies", "the study verbs (sweep, optimize, calibrate)"),
-    "distributed": ("studies", "the study verbs (sweep, optimize, calibrate)"),
+    "dask": ("studies", "the study verbs sweep, optimize, calibrate"),
+    "distributed": ("studies", "the study verbs sweep, optimize, calibrate"),
     "pymoo": ("studies", "hydrocosim optimize"),
     "bokeh": ("studies", "the Dask dashboard"),
     "tomli_w": ("studies", "the scenario files a study writes"),
-    "pythonfmu3": ("interop", "FMI 3.0 pythonfmu FMUs (--fmi 3)"),
+    "pythonfmu3": ("interop", "FMI 3.0 pythonfmu FMUs, --fmi 3"),
     "libcosimpy": ("interop", "libcosim"),
     "ecospy": ("interop", "ecos"),
     "pyinstrument": ("bench", "profiling"),
@@ -175,7 +175,6 @@ def missing_extra(exc: BaseException) -> str | None:
         return None
     extra, what = OPTIONAL_PACKAGES[top]
     return (
-        f"{what} needs the package {top!r}, which is not installed: install "
-        f"hydrocosim[{extra}] (pip install 'hydrocosim[{extra}]', or '.[{extra}]' in the "
-        "source folder)"
+        f"the package {top!r} (for {what}) is not installed: install hydrocosim[{extra}] "
+        f"(pip install 'hydrocosim[{extra}]', or '.[{extra}]' in the source folder)"
     )

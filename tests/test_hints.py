@@ -102,6 +102,16 @@ def test_a_missing_extra_is_bad_input_naming_the_extra(monkeypatch, capsys, modu
     assert missing_extra(ModuleNotFoundError("x", name="numpy")) is None
 
 
+def test_fmi_3_without_pythonfmu3_names_the_interop_extra(tmp_path, monkeypatch, capsys):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pythonfmu3", None)  # as if not installed
+    assert cli.main(["build", "--fmi", "3", "--out", str(tmp_path / "fmus")]) == 2
+    err = capsys.readouterr().err
+    assert "the package 'pythonfmu3' (for FMI 3.0 pythonfmu FMUs, --fmi 3) is not installed" in err
+    assert "install hydrocosim[interop]" in err and not (tmp_path / "fmus").exists()
+
+
 def test_help_and_version_say_what_they_should(capsys):
     with pytest.raises(SystemExit) as exc:
         cli.main(["--version"])

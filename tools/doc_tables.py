@@ -38,7 +38,7 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "docs" / "data"
-PAGES = ("docs/*.md", "benchmarks/README.md")
+PAGES = ("README.md", "docs/*.md", "benchmarks/README.md")
 """The pages whose generated tables this command writes."""
 BLOCK = re.compile(
     r"(?P<head><!-- generated: (?P<name>[\w.-]+) -->\n)(?P<body>.*?)"
@@ -83,6 +83,7 @@ SOURCES: dict[str, Source] = {
         ("hydrocosim", "rotor", "--no-plots", "--out", "{tmp}", "--json", "{out}"), 0.2
     ),
     "bench.json": Source((sys.executable, "benchmarks/run.py", "--json", "{out}"), 8),
+    "install.json": Source((sys.executable, "tools/measure_install.py", "--json", "{out}"), 25),
 }  # fmt: skip
 """Every source of the tables, and how to make it again (``--refresh``)."""
 
@@ -584,6 +585,58 @@ def _section_table(section: Any) -> Callable[[dict[str, Any]], str]:
 
 for _section in _benchmark_module().SECTIONS:  # one table per section: a new section, a new table
     table(f"benchmark-{_section.name}", "bench.json")(_section_table(_section))
+
+
+# -- the install (docs/install.md, README.md) -----------------------------------------------
+EXTRA_USE = {
+    ".": "hydrocosim alone: the command, the Python API, the FMU builds",
+    ".[test]": "the README's test command (pytest, hypothesis)",
+    ".[studies]": "sweep, optimize, calibrate (Dask, pymoo, bokeh, tomli-w)",
+    ".[interop]": "FMI 3.0 pythonfmu FMUs, libcosim, ecos",
+    ".[crosscheck]": "the tests against ROSS and RTHYM-MOC",
+    ".[bench]": "benchmarks/run.py (pyinstrument, libcosimpy)",
+    ".[dev]": "ruff, mypy, pre-commit",
+    ".[all]": "every extra: what .ci/run installs",
+}
+
+
+@table("install-extras", "install.json")
+def install_extras(install: dict[str, Any]) -> str:
+    base = next(e for e in install["extras"] if e["spec"] == ".")
+    rows = [
+        (
+            f'`pip install "{e["spec"]}"`',
+            EXTRA_USE.get(e["spec"], ""),
+            f"{e['venv_mb']}",
+            "" if e["spec"] == "." else f"+{e['venv_mb'] - base['venv_mb']}",
+            f"{e['install_s']:.0f}",
+        )
+        for e in install["extras"]
+    ]
+    return markdown(("install", "for", "venv [MiB]", "over `.`", "time [s]"), rows)
+
+
+@table("install-conditions", "install.json")
+def install_conditions(install: dict[str, Any]) -> str:
+    load = install.get("load_average_at_start")
+    r = install["readme_command_1"]
+    return (
+        f"Measured at commit {install['commit']} in a fresh clone, Python {install['python']}, "
+        f"{install['cores']} cores, a warm pip cache (pip {r['pip']}), load average "
+        f"{load[0]:.1f} at the start (other work on the machine: the times are upper bounds)."
+        if load
+        else f"Measured at commit {install['commit']} in a fresh clone."
+    )
+
+
+@table("install-readme", "install.json")
+def install_readme(install: dict[str, Any]) -> str:
+    r = install["readme_command_1"]
+    return (
+        f"Measured in a fresh clone with a warm pip cache: {r['venv_mb']} MiB of venv, "
+        f"{r['install_s'] / 60:.0f} min to install and {r['run_s']:.0f} s for the first run, "
+        "FMU builds included ([docs/install.md](docs/install.md))."
+    )
 
 
 # -- figures ----------------------------------------------------------------------------------
