@@ -163,6 +163,6 @@ def test_a_suite_writes_its_report_and_records(tmp_path):
     )
     assert 'id="verdict"' in page and "2 scenarios" in page and "Closure laws" in page
     assert not re.search(r'(src|href)="(?!data:|#)', page)
-    # rebuilt from suite.json alone
+    # rebuilt from suite.json alone, also when named by the results root
     files[REPORT].unlink()
-    assert write_report(tmp_path / "out" / "suite").read_text() == page
+    assert write_report(tmp_path / "out").read_text() == page

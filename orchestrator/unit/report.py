@@ -345,12 +345,17 @@ def is_suite_folder(folder: Path) -> bool:
 
 
 def write_report(folder: Path | str, into: Path | str | None = None) -> Path:
-    """Write ``report.html`` of the run or suite whose files are in ``folder`` (into ``into``,
-    default the folder itself), atomically; returns its path. :class:`ScenarioError` (exit 2)
-    for a folder that holds neither."""
+    """Write ``report.html`` of the run or suite whose files are in ``folder`` (a suite's
+    results root stands for its tables folder) into ``into`` (default that folder),
+    atomically; returns its path. :class:`ScenarioError` (exit 2) for a folder that holds
+    neither."""
     folder = Path(folder)
     if not folder.is_dir():
         raise ScenarioError(str(folder), "(report)", "expected a result folder")
+    from .suite import TABLES_FOLDER
+
+    if not (folder / "summary.json").is_file() and is_suite_folder(folder / TABLES_FOLDER):
+        folder = folder / TABLES_FOLDER  # a suite's results root: its tables folder
     text = suite_report_html(folder) if is_suite_folder(folder) else run_report_html(folder)
     target = Path(into) if into is not None else folder
     return atomic_write(target / REPORT, lambda p: p.write_text(text, encoding="utf-8"))
