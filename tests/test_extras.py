@@ -43,3 +43,20 @@ def test_every_extra_of_the_tests_is_an_extra_of_the_project():
     assert "ross-rotordynamics" not in " ".join(extras["test"])  # the test extra stays light
     (everything,) = extras["all"]  # "hydrocosim[test,crosscheck,...]": what .ci/run installs
     assert set(extras) - {"all", "fmi3"} == set(everything.split("[")[1].rstrip("]").split(","))
+
+
+def test_the_readmes_two_commands_and_what_ci_runs():
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    readme = (root / "README.md").read_text()
+    assert len(readme.splitlines()) < 200
+    blocks = re.findall(r"^```bash\n(.*?)^```$", readme, re.M | re.S)
+    install, test = blocks[0].strip(), blocks[1].strip()
+    assert 'pip install ".[test]"' in install and "hydrocosim run scenarios/" in install
+    assert test == "python -m pytest -q"
+    ci = (root / ".ci" / "run").read_text().splitlines()
+    assert test in ci  # CI runs the README's test command, with every extra and strictly
+    assert 'python -m pip install -q ".[all]"' in ci and f"export {STRICT}=1" in ci
+    assert any("chromium" in line and "need+=" in line for line in ci)

@@ -83,7 +83,9 @@ SOURCES: dict[str, Source] = {
         ("hydrocosim", "rotor", "--no-plots", "--out", "{tmp}", "--json", "{out}"), 0.2
     ),
     "bench.json": Source((sys.executable, "benchmarks/run.py", "--json", "{out}"), 8),
-    "install.json": Source((sys.executable, "tools/measure_install.py", "--json", "{out}"), 25),
+    "install.json": Source(
+        (sys.executable, "tools/measure_install.py", "--tests", "--json", "{out}"), 60
+    ),
 }  # fmt: skip
 """Every source of the tables, and how to make it again (``--refresh``)."""
 
@@ -636,6 +638,19 @@ def install_readme(install: dict[str, Any]) -> str:
         f"Measured in a fresh clone with a warm pip cache: {r['venv_mb']} MiB of venv, "
         f"{r['install_s'] / 60:.0f} min to install and {r['run_s']:.0f} s for the first run, "
         "FMU builds included ([docs/install.md](docs/install.md))."
+    )
+
+
+@table("install-tests", "install.json")
+def install_tests(install: dict[str, Any]) -> str:
+    t = install.get("readme_command_2")
+    if t is None:
+        return "(not measured: `python tools/measure_install.py --tests`)"
+    skipped = [line.split(":")[1].split(" is ")[0].strip() for line in t["summary"][:-1]]
+    return (
+        f"In that venv the test command took {t['tests_s'] / 60:.0f} min: {t['summary'][-1]}"
+        + (f"; the skips are those of {', '.join(skipped)}, not installed" if skipped else "")
+        + "."
     )
 
 

@@ -1,7 +1,7 @@
 """Measure what installing hydrocosim costs: the size and time of a fresh venv per extra, and the
 README's first command as a newcomer runs it.
 
-    python tools/measure_install.py --json docs/data/install.json   # about 15 min
+    python tools/measure_install.py --json docs/data/install.json [--tests]   # 15 min (+40)
 
 Clones the repository's committed state (``git clone`` of this checkout) into a temporary
 folder, then for each spec of :data:`SPECS` makes a fresh venv there, times
@@ -97,9 +97,31 @@ def readme_command(clone: Path) -> dict[str, object]:
     }
 
 
+def readme_tests(clone: Path) -> dict[str, object]:
+    """The README's command 2 in the venv of command 1: its time and the summary's last lines
+    (what passed, what the missing extras skipped)."""
+    python = clone / ".venv" / "bin" / "python"
+    env = dict(os.environ, MPLBACKEND="Agg")
+    env.pop("HYDROCOSIM_FMU_DIR", None)
+    env.pop("HYDROCOSIM_REQUIRE_EXTRAS", None)
+    t0 = time.perf_counter()
+    done = subprocess.run(
+        [str(python), "-m", "pytest", "-q"], cwd=clone, env=env, capture_output=True, text=True
+    )
+    lines = [x for x in done.stdout.splitlines() if x.strip()]
+    return {
+        "tests_s": round(time.perf_counter() - t0, 1),
+        "exit": done.returncode,
+        "summary": [x for x in lines if x.startswith("SKIPPED ")] + lines[-1:],
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", required=True, metavar="FILE")
+    parser.add_argument(
+        "--tests", action="store_true", help="also run the README's test command (30+ min)"
+    )
     args = parser.parse_args(argv)
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
@@ -116,6 +138,8 @@ def main(argv: list[str] | None = None) -> int:
             "readme_command_1": readme_command(clone),
             "extras": [],
         }
+        if args.tests:
+            results["readme_command_2"] = readme_tests(clone)
         for spec in SPECS:
             print(f"pip install {spec} ...", flush=True)
             results["extras"].append(measure(clone, spec))
