@@ -159,7 +159,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                     force=args.force,
                 )
             else:
-                from .unit.runner import default_out_dir
+                from .unit.result_paths import default_out_dir
                 from .unit.scenario import load_scenario
 
                 overrides = _overrides(args)

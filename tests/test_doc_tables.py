@@ -17,7 +17,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 
-import doc_tables  # noqa: E402
+import doctables as doc_tables  # noqa: E402  (tools/doctables: the command of tools/doc_tables.py)
 
 
 def test_every_generated_table_of_the_docs_is_what_its_sources_give():

@@ -272,7 +272,7 @@ def test_suite_of_two_folders_prints_the_rigid_against_elastic_table(tmp_path, c
 
 
 def test_waterway_elastic_on_a_rigid_file_writes_its_own_folder(built_fmus, tmp_path):
-    from hydrocosim.unit.runner import default_out_dir
+    from hydrocosim.unit.result_paths import default_out_dir
 
     rigid, elastic = load_scenario(CASE_11), load_scenario(CASE_11, ELASTIC)
     fit5 = tmp_path / "closure" / "fit5"

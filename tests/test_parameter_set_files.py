@@ -93,7 +93,8 @@ def test_a_set_file_beside_the_scenario_describes_another_runner(case):
     assert Path(scenario.scenario.parameter_set) == (case.parent / "other.toml").absolute()
     assert scenario.runner() == OTHER_RUNNER
     assert scenario.model_values()["T_w"] == 2.0  # the base set fit5 under the file
-    assert default_out_dir(scenario, case) == Path("results") / "other" / "case-1.3"
+    # the results go where the scenario's go, whatever its set: the set is in results.json
+    assert default_out_dir(scenario, case) == Path("results") / "case-1.3"
     assert coupled_system(scenario, case).runner == OTHER_RUNNER
     # a [parameters] override goes on top of the file
     changed = load_scenario(case, {"parameters.c_y3": 0.6})

@@ -13,7 +13,7 @@ from orchestrator_mocks import real_fmus
 from reliability_support import CLOSURE, LOAD_STEP
 
 from hydrocosim import api, cli
-from hydrocosim.unit.runner import default_out_dir, scenario_digest, scenario_name
+from hydrocosim.unit.result_paths import default_out_dir, scenario_digest, scenario_name
 from hydrocosim.unit.scenario import load_scenario
 from hydrocosim.unit.suite import case_out_dirs, collect
 

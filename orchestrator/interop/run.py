@@ -38,7 +38,8 @@ from ..cosim.stopping import StopCondition
 from ..errors import ScenarioError
 from ..signals import Pending
 from ..unit.interface import BLOCKS, DERIVATIVE_OUTPUTS, standstill_stop
-from ..unit.runner import RunOutput, commit_run_files, override_record, scenario_name
+from ..unit.result_paths import override_record, scenario_name
+from ..unit.runner import RunOutput, commit_run_files
 from ..unit.scenario import Scenario, validate_scenario
 from ..unit.summary import summarize
 from .ssp import (
@@ -256,9 +257,9 @@ def check_parameters(system: SspSystem, sims: Mapping[str, FMUSimulator], path: 
 
 def default_ssp_out_dir(path: Path | str, scenario: dict[str, Any] | None = None) -> Path:
     """``results/<the package's name without .ssp>``, by the rule of ``hydrocosim run`` for a
-    scenario file (:func:`~hydrocosim.unit.runner.default_out_dir`): its path below the nearest
-    folder named ``scenarios``, else its file name. ``scenario`` is unused (kept for callers
-    that pass the package's annotation)."""
+    scenario file (:func:`~hydrocosim.unit.result_paths.default_out_dir`): its path below the
+    nearest folder named ``scenarios``, else its file name. ``scenario`` is unused (kept for
+    callers that pass the package's annotation)."""
     rel = Path(scenario_name(path) or Path(path).name)
     return Path("results") / rel.with_name(Path(rel.name).stem)
 

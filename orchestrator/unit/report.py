@@ -358,4 +358,8 @@ def write_report(folder: Path | str, into: Path | str | None = None) -> Path:
         folder = folder / TABLES_FOLDER  # a suite's results root: its tables folder
     text = suite_report_html(folder) if is_suite_folder(folder) else run_report_html(folder)
     target = Path(into) if into is not None else folder
-    return atomic_write(target / REPORT, lambda p: p.write_text(text, encoding="utf-8"))
+
+    def write(path: Path) -> None:
+        path.write_text(text, encoding="utf-8")
+
+    return atomic_write(target / REPORT, write)

@@ -276,7 +276,7 @@ def plot_study(rows: Sequence[StepRow], out_dir: Path, title: str = "") -> dict[
                             steps, anchor * (steps / mid) ** order, style, color="0.45",
                             lw=1.0, label=f"order {order} (slope {order})",
                         )  # fmt: skip
-                ax.xaxis.set_major_locator(FixedLocator(steps))
+                ax.xaxis.set_major_locator(FixedLocator(steps.tolist()))
                 ax.xaxis.set_minor_locator(NullLocator())
                 ax.xaxis.set_minor_formatter(NullFormatter())
                 ax.set_xticks(steps, [f"{1e3 * h:g}" for h in steps])

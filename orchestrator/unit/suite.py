@@ -69,11 +69,11 @@ def scenario_root(paths: Sequence[Path]) -> Path:
 
 def case_out_dirs(paths: Sequence[Path], out_root: Path, root: Path | None = None) -> list[Path]:
     """The output folder of each scenario: ``out_root`` / its name without the suffix
-    (:func:`~hydrocosim.unit.runner.scenario_name`: its path below the nearest folder named
-    ``scenarios``, else below ``root``, default :func:`scenario_root`), as ``hydrocosim run``
-    puts it. :class:`ScenarioError` if two scenarios would share a folder, or one would fall in
-    the tables folder."""
-    from .runner import scenario_name
+    (:func:`~hydrocosim.unit.result_paths.scenario_name`: its path below the nearest folder
+    named ``scenarios``, else below ``root``, default :func:`scenario_root`), as ``hydrocosim
+    run`` puts it. :class:`ScenarioError` if two scenarios would share a folder, or one would
+    fall in the tables folder."""
+    from .result_paths import scenario_name
 
     root = Path(root).resolve() if root is not None else scenario_root(paths)
     seen: dict[Path, Path] = {}
@@ -112,7 +112,8 @@ def run_case(
     """Run one scenario and return its summary (results written into ``out_dir`` unless it
     is ``None``; the scenario named relative to ``root``); bad input gives a stub summary with
     ``bad_input = True`` instead of raising (so the other cases still run)."""
-    from .runner import run_scenario, scenario_name
+    from .result_paths import scenario_name
+    from .runner import run_scenario
 
     try:
         out = run_scenario(
@@ -159,7 +160,7 @@ def run_suite(
     first run starts (:class:`~hydrocosim.results.OutputError`: exit 2, nothing runs)."""
     from ..results import ResultFolder
     from .fmu_sets import prepare
-    from .runner import run_owner, scenario_digest, scenario_name
+    from .result_paths import run_owner, scenario_digest, scenario_name
     from .scenario import Overrides, load_scenario
 
     root = Path(root) if root is not None else scenario_root(paths)
