@@ -150,11 +150,18 @@ def verdict(r: dict[str, Any]) -> str:
 
 
 def _case_key(r: dict[str, Any]) -> tuple:
-    parts = str(r.get("case", "")).split(".")
+    """Paper cases in their order: ``1.1`` < ``1.10`` by number, load steps decreases first
+    (``load-5`` < ``load-7.5`` < ``load-10`` < ``load+5``), anything else by name."""
+    case = str(r.get("case", ""))
     try:
-        return (0, tuple(int(p) for p in parts))
+        return (0, tuple(int(p) for p in case.split(".")), case)
     except ValueError:
-        return (1, tuple(parts))
+        pass
+    found = re.fullmatch(r"(\D*?)([+-])(\d+(?:\.\d+)?)(.*)", case)
+    if found:
+        name, sign, size, rest = found.groups()
+        return (1, (name, sign == "+", float(size), rest), case)
+    return (2, (), case)
 
 
 def pick(records: list[dict[str, Any]], folder: str) -> list[dict[str, Any]]:

@@ -109,7 +109,8 @@ def rejections(suite: list[dict[str, Any]]) -> str:
             for w in ("before", "during", "after")
         ]
         warnings = r.get("validity_warnings") or []
-        rows.append((r["case"], *windows, "yes" if not warnings else f"no: {len(warnings)} limits"))
+        n = len(warnings)
+        rows.append((r["case"], *windows, "yes" if not n else f"no: {n} limit{'s' * (n > 1)}"))
     header = ("case", "before: x1 / y1 [mm]", "during", "after", "within the deviation model")
     return markdown(header, rows)
 
@@ -210,15 +211,15 @@ def waterways_summary(suite: list[dict[str, Any]], smooth: list[dict[str, Any]])
 @table("surge-tank", "suite.json")
 def surge_tank(suite: list[dict[str, Any]]) -> str:
     tanks = pick(suite, "elastic/surge-tank")
-    reservoir = {r["case"]: r for r in pick(suite, "elastic/closure")}
+    reservoir = {r["case"]: r for r in pick(suite, "elastic/closure") + pick(suite, "elastic/load")}
     rows = []
     for r in tanks:
-        base = reservoir.get(str(r["case"]).split("-")[0])
+        base = reservoir.get(str(r["case"]).removesuffix("-tank").removesuffix("-throttled"))
         rows.append(
             (
                 r["case"],
-                pct(r["head_max"] - 1.0 if r.get("formulation") == "per-unit" else r["head_max"]),
-                "" if base is None else pct(base["head_max"] - 1.0),
+                f"{_rises(r)[1]:.2f}",
+                "" if base is None else f"{_rises(base)[1]:.2f}",
                 num(r.get("tank_upsurge_m"), ".2f"),
                 num(r.get("tank_level_max_time"), ".2f"),
                 r.get("tank_level_note") or "",
@@ -231,14 +232,23 @@ def surge_tank(suite: list[dict[str, Any]]) -> str:
 
 
 # -- rotordynamics (docs/rotordynamics.md) ----------------------------------------------------
+NEAR_CRITICAL = 1.05
+"""A closure law "reaches the critical speed within [0, T_close]" when the speed at its window
+maximum is at most this multiple of the critical speed."""
+
+
+def _resonant(r: dict[str, Any]) -> bool:
+    critical, speed = r.get("critical_speed_pu"), r.get("rotor_peak_speed_pu")
+    return critical is not None and speed is not None and speed <= NEAR_CRITICAL * critical
+
+
 @table("closure-passages", "suite.json")
 def closure_passages(suite: list[dict[str, Any]]) -> str:
     rows = []
     for r in pick(suite, "closure/fit5"):
         passages = r.get("critical_passage_times") or []
         passage = passages[0] if passages else None
-        early = passage is not None and passage <= r["closing_time"]
-        mark = (lambda s: f"**{s}**") if early else (lambda s: s)
+        mark = (lambda s: f"**{s}**") if _resonant(r) else (lambda s: s)
         rows.append(
             (
                 mark(r["case"]),
@@ -261,7 +271,7 @@ def closure_passages(suite: list[dict[str, Any]]) -> str:
 @table("closure-passages-summary", "suite.json")
 def closure_passages_summary(suite: list[dict[str, Any]]) -> str:
     runs = [r for r in pick(suite, "closure/fit5") if r.get("critical_passage_times")]
-    early = [r for r in runs if r["critical_passage_times"][0] <= r["closing_time"]]
+    early = [r for r in runs if _resonant(r)]
     late = [r for r in runs if r not in early]
 
     def span(values: list[float], spec: str = ".2f") -> str:
@@ -271,8 +281,9 @@ def closure_passages_summary(suite: list[dict[str, Any]]) -> str:
     delay = [r["rotor_peak_full_time"] - r["critical_passage_times"][0] for r in runs]
     ratio = [r["rotor_peak_full_speed_pu"] / r["critical_speed_pu"] for r in runs]
     lines = [
-        f"* Cases {', '.join(r['case'] for r in early)} pass the critical speed "
-        f"({runs[0]['critical_speed_pu']:.3f} pu) before T_close: their maximum over "
+        f"* Cases {', '.join(r['case'] for r in early)} reach the critical speed "
+        f"({runs[0]['critical_speed_pu']:.3f} pu; within {100 * (NEAR_CRITICAL - 1):.0f} %) by "
+        "T_close (the bold rows): their maximum over "
         f"[0, T_close] is the resonance, {span([r['rotor_radial_max_mm'] for r in early], '.1f')} "
         f"mm against {span([r['rotor_radial_max_mm'] for r in late])} mm for the "
         f"{len(late)} others, whose window maximum lies in the overspeed or just before the "
