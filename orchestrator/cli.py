@@ -1,5 +1,5 @@
-"""Command line ``hydrocosim`` (argparse): ``run``, ``suite``, ``build`` and the study verbs
-(``sweep``, ``optimize``, ``calibrate``: :mod:`hydrocosim.studies.commands`).
+"""Command line ``hydrocosim`` (argparse): ``run``, ``suite``, ``build``, ``turbine fit`` and the
+study verbs (``sweep``, ``optimize``, ``calibrate``: :mod:`hydrocosim.studies.commands`).
 
 Exit status: 0 success, 1 a run stopped early (FMU failure, NaN/Inf, Ctrl-C, SIGTERM, SIGHUP),
 2 bad input (scenario file, override, FMU file, connection, output path). Errors are one line
@@ -392,7 +392,20 @@ def cmd_rotor(args: argparse.Namespace) -> int:
         field = "--parameter-set" if "parameter set" in str(exc) else "--set"
         raise ScenarioError("command line", field, str(exc)) from None
     except (ValueError, ArithmeticError) as exc:  # e.g. an overdamped or singular shaft
-        raise ScenarioError("command line", "--set", f"shaft not analysable: {exc}") from None
+        # the parameters are to blame only if the shaft cannot be analysed up to rated speed
+        field = "--set"
+        try:
+            rated = [0.0, 1.0]
+            rotor_analysis(_set_name(args.parameter_set), overrides, rated, args.hydraulics, 1.0)
+            field = "--speeds"
+        except (ValueError, ArithmeticError, ParameterError):
+            pass
+        hint = (
+            "; expected speeds at which it is underdamped (it is from standstill to rated)"
+            if field == "--speeds"
+            else ""
+        )
+        raise ScenarioError("command line", field, f"shaft not analysable: {exc}{hint}") from None
     label = parameter_set_label(args.parameter_set)
     out = Path(args.out) if args.out else Path("results") / "rotor" / label
     files = analysis.save(out, plots=not args.no_plots)
@@ -508,13 +521,25 @@ def _study_command(name: str) -> Any:
 def _add_study_options(p: argparse.ArgumentParser) -> None:
     """Options every study verb shares: where the runs go, where the results go."""
     p.add_argument(
-        "--jobs", type=int, metavar="N", help="worker processes of the local cluster (default CPUs)"
+        "--jobs",
+        type=int,
+        metavar="N",
+        help="worker processes of the local cluster, N >= 1 (default and most: one per CPU, "
+        "per run and per 256 MiB of available memory)",
     )
     p.add_argument(
         "--scheduler", metavar="ADDR", help="run on an existing Dask cluster (tcp://HOST:PORT)"
     )
     p.add_argument(
         "--timeout", type=float, default=10.0, metavar="S", help="seconds to reach --scheduler"
+    )
+    p.add_argument(
+        "--worker-timeout",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="seconds with no worker (or the scheduler unreachable) before the study stops "
+        "(default 60)",
     )
     p.add_argument("--out", metavar="DIR", help="study folder (default results/studies/...)")
     p.add_argument(
@@ -611,6 +636,7 @@ def add_calibrate_parser(sub: Any, parents: list[argparse.ArgumentParser]) -> No
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hydrocosim``."""
+    from .turbine_cli import add_turbine_parser
 
     debug = argparse.ArgumentParser(add_help=False)
     debug.add_argument(
@@ -726,6 +752,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_fmu_options(p_export)
     p_export.set_defaults(func=cmd_export, scheme=None, extrapolation=None)
     _add_rotor_parser(sub, debug)
+    add_turbine_parser(sub, debug)
     add_sweep_parser(sub, [debug])
     add_optimize_parser(sub, [debug])
     add_calibrate_parser(sub, [debug])

@@ -35,17 +35,6 @@ def pytest_configure(config):
     )
 
 
-def pytest_collection_modifyitems(config, items):
-    """Skip the tests of an extra that is not installed (tests/extras.py)."""
-    from extras import absent_reason, missing
-
-    for item in items:
-        for mark in item.iter_markers("extra"):
-            absent = missing(mark.args[0])
-            if absent:
-                item.add_marker(pytest.mark.skip(reason=absent_reason(mark.args[0], absent)))
-
-
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
     """Name every extra whose absence skipped tests (tests/extras.py), with the count and the
     command that installs it, so that a skip is never mistaken for a pass."""
@@ -115,3 +104,25 @@ def native_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from native_support import compile_host
 
     return compile_host(tmp_path_factory.mktemp("host"))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Skip the tests of an extra that is not installed (tests/extras.py). With
+    ``HYDROCOSIM_TEST_SANITIZE=1`` (``.ci/run``'s sanitizer pass) only the tests that run FMUs
+    in the C host (fixture ``native_host``) are run: the host and the FMU binaries it loads are
+    then compiled with ASan and UBSan (tests/native_support.py); an FMU loaded into Python
+    cannot be."""
+    from extras import absent_reason, missing
+
+    for item in items:
+        for mark in item.iter_markers("extra"):
+            absent = missing(mark.args[0])
+            if absent:
+                item.add_marker(pytest.mark.skip(reason=absent_reason(mark.args[0], absent)))
+    if os.environ.get("HYDROCOSIM_TEST_SANITIZE") != "1":
+        return
+    keep = [i for i in items if "native_host" in getattr(i, "fixturenames", ())]
+    dropped = [i for i in items if i not in keep]
+    if dropped:
+        config.hook.pytest_deselected(items=dropped)
+        items[:] = keep

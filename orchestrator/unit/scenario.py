@@ -31,6 +31,7 @@ from hydrocosim.fmus.physics.parameters import (
     catalogue,
     fmu_parameters,
     is_parameter_set_file,
+    number_text,
     parameter_set_names,
     parameter_values,
     read_parameter_set_file,
@@ -383,7 +384,7 @@ class Scenario(_Section):
         if isinstance(substep, float) and substep > self.coupling.step * (1.0 + 1e-12):
             raise ValueError(
                 f"parameters.substep::expected a substep no longer than coupling.step = "
-                f"{self.coupling.step:g} s, got {substep:g} s"
+                f"{number_text(self.coupling.step)} s, got {number_text(substep)} s"
             )
         return self
 
