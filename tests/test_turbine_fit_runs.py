@@ -62,9 +62,7 @@ def _run(tmp_path, monkeypatch, kind: str, parameter_set: str) -> tuple[pd.DataF
     code = cli.main([*args, "--no-plots", "--no-progress", "--json", str(json_file), "--force"])
     assert code == EXIT_OK
     [record] = json.loads(json_file.read_text())
-    folder = (
-        tmp_path / "results" / (parameter_set.removesuffix(".toml").split("/")[-1]) / "case-1.3"
-    )
+    folder = tmp_path / "results" / "case-1.3"  # the scenario's folder, whatever the set
     return pd.read_csv(folder / "results.csv", comment="#"), record
 
 
