@@ -88,3 +88,30 @@ def test_the_committed_suite_records_are_those_of_a_fresh_suite(tmp_path):
             ), name
             compared += 1
     assert compared >= 5
+
+
+def test_the_history_is_in_the_changelog_only():
+    """No issue numbers, review findings or before/now columns in the docs, the code or the
+    tests: the repository has no tracker, and the changes are in CHANGELOG.md."""
+    import re
+
+    history = re.compile(r"\b[Ii]ssues? \d+|\b[Ff]indings? \d+|\| before \| now \|")
+    found = []
+    for pattern in (
+        "*.md",
+        "docs/*.md",
+        "scenarios/**/*.md",
+        "tests/*.py",
+        "orchestrator/**/*.py",
+        "fmus/**/*.py",
+        "benchmarks/*.py",
+        "benchmarks/*.md",
+        "tools/**/*.py",
+    ):
+        for path in ROOT.glob(pattern):
+            if path.name == "CHANGELOG.md" or path == Path(__file__):
+                continue
+            for n, line in enumerate(path.read_text().splitlines(), 1):
+                if history.search(line):
+                    found.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()[:80]}")
+    assert found == []

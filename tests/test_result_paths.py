@@ -123,3 +123,23 @@ def test_an_edited_scenario_needs_force_to_replace_its_results(tmp_path, capsys)
     assert cli.main([*argv, "--force"]) == 0
     meta = json.loads((out / "results.json").read_text())
     assert meta["result_set"]["sha256"] == scenario_digest(case)
+
+
+def test_the_api_names_its_keywords_and_the_command_line_its_options(tmp_path, capsys):
+    import inspect
+
+    import hydrocosim
+
+    for function in (hydrocosim.run, hydrocosim.steps, hydrocosim.export, hydrocosim.suite):
+        assert "out_option" not in inspect.signature(function).parameters
+    root = _tree(tmp_path)
+    fit5, table1 = root / "closure" / "fit5" / "case-1.1.toml", root / "closure" / "table1"
+    out = tmp_path / "res"
+    assert cli.main(["run", str(fit5), "--out", str(out), "--no-plots", "--no-progress"]) == 0
+    with pytest.raises(hydrocosim.ScenarioError) as exc:
+        hydrocosim.run(table1 / "case-1.1.toml", out=out, plots=False)
+    assert exc.value.field == "out" and "use force=True to replace them" in str(exc.value)
+    argv = ["run", str(table1 / "case-1.1.toml"), "--out", str(out), "--no-plots", "--no-progress"]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"{out}: --out: holds the results of another scenario" in err and "--force" in err
