@@ -55,7 +55,7 @@ def test_a_new_table_is_a_function_and_two_marker_lines(monkeypatch, tmp_path):
     with pytest.raises(KeyError, match="no table named 'nope'"):
         doc_tables.regenerate("<!-- generated: nope -->\n<!-- end generated -->\n")
     with pytest.raises(ValueError, match="unknown sources"):
-        doc_tables.table("x", "nowhere.json")
+        doc_tables.table("x", "nowhere.json")(lambda data: "")
 
 
 def test_the_committed_rotor_analysis_is_a_fresh_one():

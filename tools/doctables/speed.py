@@ -144,7 +144,8 @@ def install_readme(install: dict[str, Any]) -> str:
     return (
         f"Measured in a fresh clone with a warm pip cache: {r['venv_mb']} MiB of venv, "
         f"{r['install_s'] / 60:.0f} min to install and {r['run_s']:.0f} s for the first run, "
-        "FMU builds included ([docs/install.md](docs/install.md))."
+        "FMU builds included, on a shared 2-core machine "
+        "([docs/install.md](docs/install.md): the conditions, and each extra)."
     )
 
 
