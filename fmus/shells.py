@@ -5,16 +5,18 @@ the outputs, initialisation and ``do_step``, over the block models of
 A shell is ``class Block(BlockCore, <FMI base>)``: it registers the variables of
 :mod:`hydrocosim.fmus.interface` (the one definition of every block's interface, which the
 native FMUs' generator reads too) with its FMI library's classes, defines
-``log_error``/``log_warning`` and calls :meth:`setup_core` at the end of ``__init__``. Nothing
+``log_error``/``log_discard``/``log_warning`` and calls :meth:`setup_core` at the end of
+``__init__``. Nothing
 here imports pythonfmu or pythonfmu3.
 
 The native FMUs (:mod:`hydrocosim.fmus.native`, C) implement the same behaviour: a change here
 is a change there (``tests/test_native_*.py`` hold them together).
 
-Outputs never raise (a getter that raises fails ``getReal`` with Fatal): outside the model's range
-they are NaN, which a master reports with the variable and the time, and ``do_step`` returns
-False (Discard) with a logged message. Parameters may be set in initialisation mode (some tools
-do, after entering it): while in it, outputs are computed from a model rebuilt with the current
+Outputs never raise (a getter that raises fails ``getReal`` with Fatal): outside the model's
+range they are NaN, which a master reports with the variable and the time, and ``do_step``
+returns False (Discard) with a message logged with status Discard (category
+``logStatusDiscard``). Parameters may be set in initialisation mode (some tools do, after
+entering it): while in it, outputs are computed from a model rebuilt with the current
 parameters.
 """
 
@@ -27,9 +29,10 @@ from typing import Any, Protocol
 from . import interface
 from .physics.blocks import GovernorServoModel, PenstockTurbineModel, ShaftingBlock
 from .physics.errors import ModelRangeError
-from .physics.governor import ClosureLaw
+from .physics.formulation import Formulation
 from .physics.turbine import PARAMETER_NAMES as RUNNER_PARAMETERS
 from .physics.turbine import RunnerParameterError, SurfaceCluster
+from .tables import closure_law_of
 
 _UNDEFINED = (ArithmeticError, ValueError)
 """What the models raise outside their range: ModelRangeError (an ArithmeticError) at the air
@@ -58,10 +61,15 @@ def check_step(block: str, current_time: float, step_size: float) -> None:
 
 class FmiShellLogging(Protocol):
     """What a core needs of its shell's FMI base: logging with a status (pythonfmu's and
-    pythonfmu3's ``log`` with Error or Warning; :mod:`.fmi2_units`, :mod:`.fmi3_support`)."""
+    pythonfmu3's ``log`` with Error, Discard or Warning; :mod:`.fmi2_units`,
+    :mod:`.fmi3_support`)."""
 
     def log_error(self, message: str) -> None:
         """Log ``message`` with status Error."""
+        ...
+
+    def log_discard(self, message: str) -> None:
+        """Log ``message`` with status Discard (a step that leaves the model's range)."""
         ...
 
     def log_warning(self, message: str) -> None:
@@ -78,13 +86,14 @@ class _Core:
     type checker: at run time they are the shell's.
     """
 
-    # the shell's FMI base provides log_error(message) and log_warning(message)
+    # the shell's FMI base provides log_error, log_discard and log_warning(message)
     # (:class:`FmiShellLogging`); it comes after the core in the method resolution order, so
     # the core declares them without defining them
     log_error: Callable[[str], None]
+    log_discard: Callable[[str], None]
     log_warning: Callable[[str], None]
-    formulation: Any
-    """``"deviation"`` or ``"per-unit"`` (String parameter)."""
+    formulation: int
+    """1 deviation, 2 per-unit (Integer parameter, :data:`.interface.FORMULATION`)."""
     substep: float
     """Maximum internal RK4 substep [s] (Real parameter)."""
     _in_init = False
@@ -92,6 +101,11 @@ class _Core:
     def _reset(self) -> None:
         """Rebuild the block model from the parameters (each core defines it)."""
         raise NotImplementedError
+
+    @property
+    def _formulation(self) -> Formulation:
+        """The formulation's name, as the physics takes it."""
+        return interface.FORMULATION.label(self.formulation)  # type: ignore[return-value]
 
     def setup_core(self) -> None:
         """Build the model from the default parameters (call at the end of ``__init__``)."""
@@ -130,7 +144,7 @@ class PenstockTurbineCore(_Core):
         # there, so a start at another opening shifts D as the path through the limits requires
         runner = SurfaceCluster.from_mapping({n: getattr(self, n) for n in RUNNER_PARAMETERS})
         try:
-            self._model = PenstockTurbineModel(self.T_w, runner, self.formulation)
+            self._model = PenstockTurbineModel(self.T_w, runner, self._formulation)
         except RunnerParameterError as exc:
             # pythonfmu drops the log queue of a call that raises: the reason goes in the error
             msg = f"PenstockTurbine: {exc}"
@@ -168,10 +182,10 @@ class PenstockTurbineCore(_Core):
         try:
             self._model.step(self.speed, self.opening, step_size, self.substep)
         except ModelRangeError as exc:
-            self.log_error(f"PenstockTurbine: {exc} in the step to t = {t_end:.6g} s")
+            self.log_discard(f"PenstockTurbine: {exc} in the step to t = {t_end:.6g} s")
             return False
         if not (math.isfinite(self._model.flow) and math.isfinite(self._model.offset)):
-            self.log_error(f"PenstockTurbine: flow is {self._model.flow} at t = {t_end:.6g} s")
+            self.log_discard(f"PenstockTurbine: flow is {self._model.flow} at t = {t_end:.6g} s")
             return False
         return True
 
@@ -183,16 +197,23 @@ class GovernorServoCore(_Core):
     k_i: float
     k_d: float
     T_y: float
-    mode: str
-    closure_law: str
+    mode: int
+    closure_law_points: int
+    closure_law_time: list[float]
+    closure_law_opening: list[float]
     speed: float
     angular_acceleration: float
     _start_time = 0.0
 
     def _reset(self) -> None:
-        law = ClosureLaw.parse(self.closure_law) if self.mode == "law" else None
+        mode = interface.GOVERNOR_MODE.label(self.mode)
+        law = None
+        if mode == "law":
+            law = closure_law_of(
+                self.closure_law_points, self.closure_law_time, self.closure_law_opening
+            )
         self._model = GovernorServoModel(
-            self.k_p, self.k_i, self.k_d, self.T_y, self.formulation, self.mode, law
+            self.k_p, self.k_i, self.k_d, self.T_y, self._formulation, mode, law
         )
         self._model.time = self._start_time
 
@@ -219,7 +240,7 @@ class GovernorServoCore(_Core):
             self.speed, self.angular_acceleration, step_size, self.substep, t_end=t_end
         )
         if not all(math.isfinite(v) for v in self._model.state):
-            self.log_error(f"GovernorServo: servo state {self._model.state} at t = {t_end:.6g} s")
+            self.log_discard(f"GovernorServo: servo state {self._model.state} at t = {t_end:.6g} s")
             return False
         return True
 
@@ -239,7 +260,7 @@ class ShaftingCore(_Core):
     def _reset(self) -> None:
         names = interface.parameter_names("Shafting")
         values = {name: getattr(self, name) for name in names}
-        formulation, on_orbit = self.formulation, bool(self.start_on_rated_orbit)
+        formulation, on_orbit = self._formulation, bool(self.start_on_rated_orbit)
         try:
             self._block = ShaftingBlock(values, formulation, on_orbit)
         except ModelRangeError as exc:
@@ -340,7 +361,7 @@ class ShaftingCore(_Core):
             block.model.check_state(block.state)
         except _UNDEFINED as exc:
             block.state = before  # outputs stay those of the last good communication point
-            self.log_error(f"Shafting: {exc} in the step to t = {t_end:.6g} s")
+            self.log_discard(f"Shafting: {exc} in the step to t = {t_end:.6g} s")
             return False
         self._steps += 1
         return True

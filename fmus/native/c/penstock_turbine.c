@@ -38,7 +38,7 @@ Status model_reset(Instance *S)
     hc_surface_cluster_from_values(&runner, values);
     /* PenstockTurbineModel checks T_w, then the formulation, then the runner */
     if (hc_turbine_init(&m->turbine, &runner, S->reals[VR_T_w], HC_DEVIATION, &err) ||
-        hc_formulation(S->strings[VR_formulation], &per_unit, &err) ||
+        hc_formulation(S->integers[VR_formulation], &per_unit, &err) ||
         hc_turbine_init(&m->turbine, &runner, S->reals[VR_T_w], per_unit, &err) ||
         hc_surface_cluster_check(&runner, per_unit, &err)) {
         hc_log(S, Error, "PenstockTurbine: %s", err.message);
@@ -89,7 +89,7 @@ Status model_do_step(Instance *S, double t, double h)
     int code = hc_turbine_step(&m->turbine, S->reals[VR_speed], S->reals[VR_opening], h,
                                S->reals[VR_substep], &err);
     if (code == HC_RANGE) { /* the shell returns False: Discard */
-        hc_log(S, Error, "PenstockTurbine: %s in the step to t = %.6g s", err.message, t_end);
+        hc_log(S, Discard, "PenstockTurbine: %s in the step to t = %.6g s", err.message, t_end);
         return Discard;
     }
     if (code) { /* the shell raises: Error */
@@ -97,7 +97,7 @@ Status model_do_step(Instance *S, double t, double h)
         return Error;
     }
     if (!(isfinite(m->turbine.flow) && isfinite(m->turbine.offset))) {
-        hc_log(S, Error, "PenstockTurbine: flow is %s at t = %.6g s",
+        hc_log(S, Discard, "PenstockTurbine: flow is %s at t = %.6g s",
                hc_repr(m->turbine.flow, buf, sizeof buf), t_end);
         return Discard;
     }

@@ -51,7 +51,7 @@ Status model_reset(Instance *S)
     int per_unit, on_orbit = S->booleans[VR_start_on_rated_orbit], i, code;
     HcError err;
     for (i = 0; i < HC_SHAFT_N_PARAMETERS; ++i) values[i] = S->reals[PARAMETERS[i]];
-    if (hc_formulation(S->strings[VR_formulation], &per_unit, &err)) {
+    if (hc_formulation(S->integers[VR_formulation], &per_unit, &err)) {
         hc_log(S, Error, "Shafting: %s", err.message);
         return Error;
     }
@@ -147,7 +147,7 @@ Status model_do_step(Instance *S, double t, double h)
     /* RK4 never evaluates the end of its step: it may end past a singularity */
     if (code == HC_OK) code = hc_shaft_check_state(&m->shaft, state, &err);
     if (code) { /* the state stays that of the last good communication point */
-        hc_log(S, Error, "Shafting: %s in the step to t = %.6g s", err.message, t + h);
+        hc_log(S, Discard, "Shafting: %s in the step to t = %.6g s", err.message, t + h);
         return Discard;
     }
     memcpy(m->state, state, sizeof state);
