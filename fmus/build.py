@@ -158,9 +158,10 @@ def _builder(fmi_version: int):
     if fmi_version == 3:
         try:
             from pythonfmu3 import FmuBuilder
-        except ImportError:
-            raise ImportError(
-                "FMI 3.0 FMUs need pythonfmu3: pip install 'hydrocosim[interop]'"
+        except ImportError:  # named, so that the command line says which extra to install
+            raise ModuleNotFoundError(
+                "FMI 3.0 FMUs need pythonfmu3: pip install 'hydrocosim[interop]'",
+                name="pythonfmu3",
             ) from None
         return FmuBuilder
     from pythonfmu.builder import FmuBuilder
@@ -288,17 +289,17 @@ def build_fmus(out_dir: Path | str | None = None, fmi_version: int = 2) -> dict[
 def ensure_fmus(
     out_dir: Path | str | None = None,
     fmi_version: int = 2,
-    building: Callable[[], AbstractContextManager[object]] | None = None,
+    building: Callable[[Path], AbstractContextManager[object]] | None = None,
 ) -> dict[str, Path]:
     """Paths of FMUs built from the current sources, building them first if missing or stale
-    (inside the context ``building()`` makes, if given: a caller announces the build)."""
+    (inside the context ``building(folder)`` makes, if given: a caller announces the build)."""
     out = Path(out_dir) if out_dir is not None else default_fmu_dir(fmi_version)
     paths = {block: out / f"{block}.fmu" for block in _slaves(fmi_version)[1]}
     stamp = out / "SOURCE_HASH"
     fresh = stamp.exists() and stamp.read_text().strip() == source_hash(fmi_version)
     if fresh and all(p.exists() for p in paths.values()):
         return paths
-    with building() if building is not None else contextlib.nullcontext():
+    with building(out) if building is not None else contextlib.nullcontext():
         return build_fmus(out, fmi_version)
 
 

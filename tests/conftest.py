@@ -35,6 +35,25 @@ if not os.environ.get("HYPOTHESIS_STORAGE_DIRECTORY"):
     atexit.register(shutil.rmtree, _HYPOTHESIS, ignore_errors=True)
 
 
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "extra(name): needs the optional extra hydrocosim[name] (tests/extras.py)"
+    )
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    """Name every extra whose absence skipped tests (tests/extras.py), with the count and the
+    command that installs it, so that a skip is never mistaken for a pass."""
+    from extras import summary_lines
+
+    reasons = [
+        r.longrepr[2] if isinstance(r.longrepr, tuple) else str(r.longrepr)
+        for r in terminalreporter.stats.get("skipped", [])
+    ]
+    for line in summary_lines(reasons):
+        terminalreporter.write_line(line, yellow=True)
+
+
 @pytest.fixture(scope="session", autouse=True)
 def only_the_hydrocosim_namespace():
     """The tests import the installed package ``hydrocosim``, never the source folders
@@ -60,9 +79,9 @@ def built_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 @pytest.fixture(scope="session")
 def built_fmus3(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """The three pythonfmu3 (FMI 3.0) FMUs built from the current sources (once per session)."""
-    pytest.importorskip(
-        "pythonfmu3", reason="pythonfmu3 not installed (pip install 'hydrocosim[interop]')"
-    )
+    from extras import importorskip
+
+    importorskip("pythonfmu3", "interop")
     from hydrocosim.fmus.build import build_fmus
 
     return build_fmus(tmp_path_factory.mktemp("fmus3"), fmi_version=3)
@@ -94,10 +113,18 @@ def native_host(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """With ``HYDROCOSIM_TEST_SANITIZE=1`` (``.ci/run``'s sanitizer pass) only the tests that
-    run FMUs in the C host (fixture ``native_host``) are run: the host and the FMU binaries it
-    loads are then compiled with ASan and UBSan (tests/native_support.py); an FMU loaded
-    into Python cannot be."""
+    """Skip the tests of an extra that is not installed (tests/extras.py). With
+    ``HYDROCOSIM_TEST_SANITIZE=1`` (``.ci/run``'s sanitizer pass) only the tests that run FMUs
+    in the C host (fixture ``native_host``) are run: the host and the FMU binaries it loads are
+    then compiled with ASan and UBSan (tests/native_support.py); an FMU loaded into Python
+    cannot be."""
+    from extras import absent_reason, missing
+
+    for item in items:
+        for mark in item.iter_markers("extra"):
+            absent = missing(mark.args[0])
+            if absent:
+                item.add_marker(pytest.mark.skip(reason=absent_reason(mark.args[0], absent)))
     if os.environ.get("HYDROCOSIM_TEST_SANITIZE") != "1":
         return
     keep = [i for i in items if "native_host" in getattr(i, "fixturenames", ())]

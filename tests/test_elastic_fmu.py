@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from extras import importorskip
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
@@ -198,7 +199,7 @@ def test_ssp_export_carries_the_elastic_geometry(built_fmus, tmp_path):
 
 
 def test_fmi3_elastic_fmu_gives_the_fmi2_numbers(built_fmus, tmp_path_factory):
-    pytest.importorskip("pythonfmu3", reason="pythonfmu3 not installed (hydrocosim[interop])")
+    importorskip("pythonfmu3", "interop")
     from hydrocosim.fmus.build import build_fmus
 
     fmi3 = build_fmus(tmp_path_factory.mktemp("fmi3-elastic"), fmi_version=3)
@@ -267,7 +268,7 @@ def test_suite_of_two_folders_prints_the_rigid_against_elastic_table(tmp_path, c
     assert code == 0
     stdout = capsys.readouterr().out
     assert "Rigid against elastic waterway" in stdout
-    # the results tree mirrors the scenario folders (issue 16), elastic runs marked -elastic
+    # the results tree mirrors the scenario folders, elastic runs marked -elastic
     assert (out / "rigid" / "case-1.1" / "summary.json").is_file()
     assert (out / "elastic" / "case-1.1-elastic" / "summary.json").is_file()
     table = (out / "suite" / "waterways.csv").read_text().splitlines()
@@ -277,12 +278,13 @@ def test_suite_of_two_folders_prints_the_rigid_against_elastic_table(tmp_path, c
 
 
 def test_waterway_elastic_on_a_rigid_file_writes_its_own_folder(built_fmus, tmp_path):
-    from hydrocosim.unit.runner import default_out_dir
+    from hydrocosim.unit.result_paths import default_out_dir
 
     rigid, elastic = load_scenario(CASE_11), load_scenario(CASE_11, ELASTIC)
-    assert default_out_dir(rigid, CASE_11, tmp_path) == tmp_path / "fit5" / "case-1.1"
-    assert default_out_dir(elastic, CASE_11, tmp_path) == tmp_path / "fit5-elastic" / "case-1.1"
+    fit5 = tmp_path / "closure" / "fit5"
+    assert default_out_dir(rigid, CASE_11, tmp_path) == fit5 / "case-1.1"
+    assert default_out_dir(elastic, CASE_11, tmp_path) == fit5 / "case-1.1-elastic"
     bundled = SCENARIOS / "elastic" / "closure" / "case-1.1.toml"
     assert default_out_dir(load_scenario(bundled), bundled, tmp_path) == (
-        tmp_path / "fit5-elastic" / "case-1.1"
+        tmp_path / "elastic" / "closure" / "case-1.1-elastic"
     )

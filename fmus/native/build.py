@@ -441,11 +441,11 @@ def _locked(folder: Path) -> Iterator[None]:
 def ensure_native_fmus(
     out_dir: Path | str | None = None,
     fmi_version: int = 2,
-    building: Callable[[], AbstractContextManager[object]] | None = None,
+    building: Callable[[Path], AbstractContextManager[object]] | None = None,
 ) -> dict[str, Path]:
     """Paths of native FMUs built from the current sources, building them first if missing
     or stale (keyed by :func:`source_hash`, stamped in ``NATIVE_HASH``; inside the context
-    ``building()`` makes, if given: a caller announces the build)."""
+    ``building(folder)`` makes, if given: a caller announces the build)."""
     digest = source_hash()
     out = Path(out_dir) if out_dir is not None else default_native_dir(fmi_version, digest)
     paths = {name: out / f"{name}.fmu" for name in NATIVE_MODELS}
@@ -463,7 +463,7 @@ def ensure_native_fmus(
     with _locked(out):
         if fresh():  # built by another process meanwhile
             return paths
-        with building() if building is not None else contextlib.nullcontext():
+        with building(out) if building is not None else contextlib.nullcontext():
             return build_native_fmus(out, fmi_version)
 
 

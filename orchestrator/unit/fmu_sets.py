@@ -38,8 +38,12 @@ def built_fmus(kind: str, fmi_version: int = 2) -> dict[str, Path]:
     """The FMUs hydrocosim builds of ``kind`` (``pythonfmu`` or ``native``), by model name,
     built from the installed sources first if missing or stale."""
 
-    def building() -> contextlib.AbstractContextManager[object]:
-        return phase(BUILD_FMUS, f"{kind} FMUs, FMI {fmi_version}.0")
+    def building(folder: Path) -> contextlib.AbstractContextManager[object]:
+        return phase(
+            BUILD_FMUS,
+            f"building the {'native (C)' if kind == 'native' else kind} FMUs (FMI {fmi_version}) "
+            f"from the sources into {folder}: about 15 s, once for this version",
+        )
 
     if kind == "pythonfmu":
         from hydrocosim.fmus.build import ensure_fmus

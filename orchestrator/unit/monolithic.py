@@ -139,7 +139,12 @@ def reference_solution(
     settings: dict[str, Any] = {**REFERENCE_OPTIONS, **options}
     if getattr(system, "characteristic", None) is not None and "method" not in options:
         settings["method"] = CHARACTERISTIC_METHOD
-    with phase(REFERENCE, f"monolithic reference of case {scenario.scenario.case}") as p:
+    detail = (
+        f"solving the monolithic reference of case {scenario.scenario.case} "
+        f"({settings.get('method')}, rtol {settings.get('rtol'):g}) to "
+        f"t = {scenario.scenario.end_time:g} s"
+    )
+    with phase(REFERENCE, detail) as p:
         return integrate_monolithic(
             system,
             scenario.scenario.end_time,

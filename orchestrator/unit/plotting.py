@@ -9,7 +9,7 @@ Each ``plot_*`` function takes data and an optional figure and returns the figur
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,13 +19,11 @@ from matplotlib.figure import Figure
 
 from ..errors import printable
 from ..results import atomic_write
+from .orbit_plots import orbit_windows as orbit_windows  # the shaft's plots, re-exported
+from .orbit_plots import plot_orbits as plot_orbits
+from .orbit_plots import plot_spectrogram as plot_spectrogram
 from .scenario import Scenario
-from .vibration import (
-    critical_passages,
-    scenario_critical_speeds,
-    scenario_overrides,
-    shaft_speed_pu,
-)
+from .vibration import scenario_critical_speeds, scenario_overrides
 
 HTGS_PANELS = (
     ("Shafting.speed", "speed"),
@@ -71,15 +69,58 @@ def plot_time_series(
     return fig
 
 
-def plot_displacements(frame: pd.DataFrame, title: str = "", fig: Figure | None = None) -> Figure:
-    """Rotor (x1, y1) and runner (x2, y2) displacements over time [mm] (Figs. e–h)."""
+ENVELOPE_CYCLES = 40
+"""More revolutions than this in a displacement plot, and it shows the envelope: at 8 in and
+110 dpi a revolution then gets fewer than about 20 pixels and the trace becomes a solid band."""
+
+
+def envelope(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Upper and lower envelope of an oscillation, through its peaks and troughs (one per
+    revolution), interpolated onto ``t``: (t, upper, lower)."""
+    from scipy.signal import find_peaks
+
+    peaks, troughs = find_peaks(x)[0], find_peaks(-x)[0]
+    if peaks.size < 2 or troughs.size < 2:
+        return t, x, x
+    upper = np.interp(t, t[peaks], x[peaks])
+    lower = np.interp(t, t[troughs], x[troughs])
+    return t, upper, lower
+
+
+def revolutions(x: np.ndarray) -> int:
+    """The number of oscillations of ``x`` about its mean (half its zero crossings)."""
+    d = x - float(np.mean(x)) if x.size else x
+    return int(np.count_nonzero(d[:-1] * d[1:] < 0.0) // 2)
+
+
+def plot_displacements(
+    frame: pd.DataFrame,
+    title: str = "",
+    fig: Figure | None = None,
+    closing_time: float | None = None,
+) -> Figure:
+    """Rotor (x1, y1) and runner (x2, y2) displacements over time [mm] (Figs. e–h); a run of
+    more than :data:`ENVELOPE_CYCLES` revolutions as its envelope (peaks and troughs of each
+    revolution), the band between them shaded; ``closing_time`` marked."""
     panels = [(c, label) for c, label in SHAFT_PANELS if c in frame.columns]
     fig, axes = _figure(fig, max(len(panels), 1), 1, (8.0, 1.8 * max(len(panels), 1) + 0.6))
     t = frame["time"].to_numpy()
+    long = bool(panels) and revolutions(frame[panels[0][0]].to_numpy()) > ENVELOPE_CYCLES
     for ax, (col, label) in zip(axes, panels, strict=False):
-        ax.plot(t, frame[col].to_numpy() * 1e3, lw=0.6)
+        x = frame[col].to_numpy() * 1e3
+        if long:
+            _, upper, lower = envelope(t, x)
+            ax.fill_between(t, lower, upper, color="C0", alpha=0.25, lw=0)
+            ax.plot(t, upper, color="C0", lw=0.9, label="envelope (peak of each revolution)")
+            ax.plot(t, lower, color="C0", lw=0.9)
+        else:
+            ax.plot(t, x, lw=0.6)
+        if closing_time is not None and t.size and t[0] < closing_time <= t[-1]:
+            ax.axvline(closing_time, color="0.4", ls="--", lw=0.8, label="T_close")
         ax.set_ylabel(f"{label} [mm]")
         ax.grid(True, alpha=0.3)
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(loc="upper left", fontsize="x-small")
     axes[-1].set_xlabel("time [s]")
     if title:
         fig.suptitle(title)
@@ -114,7 +155,8 @@ def plot_comparison(records: Sequence[dict[str, Any]], fig: Figure | None = None
             ax.bar(x + (j - len(sets) / 2) * width, vals, width, label=f"simulated ({s})")
         paper = {r["case"]: r.get("paper", {}).get(paper_keys[key]) for r in rows}
         pvals = [paper.get(c) if paper.get(c) is not None else np.nan for c in cases]
-        ax.bar(x + (len(sets) / 2) * width, pvals, width, label="paper", color="0.6")
+        if not np.all(np.isnan(np.asarray(pvals, dtype=float))):  # no bar: no such case
+            ax.bar(x + (len(sets) / 2) * width, pvals, width, label="paper", color="0.6")
         if key == "speed_max":
             ax.axhline(1.45, color="r", ls="--", lw=0.8, label="NB/T 10342 limit")
         if key == "head_max":
@@ -130,7 +172,9 @@ def plot_comparison(records: Sequence[dict[str, Any]], fig: Figure | None = None
         fontsize="small",
     )
     axes[-1].set_xticks(x, [printable(f"case {c}") for c in cases], rotation=45)
-    fig.suptitle("Maxima over [0, T_close] across closure laws (cf. Fig. 13)")
+    fig.suptitle(
+        "Closure laws: maxima over the whole run, rotor amplitude over [0, T_close] (cf. Fig. 13)"
+    )
     return fig
 
 
@@ -170,187 +214,97 @@ def save_figure(fig: Figure, path: Path, dpi: int = 110) -> Path:
     return path
 
 
-DYNAMIC_RANGE = 1e-2
-"""Smallest amplitude shown in a spectrogram, relative to its largest (40 dB: below the Hann
-window's sidelobes, -31 dB)."""
-ORBIT_HALF_WINDOW = 0.75
-"""Half width [s] of the orbit windows centred on an event (about two revolutions at rated)."""
-
-
-def orbit_windows(
+def plot_tank_level(
     frame: pd.DataFrame,
-    formulation: str,
-    closing_time: float | None = None,
-    critical_speeds: Sequence[float] = (),
-) -> dict[str, tuple[float, float]]:
-    """Default orbit windows [s]: the first second, the largest rotor amplitude (over
-    [0, ``closing_time``] if given), each passage through a critical speed, and the second
-    before ``closing_time``; all clipped to the run."""
-    t = frame["time"].to_numpy()
-    if t.size < 2:
-        return {}
-    t0, t1 = float(t[0]), float(t[-1])
-    half = ORBIT_HALF_WINDOW
-    out = {"start": (t0, min(t0 + 1.0, t1))}
-    if {"Shafting.x1", "Shafting.y1"} <= set(frame.columns):
-        r = np.hypot(frame["Shafting.x1"].to_numpy(), frame["Shafting.y1"].to_numpy())
-        mask = t <= closing_time + 1e-9 if closing_time is not None else np.ones(t.size, bool)
-        k = int(np.argmax(np.where(mask, r, -np.inf)))
-        out[f"max amplitude (t = {t[k]:.2f} s)"] = (max(t0, t[k] - half), min(t1, t[k] + half))
-    speed = shaft_speed_pu(frame, formulation)
-    for c in critical_speeds:
-        for tc in critical_passages(t, speed, c) if speed is not None else []:
-            out[f"critical {c:.3f} pu (t = {tc:.2f} s)"] = (max(t0, tc - half), min(t1, tc + half))
-    if closing_time is not None and t0 < closing_time - 1.0 <= t1:
-        out["before T_close"] = (closing_time - 1.0, min(closing_time, t1))
-    return {k: v for k, v in out.items() if v[1] > v[0]}
-
-
-def plot_orbits(
-    frame: pd.DataFrame,
-    windows: Mapping[str, tuple[float, float]],
     title: str = "",
+    limits: tuple[float | None, float | None] = (None, None),
     fig: Figure | None = None,
 ) -> Figure:
-    """Orbits of the rotor (x1, y1) and the runner (x2, y2) [mm] over the given time windows,
-    one panel each (a dot marks the start of the window)."""
-    n = max(1, len(windows))
-    cols = min(n, 3)
-    rows = -(-n // cols)
+    """The surge tank level z [m] over time with its initial (steady) level, the upsurge and
+    downsurge marked with their times, and the level limits (``limits``: tunnel crown z_min
+    and overflow z_max [m], where known) as dashed lines."""
+    from .summary import TANK_LEVEL, surge_tank_metrics
+
     if fig is None:
-        # fixed margins, not the constrained layout: a run writes this figure for every
-        # closure law, and the layout engine would double its cost
-        fig = Figure(figsize=(3.6 * cols + 0.4, 3.6 * rows + 0.6))
-        fig.subplots_adjust(left=0.08, right=0.97, bottom=0.08, top=0.86, wspace=0.35, hspace=0.5)
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
-    t = frame["time"].to_numpy()
-    for ax, (name, (a, b)) in zip(axes, windows.items(), strict=False):
-        m = (t >= a) & (t <= b)
-        for (cx, cy), label, style in (
-            (("Shafting.x1", "Shafting.y1"), "rotor", "-"),
-            (("Shafting.x2", "Shafting.y2"), "runner", "--"),
-        ):
-            if {cx, cy} <= set(frame.columns) and m.any():
-                x, y = frame[cx].to_numpy()[m] * 1e3, frame[cy].to_numpy()[m] * 1e3
-                line = ax.plot(x, y, style, lw=0.8, label=label)[0]
-                ax.plot(x[0], y[0], "o", ms=3, color=line.get_color())
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title(f"{name}\n[{a:.2f}, {b:.2f}] s", fontsize="small")
-        ax.set_xlabel("x [mm]")
-        ax.set_ylabel("y [mm]")
-        ax.grid(True, alpha=0.3)
-    for ax in axes[len(windows) :]:
-        ax.set_visible(False)
-    axes[0].legend(loc="upper right", fontsize="x-small")
-    if title:
-        fig.suptitle(title)
-    return fig
-
-
-def plot_spectrogram(
-    frame: pd.DataFrame,
-    formulation: str,
-    omega_r: float,
-    critical_speeds: Sequence[float] = (),
-    title: str = "",
-    window: float = 2.0,
-    fig: Figure | None = None,
-) -> Figure:
-    """Spectrogram (waterfall seen from above) of the rotor displacement x1: 0-peak amplitude
-    [mm] against time and frequency [Hz] (Hann window of ``window`` seconds, 90 % overlap),
-    with the 1x line omega(t)/2 pi (``omega_r`` [rad/s] is the rated speed) and each critical
-    speed [pu] as its frequency and the times the 1x line passes it. Components below the 1x
-    line are sub-synchronous (the free whirl at the natural frequency after the rejection)."""
-    from matplotlib.colors import LogNorm
-    from scipy.signal import spectrogram
-
-    t = frame["time"].to_numpy()
-    x = frame["Shafting.x1"].to_numpy()
-    dt = float(np.median(np.diff(t)))
-    n = max(16, min(len(x), round(window / dt)))
-    f, tt, mag = spectrogram(
-        x - x.mean(),
-        fs=1.0 / dt,
-        window="hann",
-        nperseg=n,
-        noverlap=int(0.9 * n),
-        nfft=max(4 * n, 1024),
-        scaling="spectrum",
-        mode="magnitude",
-    )
-    amplitude = 2.0 * mag * 1e3  # one-sided magnitude of a sine of amplitude A is A/2; m → mm
-    speed = shaft_speed_pu(frame, formulation)
-    one_x = None if speed is None else speed * omega_r / (2.0 * np.pi)
-    top = 1.3 * float(np.max(one_x)) if one_x is not None else 10.0
-    keep = f <= max(top, 2.0)
-    if fig is None:  # fixed margins (cheaper than the constrained layout, as plot_orbits)
-        fig = Figure(figsize=(9.0, 5.0))
-        fig.subplots_adjust(left=0.07, right=0.98, bottom=0.1, top=0.93)
+        fig = Figure(figsize=(8.0, 3.6), layout="constrained")
     ax = fig.subplots()
-    peak = float(amplitude[keep].max()) if amplitude[keep].size else 1.0
-    mesh = ax.pcolormesh(
-        tt + t[0],
-        f[keep],
-        np.maximum(amplitude[keep], peak * DYNAMIC_RANGE),
-        shading="auto",
-        norm=LogNorm(vmin=peak * DYNAMIC_RANGE, vmax=peak),
-        cmap="viridis",
-    )
-    fig.colorbar(mesh, ax=ax, label="x1 amplitude [mm]")
-    if one_x is not None:
-        ax.plot(t, one_x, color="w", lw=1.0, ls="--", label="1x rotation")
-    for c in critical_speeds:
-        fc = c * omega_r / (2.0 * np.pi)
-        ax.axhline(fc, color="tab:orange", lw=1.0, ls=":", label=f"critical {c:.3f} pu")
-        for tc in critical_passages(t, speed, c) if speed is not None else []:
-            ax.axvline(tc, color="tab:orange", lw=1.0)
-            ax.annotate(
-                f"1x = critical\nt = {tc:.2f} s", (tc, fc), xytext=(4, 8),
-                textcoords="offset points", color="tab:orange", fontsize="small",
-            )  # fmt: skip
-    ax.set_ylim(0.0, max(top, 2.0))
+    t, z = frame["time"].to_numpy(), frame[TANK_LEVEL].to_numpy()
+    m = surge_tank_metrics(frame)
+    ax.plot(t, z, lw=1.0, label="tank level z")
+    ax.axhline(m["tank_level_initial"], color="0.5", lw=0.8, ls=":", label="initial level")
+    middle = 0.5 * (float(t[0]) + float(t[-1]))
+    for key, sign, what in (("max", "+", "upsurge"), ("min", "−", "downsurge")):
+        level, when = m[f"tank_level_{key}"], m[f"tank_level_{key}_time"]
+        size = m[f"tank_{what}_m"]
+        if size < 0.005:  # the level never went that way: nothing to mark
+            continue
+        right = when > middle  # the label on the side of the plot that has room
+        ax.plot([when], [level], "o", ms=4, color="C3" if key == "max" else "C2")
+        ax.annotate(
+            f"{what} {sign}{size:.2f} m at t = {when:.2f} s", (when, level),
+            xytext=(-6 if right else 6, 8 if key == "max" else -16), textcoords="offset points",
+            ha="right" if right else "left", fontsize="small",
+            bbox={"boxstyle": "round", "fc": "white", "alpha": 0.9},
+        )  # fmt: skip
+    for value, name in zip(limits, ("tunnel crown z_min", "overflow z_max"), strict=True):
+        if value is not None:
+            ax.axhline(value, color="C3", lw=0.8, ls="--", label=name)
+    if m["tank_level_note"]:
+        ax.text(0.01, 0.02, m["tank_level_note"], transform=ax.transAxes, fontsize="x-small")
     ax.set_xlabel("time [s]")
-    ax.set_ylabel("frequency [Hz]")
-    ax.legend(loc="upper right", fontsize="small")
-    ax.set_title(title or "Spectrogram of x1", fontsize="medium")
+    ax.set_ylabel("level above the tailwater [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize="x-small")
+    ax.set_title(title or "Surge tank level", fontsize="medium")
     return fig
 
 
 def save_run_plots(
     frame: pd.DataFrame, scenario: Scenario, out_dir: Path, prefix: str = ""
 ) -> dict[str, Path]:
-    """Write ``timeseries.png`` and ``displacements.png`` of one run into ``out_dir``, and for
-    a closure law also ``orbits.png`` and ``spectrogram.png`` (marked with the shaft's forward
-    critical speeds, :func:`hydrocosim.unit.rotor.critical_speeds`); ``prefix`` starts each
-    file name and key (a plant's unit: ``unit1-timeseries.png``)."""
+    """Write ``timeseries.png`` and ``displacements.png`` of one run into ``out_dir``, for a
+    run with a surge tank ``tank.png``, and for a closure law also ``orbits.png`` and
+    ``spectrogram.png`` (marked with the shaft's forward critical speeds,
+    :func:`hydrocosim.unit.rotor.critical_speeds`); ``prefix`` starts each file name and key
+    (a plant's unit: ``unit1-timeseries.png``)."""
+    from hydrocosim.fmus.physics.parameters import parameter_values
+
+    from .summary import TANK_LEVEL
+
     title = printable(  # control characters of a case shown as escapes, not glyphs
         f"case {scenario.scenario.case} ({scenario.scenario.parameter_set}, "
         f"{scenario.scenario.formulation})"
     )
     out_dir = Path(out_dir)
+    t_close = scenario.governor.closure_law().closing_time() if scenario.is_closure_law else None
     files = {
         f"plot_{prefix}timeseries": save_figure(
             plot_time_series(frame, scenario.scenario.formulation, title),
             out_dir / f"{prefix}timeseries.png",
         ),
         f"plot_{prefix}displacements": save_figure(
-            plot_displacements(frame, title), out_dir / f"{prefix}displacements.png"
+            plot_displacements(frame, title, closing_time=t_close),
+            out_dir / f"{prefix}displacements.png",
         ),
     }
+    values = parameter_values(scenario.scenario.parameter_set, scenario_overrides(scenario))
+    if scenario.parameters.get("surge_tank") is True and TANK_LEVEL in frame.columns:
+        limits = (values.get("z_min"), values.get("z_max"))
+        files[f"plot_{prefix}tank"] = save_figure(
+            plot_tank_level(frame, f"Surge tank level, {title}", limits),
+            out_dir / f"{prefix}tank.png",
+        )
     if scenario.is_closure_law and "Shafting.x1" in frame.columns and len(frame) > 16:
-        from hydrocosim.fmus.physics.parameters import parameter_values
-
         formulation = scenario.scenario.formulation
         critical = scenario_critical_speeds(scenario)
-        t_close = scenario.governor.closure_law().closing_time()
         windows = orbit_windows(frame, formulation, t_close, critical)
         files[f"plot_{prefix}orbits"] = save_figure(
             plot_orbits(frame, windows, f"Orbits, {title}"), out_dir / f"{prefix}orbits.png"
         )
-        values = parameter_values(scenario.scenario.parameter_set, scenario_overrides(scenario))
-        omega_r = values["omega_r"]
         files[f"plot_{prefix}spectrogram"] = save_figure(
-            plot_spectrogram(frame, formulation, omega_r, critical, f"Spectrogram of x1, {title}"),
+            plot_spectrogram(
+                frame, formulation, values["omega_r"], critical, f"Spectrogram of x1, {title}"
+            ),
             out_dir / f"{prefix}spectrogram.png",
         )
     return files

@@ -23,7 +23,6 @@ from hydrocosim.fmus.physics.parameters import (
     BLOCK_VARIANTS,
     ParameterError,
     catalogue,
-    parameter_set_label,
     parameter_values,
 )
 from hydrocosim.fmus.physics.turbine import PARAMETER_NAMES as RUNNER_PARAMETERS
@@ -64,6 +63,13 @@ from .interface import (
     unit_connections,
 )
 from .loads import LoadTorqueManipulator
+from .result_paths import (  # re-exported: where results go is part of a run
+    default_out_dir,
+    override_record,
+    run_owner,
+    scenario_digest,
+    scenario_name,
+)
 from .scenario import Scenario, ScenarioLike, blame, origins_of, resolve_scenario
 from .summary import record, summarize
 
@@ -156,9 +162,14 @@ def block_parameters(
         if not owners and name in optional:
             continue
         if not owners:
+            from .hints import did_you_mean
+
             known = sorted(set().union(*fmu_params.values()) - set(MANAGED_PARAMETERS))
             raise ScenarioError(
-                file, f"parameters.{name}", f"expected a parameter of the FMUs ({', '.join(known)})"
+                file,
+                f"parameters.{name}",
+                f"expected a parameter of the FMUs ({', '.join(known)})"
+                + did_you_mean(name, known),
             )
         if name in cat:
             if isinstance(value, bool):
@@ -391,24 +402,6 @@ def build_execution(
     )
 
 
-def default_out_dir(
-    scenario: Scenario, scenario_file: Path | None, root: Path = Path("results")
-) -> Path:
-    """``results/<parameter_set>/<file stem>``, e.g. ``results/fit5/case-1.1`` (the case
-    name, made safe for a folder name, for a scenario built in code; a parameter set file's
-    stem for a set given as a file). With the elastic
-    waterway the set's folder ends in ``-elastic`` (``results/fit5-elastic/case-1.1``), so that
-    a rigid and an elastic run of one file do not overwrite each other."""
-    if scenario_file is not None:
-        stem = Path(scenario_file).stem
-    else:
-        stem = "".join(c if c.isalnum() or c in "-_.+" else "_" for c in scenario.scenario.case)
-    folder = parameter_set_label(scenario.scenario.parameter_set)
-    if scenario.fmus.waterway == "elastic" and not folder.endswith("-elastic"):
-        folder += "-elastic"
-    return root / folder / stem
-
-
 def result_metadata(
     scenario: Scenario, scenario_file: Path | str | None, execution: Execution, result: RunResult
 ) -> dict[str, Any]:
@@ -480,26 +473,6 @@ def run_monolithic(
     return result, meta
 
 
-def run_owner(scenario: Scenario, scenario_name: str | None) -> dict[str, Any]:
-    """What a run's output folder holds, compared with what a later run would put there:
-    the scenario file's name and the case."""
-    return {"scenario": scenario_name, "case": scenario.scenario.case}
-
-
-def scenario_name(scenario_file: Path | None, root: Path | None = None) -> str | None:
-    """How result files name the scenario: its path relative to the scenario ``root`` (a
-    suite's folder), by default its file name; never the path as typed (identical runs give
-    identical files wherever they were started from)."""
-    if scenario_file is None:
-        return None
-    if root is not None:
-        try:
-            return Path(scenario_file).resolve().relative_to(Path(root).resolve()).as_posix()
-        except ValueError:
-            pass
-    return Path(scenario_file).name
-
-
 def run_scenario(
     scenario: ScenarioLike,
     overrides: Mapping[str, Any] | None = None,
@@ -513,7 +486,6 @@ def run_scenario(
     monolithic: bool = False,
     force: bool = False,
     scenario_root: Path | None = None,
-    out_option: str = "out",
 ) -> RunOutput:
     """Run one scenario (a file or a :class:`Scenario`) and write its results (unless
     ``write`` is False) into ``out_dir`` (default :func:`default_out_dir`).
@@ -527,13 +499,14 @@ def run_scenario(
     (:class:`~hydrocosim.results.ResultFolder`): a folder holding another scenario's results
     is refused unless ``force``; so is a run whose estimated cost or communication step is
     beyond the guards of :mod:`hydrocosim.unit.guards`. ``scenario_root`` is the folder the
-    result files name the scenario file relative to (default: its own folder); ``out_option``
-    names the output in messages (``--out`` on the command line).
+    result files name a scenario file outside any ``scenarios`` folder relative to
+    (:func:`scenario_name`).
 
     Raises :class:`ScenarioError`/:class:`ModelError`/:class:`InvalidConnectionError` for bad
     input (an :class:`~hydrocosim.results.OutputError` for the output folder); an FMU failure,
     Ctrl-C, SIGTERM or SIGHUP gives a :class:`RunOutput` with ``complete = False``.
     """
+    digest = scenario_digest(scenario)
     scenario, scenario_file = resolve_scenario(scenario, overrides)
     name = scenario_name(scenario_file, scenario_root)
     if not monolithic:  # its cost and its step, before anything is written or started
@@ -543,14 +516,18 @@ def run_scenario(
             raise blame(exc, origins_of(overrides)) from None
     writer: results_io.ResultFolder | None = None
     if write:
-        folder = Path(out_dir) if out_dir is not None else default_out_dir(scenario, scenario_file)
-        if monolithic and out_dir is None:
-            folder = folder.with_name(folder.name + "-monolithic")
+        folder = (
+            Path(out_dir)
+            if out_dir is not None
+            else default_out_dir(
+                scenario, scenario_file, scenario_root=scenario_root, monolithic=monolithic
+            )
+        )
         writer = results_io.ResultFolder(
             folder,
-            owner=run_owner(scenario, name),
+            owner=run_owner(scenario, name, digest),
             force=force,
-            option=out_option,
+            option="out",
             inputs=[scenario_file] if scenario_file is not None else [],
         )
         writer.open()  # checked and locked before the first FMU starts
@@ -579,6 +556,8 @@ def run_scenario(
         if writer is not None:
             if not monolithic:
                 meta = result_metadata(scenario, name, execution, result)
+            meta["overrides"] = override_record(overrides)
+            meta["result_set"] = writer.owner
             # a run ended by a signal is to end soon: its results without the plots
             plots = plots and not isinstance(result.error, RunInterrupted)
             pending = commit_run_files(writer, out, meta, plots)
@@ -681,14 +660,18 @@ def write_run_files(
     scenario: Scenario | None,
     plots: bool,
 ) -> dict[str, Path]:
-    """Write the files of a run into ``folder``: results (CSV, JSON, Parquet), summary and,
-    with ``plots`` and a scenario, the plots; returns them by kind."""
+    """Write the files of a run into ``folder``: results (CSV, JSON, Parquet), summary, with
+    ``plots`` and a scenario the plots, and with a scenario ``report.html`` (made from those
+    files); returns them by kind."""
     files = dict(results_io.write_results(folder, frame, meta))
     files["summary"] = results_io.write_json(folder / "summary.json", summary)
-    if plots and scenario is not None and len(frame):
-        from .plant_scenario import PlantScenario
+    if scenario is None:  # a package of other FMUs has no metrics to report
+        return files
+    drawn = plots and bool(len(frame))
+    with phase(PLOTS, "writing the plots and report.html" if drawn else "writing report.html"):
+        if drawn:
+            from .plant_scenario import PlantScenario
 
-        with phase(PLOTS, f"plots of case {scenario.scenario.case}"):
             if isinstance(scenario, PlantScenario):
                 from .plant_summary import save_plant_plots
 
@@ -697,4 +680,7 @@ def write_run_files(
                 from .plotting import save_run_plots
 
                 files.update(save_run_plots(frame, scenario, folder))
+        from .report import write_report
+
+        files["report"] = write_report(folder)
     return files

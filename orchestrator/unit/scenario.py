@@ -675,7 +675,9 @@ def _location(loc: Sequence[Any]) -> str:
 
 
 def _format_error(exc: ValidationError) -> tuple[str, str]:
-    err = exc.errors()[0]
+    # a misspelt field is an unknown one (and, if required, a missing one): name it first
+    errors = exc.errors()
+    err = min(errors, key=lambda e: e["type"] != "extra_forbidden")
     loc = _location(err["loc"])
     msg = err["msg"].removeprefix("Value error, ")
     field, sep, rest = msg.partition("::")
@@ -683,13 +685,21 @@ def _format_error(exc: ValidationError) -> tuple[str, str]:
         msg = rest
         loc = f"{loc}.{field}" if loc else field
     loc = loc or "(file)"
+    others = [e for e in errors if e is not err]
     if err["type"] == "extra_forbidden":
-        msg = "unknown field (not in the schema, see scenarios/README.md)"
+        from .hints import close_names, did_you_mean, field_names
+
+        names = field_names(Scenario, err["loc"][:-1])
+        msg = "unknown field (not in the schema, see scenarios/README.md)" + did_you_mean(
+            str(err["loc"][-1]), names
+        )
+        meant = {(*err["loc"][:-1], n) for n in close_names(str(err["loc"][-1]), names)}
+        others = [e for e in others if not (e["type"] == "missing" and e["loc"] in meant)]
     elif err["type"] == "missing":
         msg = "required field is missing"
     elif "input" in err and not isinstance(err["input"], dict | list):
         msg += f" (got {err['input']!r})"
-    more = len(exc.errors()) - 1
+    more = len(others)
     if more:
         msg += f" (and {more} more error{'s' if more > 1 else ''})"
     return loc, msg
@@ -830,12 +840,15 @@ def load_scenario(path: Path | str, overrides: Mapping[str, Any] | None = None) 
     except OSError as exc:
         raise ScenarioError(name, "(file)", f"cannot read: {exc}") from None
     try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
+        raw = path.read_bytes()
+        data = tomllib.loads(raw.decode("utf-8"))
     except FileNotFoundError:
         raise ScenarioError(name, "(file)", "file does not exist") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(name, "(syntax)", f"not valid TOML: {exc}") from None
+        from .hints import toml_error
+
+        message = toml_error(raw.decode("utf-8"), exc)
+        raise ScenarioError(name, "(syntax)", f"not valid TOML: {message}") from None
     except UnicodeDecodeError as exc:
         raise ScenarioError(name, "(syntax)", f"not UTF-8 text, as TOML must be: {exc}") from None
     except RecursionError:

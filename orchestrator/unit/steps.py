@@ -303,13 +303,16 @@ def format_table(rows: Sequence[StepRow], orders: dict[str, float | None]) -> st
     return "\n".join(lines)
 
 
-def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
-    """Log-log plots: error against the step (adaptive rows at their mean step) and error
-    against wall time, fixed steps as lines and adaptive steps as open markers, per scheme."""
+def plot_study(rows: Sequence[StepRow], out_dir: Path, title: str = "") -> dict[str, Path]:
+    """Log-log plots: error against the step (adaptive rows at their mean step; order-1 and
+    order-2 guide slopes, ticks at the fixed steps run) and error against wall time, fixed
+    steps as lines and adaptive steps as open markers, per scheme; ``title`` names the
+    scenario."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator
 
     from .plotting import save_figure
 
@@ -320,17 +323,18 @@ def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
     adaptive = frame[frame["rtol"].notna()].copy()
     adaptive["step"] = adaptive["mean_step"]
     files = {}
+    steps = np.array(sorted(fixed["step"].unique()), dtype=float)
     for xkey, xlabel, fname in (
-        ("step", "communication step (adaptive: mean step) [s]", "error_vs_step.png"),
+        ("step", "communication step (adaptive: mean step) [ms]", "error_vs_step.png"),
         ("wall_s", "wall time [s]", "error_vs_wall.png"),
     ):
-        fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
+        fig, axes = plt.subplots(1, 3, figsize=(13, 4.3), constrained_layout=True)
         for ax, (col, label) in zip(
             axes,
             (
-                ("speed_error_max", "speed error [pu]"),
-                ("head_error_max", "head error [pu]"),
-                ("displacement_error_max", "rotor displacement error [m]"),
+                ("speed_error_max", "speed error, max [pu]"),
+                ("head_error_max", "head error, max [pu]"),
+                ("displacement_error_max", "rotor displacement error, max [m]"),
             ),
             strict=True,
         ):
@@ -347,10 +351,27 @@ def plot_study(rows: Sequence[StepRow], out_dir: Path) -> dict[str, Path]:
                     color=colors.get(str(scheme)),
                     label=f"{scheme}, adaptive",
                 )
+            if xkey == "step" and steps.size > 1:
+                errors = fixed[col].to_numpy(dtype=float)
+                errors = errors[np.isfinite(errors) & (errors > 0)]
+                if errors.size:  # guides through the geometric middle of the errors
+                    anchor = float(np.exp(np.mean(np.log(errors))))
+                    mid = float(np.exp(np.mean(np.log(steps))))
+                    for order, style in ((1, ":"), (2, "-.")):
+                        ax.loglog(
+                            steps, anchor * (steps / mid) ** order, style, color="0.45",
+                            lw=1.0, label=f"order {order} (slope {order})",
+                        )  # fmt: skip
+                ax.xaxis.set_major_locator(FixedLocator(steps.tolist()))
+                ax.xaxis.set_minor_locator(NullLocator())
+                ax.xaxis.set_minor_formatter(NullFormatter())
+                ax.set_xticks(steps, [f"{1e3 * h:g}" for h in steps])
             ax.set_xlabel(xlabel)
             ax.set_ylabel(label)
             ax.grid(True, which="both", alpha=0.3)
         axes[0].legend(fontsize=8)
+        if title:
+            fig.suptitle(title)
         path = out_dir / fname
         save_figure(fig, path)  # atomically
         plt.close(fig)
