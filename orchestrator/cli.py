@@ -158,10 +158,10 @@ def _progress_bar(disable: bool):
 def _phases(quiet: bool, before: Any = None, only: tuple[str, ...] = ()) -> Any:
     """Show each long phase (:mod:`hydrocosim.phases`; those named in ``only`` if given) on
     stderr as :func:`_phase_printer` does, ``before(name)`` first as a phase starts (e.g. to
-    close a finished progress bar); progress bars unless ``quiet``."""
+    close a finished progress bar); silent with ``quiet`` (``--no-progress``)."""
     from .phases import PhaseEvent, listening
 
-    printer = _phase_printer(bars=not quiet)
+    printer = _phase_printer(bars=True)
 
     def show(event: PhaseEvent) -> None:
         if only and event.name not in only:
@@ -170,7 +170,7 @@ def _phases(quiet: bool, before: Any = None, only: tuple[str, ...] = ()) -> Any:
             before(event.name)
         printer(event)
 
-    return listening(show)
+    return listening(None if quiet else show)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -573,7 +573,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     _add_fmu_options(p)
     p.add_argument("--json", metavar="FILE", help="write the machine-readable records (a list)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar, no lines for the long phases")
 
 
 def _add_parameter_options(p: argparse.ArgumentParser) -> None:
@@ -896,10 +896,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         # SIGTERM and SIGHUP end a command as Ctrl-C does: a run stops between two steps and
         # writes its partial results, anything else stops where it is and cleans up
-        with (
-            interrupts_raise(),
-            listening(_phase_printer(bars=not getattr(args, "no_progress", False))),
-        ):
+        # the long phases as lines on stderr, with progress bars; --no-progress: silent
+        quiet = getattr(args, "no_progress", False)
+        with interrupts_raise(), listening(None if quiet else _phase_printer(bars=True)):
             return int(args.func(args))
     except HydrocosimError as exc:
         if debug:

@@ -62,7 +62,7 @@ def protocol() -> Protocol:
         12.0,
         0.01,
         booleans={"characteristic_turbine": True},
-        strings={"formulation": "per-unit"},
+        integers={"formulation": 2},  # per-unit
         inputs=drive(),
         outputs=OUTPUTS,
     )

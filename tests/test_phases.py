@@ -1,6 +1,6 @@
 """No long phase runs silently: building FMUs, the monolithic reference of ``steps`` and writing
 the plots and report are phases (hydrocosim.phases) whose start and end reach the listener, and
-the command line shows each as a line on stderr (progress bars only without --no-progress)."""
+the command line shows each as a line on stderr (nothing with --no-progress)."""
 
 from __future__ import annotations
 
@@ -75,3 +75,5 @@ def test_the_command_line_shows_each_phase_as_one_line(tmp_path, monkeypatch, ca
     assert "hydrocosim: writing the plots and report.html: done in " in err
     assert cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
     assert "hydrocosim: writing report.html ...\n" in capsys.readouterr().err
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 0
+    assert "hydrocosim: writing" not in capsys.readouterr().err

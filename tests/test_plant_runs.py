@@ -83,7 +83,9 @@ def test_a_plant_of_one_unit_without_waterway_is_the_unit_bit_for_bit(
         assert np.array_equal(unit.frame[c].to_numpy(), alone.frame[other].to_numpy()), c
     summary = dict(alone.summary["units"]["unit1"])
     assert summary.pop("unit") == "unit1"
-    assert summary == unit.summary
+    # each names its own file: the plant's outside any scenarios folder, by its name
+    assert summary.pop("scenario") == plant.name
+    assert summary == {k: v for k, v in unit.summary.items() if k != "scenario"}
 
 
 # -- symmetry and conservation -------------------------------------------------------------

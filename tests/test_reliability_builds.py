@@ -90,6 +90,7 @@ def test_identical_runs_give_identical_files_wherever_started(built_fmus, tmp_pa
         "displacements.png",
         "orbits.png",
         "spectrogram.png",
+        "report.html",
     }
     assert a == b
     text = a["results.json"].decode()

@@ -239,20 +239,18 @@ def test_the_fmus_temporary_folders_are_removed_on_every_way_out(
                     data = data.replace(b'name="m1"', b'name="m1_renamed"')
                 z.writestr(info, data)
         text = text.format(bad=bad)
-    if ending == "interrupt":
-        from hydrocosim.cosim.simulators import FMUSimulator
+    progress = None
+    if ending == "interrupt":  # Ctrl-C between two steps, the run under way
 
-        original = FMUSimulator.do_step
-
-        def interrupted(self, time, step):
-            if time >= 0.05:
+        def progress(k, n):
+            if k > 0:
                 raise KeyboardInterrupt
-            return original(self, time, step)
 
-        monkeypatch.setattr(FMUSimulator, "do_step", interrupted)
     path = write(tmp_path, text)
     try:
-        out = run_scenario(path, out_dir=tmp_path / "out", fmu_paths=built_fmus, plots=False)
+        out = run_scenario(
+            path, out_dir=tmp_path / "out", fmu_paths=built_fmus, plots=False, progress=progress
+        )
         assert out.complete is (ending == "complete")
     except Exception as exc:  # bad input found once the FMUs are loaded
         assert ending == "bad parameter" and exc.exit_code == 2, exc

@@ -123,6 +123,9 @@ def _child(execution: Execution, conn: Any, slot: Any, folder: Path) -> None:
         execution.observers[0] = shared
         for i, sim in enumerate(execution.simulators.values()):
             _mark(sim, i, slot)
+        # every FMU call through the marked methods: not the C step loop, which calls the
+        # FMUs itself (the packages of other tools pay for knowing which call killed them)
+        execution.algorithm.use_kernel = False
         try:
             result = execution.run()
         except HydrocosimError as exc:  # bad input found while loading

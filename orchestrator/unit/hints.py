@@ -25,7 +25,12 @@ def close_names(name: str, candidates: Iterable[str], n: int = 3) -> list[str]:
     if name.lower() in lower and lower[name.lower()] != name:
         return [lower[name.lower()]]
     found = difflib.get_close_matches(name.lower(), list(lower), n=n, cutoff=0.6)
-    return [lower[f] for f in found]
+    if not found:
+        return []
+    # only those about as close as the closest: "stepp" is step, not also min_step
+    ratio = {f: difflib.SequenceMatcher(None, name.lower(), f).ratio() for f in found}
+    best = max(ratio.values())
+    return [lower[f] for f in found if ratio[f] >= best - 0.05]
 
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:

@@ -2,6 +2,7 @@
  * Kernel basics: error messages, the formulation switch and the fixed-step RK4 integrator
  * (fmus/physics/formulation.py, integrators.py).
  */
+#include <locale.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -75,6 +76,59 @@ const char *hc_repr(double v, char *buf, size_t size)
 static double (*volatile libm_pow)(double, double) = pow; /* opaque to the optimiser */
 
 double hc_pow(double x, double y) { return libm_pow(x, y); }
+
+/* the numbers and blanks of a characteristic table's text (hc_suter.c) */
+static int is_digit(char c) { return c >= '0' && c <= '9'; }
+
+static int same_word(const char *a, const char *word) /* ASCII, any case */
+{
+    for (; *word; ++a, ++word)
+        if (*a == '\0' || (*a | 0x20) != *word) return 0;
+    return *a == '\0';
+}
+
+/* text_fields.parse_number's grammar: [+-](digits[.digits]|.digits)[e[+-]digits], or inf,
+   infinity, nan in any case (nothing else strtod reads: hex, nan(...), a locale's point) */
+static int is_number(const char *p)
+{
+    int digits = 0;
+    if (*p == '+' || *p == '-') ++p;
+    if (same_word(p, "inf") || same_word(p, "infinity") || same_word(p, "nan")) return 1;
+    while (is_digit(*p)) ++p, ++digits;
+    if (*p == '.')
+        for (++p; is_digit(*p); ++p) ++digits;
+    if (digits == 0) return 0;
+    if (*p == 'e' || *p == 'E') {
+        ++p;
+        if (*p == '+' || *p == '-') ++p;
+        if (!is_digit(*p)) return 0;
+        while (is_digit(*p)) ++p;
+    }
+    return *p == '\0';
+}
+
+int hc_parse_double(const char *text, double *value)
+{
+    /* strtod follows the host's LC_NUMERIC (a host may run in a locale with ',' as decimal
+       point): write the locale's point in place of '.' before converting */
+    char copy[256], point = localeconv()->decimal_point[0], *stop;
+    size_t i, n = strlen(text);
+    if (n == 0 || n >= sizeof copy || !is_number(text)) return 1;
+    for (i = 0; i <= n; ++i) copy[i] = text[i] == '.' ? point : text[i];
+    *value = strtod(copy, &stop);
+    return stop == copy || *stop != '\0';
+}
+
+int hc_is_space(char c)
+{
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+}
+
+void hc_strip(const char **a, const char **b)
+{
+    while (*a < *b && hc_is_space(**a)) ++*a;
+    while (*b > *a && hc_is_space((*b)[-1])) --*b;
+}
 
 /* the formulation Enumeration (fmus/interface.py FORMULATION): 1 deviation, 2 per-unit */
 int hc_formulation(int value, int *per_unit, HcError *err)

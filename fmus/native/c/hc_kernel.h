@@ -62,6 +62,12 @@ HC_API void hc_error_clear(HcError *err);
 /* x ** y as Python computes it: the C library's pow, called so that no compiler replaces
    pow(x, 2.0) by x * x (which differs from glibc's pow in the last bit now and then) */
 HC_API double hc_pow(double x, double y);
+/* float(text) of Python (text_fields.parse_number's grammar): the whole text, '.' as decimal
+   point whatever the C locale, no hex; 0 on success */
+HC_API int hc_parse_double(const char *text, double *value);
+/* str.isspace of ASCII; hc_strip moves [*a, *b) inward past blanks */
+HC_API int hc_is_space(char c);
+HC_API void hc_strip(const char **a, const char **b);
 /* Shortest round-tripping decimal form of v, as Python's repr(float) [buf >= 32 chars]. */
 HC_API const char *hc_repr(double v, char *buf, size_t size);
 

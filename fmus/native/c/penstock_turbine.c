@@ -52,7 +52,7 @@ Status model_reset(Instance *S)
     if (m->characteristic) { /* the shell: the table, then T_w, then the formulation */
         if (hc_instance_table(S, "PenstockTurbine") == NULL) return Error;
         if (hc_char_turbine_init(&m->chart, S->reals[VR_T_w], HC_DEVIATION, &err) ||
-            hc_formulation(S->strings[VR_formulation], &per_unit, &err) ||
+            hc_formulation(S->integers[VR_formulation], &per_unit, &err) ||
             hc_char_turbine_init(&m->chart, S->reals[VR_T_w], per_unit, &err)) {
             hc_log(S, Error, "PenstockTurbine: %s", err.message);
             return Error;
