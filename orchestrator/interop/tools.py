@@ -22,12 +22,14 @@ the package carries the same system.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import glob
 import os
 import shutil
 import sys
-from collections.abc import Iterable, Mapping, Sequence
+import tempfile
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -239,6 +241,22 @@ def load_ecospy():
     return ecospy
 
 
+@contextlib.contextmanager
+def _own_tmpdir() -> Iterator[None]:
+    """TMPDIR a fresh folder for the block (a library's leftovers in it), removed after."""
+    folder = tempfile.mkdtemp(prefix="hydrocosim-ecos-")
+    before = os.environ.get("TMPDIR")
+    os.environ["TMPDIR"] = folder
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop("TMPDIR", None)
+        else:
+            os.environ["TMPDIR"] = before
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def run_ecos(
     ssp: Path | str, stop: float | None = None, variables: Iterable[str] | None = None
 ) -> pd.DataFrame:
@@ -249,19 +267,20 @@ def run_ecos(
     ecospy.EcosLib.set_log_level("warn")
     system, _, step, n = _plan(ssp, stop)
     wanted = _outputs(system, variables)
-    sim = ecospy.EcosSimulation(step, ssp_path=str(ssp))
-    try:
-        if not sim.init(system.start, PARAMETER_SET):
-            raise RuntimeError(f"ecos could not initialise {ssp}")
-        names = [f"{c}::{v}" for c, v in wanted]
-        rows = np.empty((n + 1, len(wanted)))
-        for k in range(n + 1):
-            if k:
-                sim.step(1)
-            rows[k] = [sim.get_real(name) for name in names]
-        sim.terminate()
-    finally:
-        sim.free()
+    with _own_tmpdir():  # ecos unpacks the package into TMPDIR and leaves it there
+        sim = ecospy.EcosSimulation(step, ssp_path=str(ssp))
+        try:
+            if not sim.init(system.start, PARAMETER_SET):
+                raise RuntimeError(f"ecos could not initialise {ssp}")
+            names = [f"{c}::{v}" for c, v in wanted]
+            rows = np.empty((n + 1, len(wanted)))
+            for k in range(n + 1):
+                if k:
+                    sim.step(1)
+                rows[k] = [sim.get_real(name) for name in names]
+            sim.terminate()
+        finally:
+            sim.free()
     return pd.DataFrame(
         np.column_stack([_grid(system.start, step, n), rows]),
         columns=["time", *(f"{c}.{v}" for c, v in wanted)],
