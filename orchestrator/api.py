@@ -107,11 +107,14 @@ def run(
     **keywords: Any,
 ) -> RunOutput:
     """Run one scenario: the co-simulation of its FMUs, or with ``monolithic`` the monolithic
-    reference (scipy DOP853 over the same physics).
+    reference (scipy DOP853 over the same physics); or an SSP package (``*.ssp``) with the
+    master, as ``hydrocosim run x.ssp`` does (:func:`hydrocosim.interop.run.run_ssp`).
 
     Parameters
     ----------
-    scenario : a scenario file (TOML) or a :class:`~hydrocosim.unit.scenario.Scenario`
+    scenario : a scenario file (TOML), an SSP package (``*.ssp``: its own FMUs, the only
+        override ``end_time``; not ``monolithic`` nor ``fmu_paths``) or a
+        :class:`~hydrocosim.unit.scenario.Scenario`
     out : folder to write ``results.csv``, ``results.json``, ``results.parquet``,
         ``summary.json`` and the plots into; nothing is written if ``None``. The folder is
         checked and locked before anything runs and written as a whole: the new set replaces
@@ -134,6 +137,17 @@ def run(
         ``.frame`` (pandas), ``.summary`` (every metric), ``.record`` (the ``--json`` record),
         ``.complete``, ``.error``, ``.files``.
     """
+    if isinstance(scenario, str | Path) and Path(scenario).suffix.lower() == ".ssp":
+        return _run_package(
+            Path(scenario),
+            out,
+            plots,
+            monolithic,
+            progress,
+            fmu_paths,
+            force,
+            dotted_overrides(keywords, overrides),
+        )
     return run_scenario(
         scenario,
         dotted_overrides(keywords, overrides),
@@ -143,6 +157,34 @@ def run(
         plots=plots,
         write=out is not None,
         monolithic=monolithic,
+        force=force,
+    )
+
+
+def _run_package(
+    package: Path,
+    out: Path | str | None,
+    plots: bool,
+    monolithic: bool,
+    progress: ProgressCallback | None,
+    fmu_paths: Mapping[str, Path] | None,
+    force: bool,
+    overrides: Mapping[str, Any],
+) -> RunOutput:
+    """:func:`run` of an SSP package: the master over the package's own FMUs."""
+    from .interop.run import run_ssp
+
+    if monolithic:
+        raise ScenarioError(str(package), "monolithic", "expected a scenario file, not a package")
+    if fmu_paths:
+        raise ScenarioError(str(package), "fmu_paths", "a package runs the FMUs it holds")
+    return run_ssp(
+        package,
+        Path(out) if out is not None else None,
+        progress=progress,
+        plots=plots,
+        write=out is not None,
+        overrides=overrides,
         force=force,
     )
 

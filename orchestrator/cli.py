@@ -183,46 +183,33 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario_path = Path(args.scenario)
     with _phases(args.no_progress, before=lambda phase: close()):
         try:
+            overrides = _overrides(args)
             if scenario_path.suffix.lower() == ".ssp":  # an SSP package (interop/ssp.py)
-                from .interop.run import default_ssp_out_dir, run_ssp
+                from .interop.run import default_ssp_out_dir
 
                 if args.monolithic:
                     raise ScenarioError(args.scenario, "--monolithic", "expected a scenario file")
                 if out_dir is None:
                     out_dir = default_ssp_out_dir(scenario_path)
-                if args.json:  # checked before anything runs
-                    check_output_file(
-                        Path(args.json), "--json", inputs=[scenario_path], folders=[out_dir]
-                    )
-                out = run_ssp(
-                    scenario_path,
-                    out_dir,
-                    progress=update,
-                    plots=not args.no_plots,
-                    overrides=_overrides(args),
-                    force=args.force,
-                )
-            else:
+            elif out_dir is None:  # the rule of hydrocosim suite (unit/runner.py)
                 from .unit.result_paths import default_out_dir
                 from .unit.scenario import load_scenario
 
-                overrides = _overrides(args)
-                if out_dir is None:  # the rule of hydrocosim suite (unit/runner.py)
-                    scenario = load_scenario(scenario_path, overrides)
-                    out_dir = default_out_dir(scenario, scenario_path, monolithic=args.monolithic)
-                if args.json:  # checked before anything runs
-                    check_output_file(
-                        Path(args.json), "--json", inputs=[scenario_path], folders=[out_dir]
-                    )
-                out = api.run(
-                    scenario_path,
-                    out=out_dir,
-                    progress=update,
-                    plots=not args.no_plots,
-                    monolithic=args.monolithic,
-                    overrides=overrides,
-                    force=args.force,
+                scenario = load_scenario(scenario_path, overrides)
+                out_dir = default_out_dir(scenario, scenario_path, monolithic=args.monolithic)
+            if args.json:  # checked before anything runs
+                check_output_file(
+                    Path(args.json), "--json", inputs=[scenario_path], folders=[out_dir]
                 )
+            out = api.run(
+                scenario_path,
+                out=out_dir,
+                progress=update,
+                plots=not args.no_plots,
+                monolithic=args.monolithic,
+                overrides=overrides,
+                force=args.force,
+            )
         finally:
             close()
     cause = out.result.error.__cause__ if out.result.error is not None else None

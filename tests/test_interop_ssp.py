@@ -136,6 +136,29 @@ def test_master_runs_the_package_exactly_like_the_scenario(packages, references,
     assert out.summary["case"] == {"steady": "steady", "load": "load-5", "closure": "1.1"}[kind]
 
 
+def test_the_api_runs_a_package_as_the_command_line_does(packages, references, tmp_path):
+    """``hydrocosim.run("x.ssp")`` is ``hydrocosim run x.ssp``: the master over the package's
+    FMUs (the scenario's results to the bit), nothing written without ``out``, ``end_time`` the
+    only override, anything else a one-line error naming the keyword before anything runs."""
+    import hydrocosim
+    from hydrocosim import ScenarioError
+
+    ssp = packages["load"][1]
+    out = hydrocosim.run(str(ssp))
+    assert out.complete and out.out_dir is None and not out.files
+    ref = references["load"]
+    for column in ref.columns:
+        assert np.array_equal(out.frame[column].to_numpy(), ref[column].to_numpy()), column
+    assert out.summary["case"] == "load-5"
+    short = hydrocosim.run(ssp, end_time=1.0, out=tmp_path / "o", plots=False)
+    assert short.frame["time"].iloc[-1] == pytest.approx(1.0) and short.files
+    assert np.array_equal(short.frame["Shafting.speed"], ref["Shafting.speed"][: len(short.frame)])
+    with pytest.raises(ScenarioError, match=r"^keyword argument: T_w: an SSP run takes only"):
+        hydrocosim.run(ssp, T_w=2.0)
+    with pytest.raises(ScenarioError, match=r"load\.ssp: monolithic: expected a scenario file"):
+        hydrocosim.run(ssp, monolithic=True)
+
+
 def test_run_of_a_package_writes_the_plots_of_its_scenario(packages, tmp_path):
     """``hydrocosim run X.ssp`` writes what ``run`` writes for the scenario: the results and,
     for a closure law, the time series, displacement, orbit and spectrogram plots (PNG)."""

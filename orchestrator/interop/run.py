@@ -44,7 +44,7 @@ from ..unit.interface import BLOCKS, DERIVATIVE_OUTPUTS, SHAFTING, standstill_st
 from ..unit.plant_scenario import PlantScenario
 from ..unit.result_paths import override_record, scenario_name
 from ..unit.runner import RunOutput, commit_run_files, summarizer
-from ..unit.scenario import Scenario, validate_scenario
+from ..unit.scenario import Scenario, origins_of, validate_scenario
 from .ssp import (
     ANNOTATION_TYPE,
     COUPLING_ANNOTATION_TYPE,
@@ -361,9 +361,13 @@ def run_ssp(
     path = Path(path)
     system = read_ssp(path)
     stop = None
+    origins = origins_of(overrides)
     for key, value in (overrides or {}).items():
         if key != "scenario.end_time":
-            raise ScenarioError("command line", key, "an SSP run takes only --end as an override")
+            where, label = origins.get(key, ("command line", key))
+            raise ScenarioError(
+                where, label, "an SSP run takes only the end time (--end, end_time) as an override"
+            )
         stop = float(value)
         check_experiment(system, path, stop)
         system.stop = stop
