@@ -369,10 +369,7 @@ class ShaftingCore(_Core):
 
     @property
     def angular_acceleration(self) -> float:
-        try:
-            return self._accelerations()[0] / self._block.model.params.omega_r
-        except _UNDEFINED as exc:
-            return self._undefined("angular_acceleration", exc)
+        return self._acceleration_output(0, "angular_acceleration")
 
     @property
     def omega(self) -> float:
@@ -393,36 +390,40 @@ class ShaftingCore(_Core):
 
     @property
     def x2(self) -> float:
-        try:
-            state = self._state()
-            return self._block.model.runner_position(*state[1:4])[0]
-        except _UNDEFINED as exc:
-            return self._undefined("x2", exc)
+        return self._runner_output(0, "x2")
 
     @property
     def y2(self) -> float:
-        try:
-            state = self._state()
-            return self._block.model.runner_position(*state[1:4])[1]
-        except _UNDEFINED as exc:
-            return self._undefined("y2", exc)
+        return self._runner_output(1, "y2")
 
     @property
     def r1(self) -> float:
-        return math.hypot(self.x1, self.y1)
+        return self._runner_output(2, "r1")
 
     @property
     def r2(self) -> float:
-        return math.hypot(self.x2, self.y2)
+        return self._runner_output(3, "r2")
 
     @property
     def reaction_torque(self) -> float:
+        return self._acceleration_output(1, "reaction_torque")
+
+    def _runner_output(self, index: int, name: str) -> float:
+        """Output ``index`` of :meth:`ShaftingModel.runner_outputs` (x2, y2, r1, r2)."""
         try:
-            _, xdd, ydd = self._accelerations()
-            model = self._block.model
-            return model.reaction_torque(self._block.state, xdd, ydd) / model.params.M_gB
+            state = self._state()
+            return self._block.model.runner_outputs(state)[index]
         except _UNDEFINED as exc:
-            return self._undefined("reaction_torque", exc)
+            return self._undefined(name, exc)
+
+    def _acceleration_output(self, index: int, name: str) -> float:
+        """Output ``index`` of :meth:`ShaftingModel.acceleration_outputs` (angular
+        acceleration, reaction torque)."""
+        try:
+            accelerations = self._accelerations()
+            return self._block.model.acceleration_outputs(self._block.state, *accelerations)[index]
+        except _UNDEFINED as exc:
+            return self._undefined(name, exc)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         check_step("Shafting", current_time, step_size)

@@ -121,13 +121,13 @@ class CoupledSystem:
         qpu, hpu = self.shafting.per_unit(q), self.shafting.per_unit(head)
         load = self.load(t)
         thdd, xdd, ydd = sm.accelerations(shaft, torque, load, qpu, hpu)
-        accel = thdd / sm.params.omega_r
+        accel, reaction = sm.acceleration_outputs(shaft, thdd, xdd, ydd)
         if self.governor.mode == "pid":
             dz, dy = self.governor.derivatives((z, y), speed, accel)
         else:
             dz, dy = 0.0, 0.0
         deriv = [dq, dz, dy, accel, sm.omega(speed), shaft[4], shaft[5], xdd, ydd]
-        x2, y2 = sm.runner_position(shaft[1], shaft[2], shaft[3])
+        x2, y2, r1, r2 = sm.runner_outputs(shaft)
         out = {
             "PenstockTurbine.torque": torque,
             "PenstockTurbine.flow": q,
@@ -141,9 +141,9 @@ class CoupledSystem:
             "Shafting.y1": shaft[3],
             "Shafting.x2": x2,
             "Shafting.y2": y2,
-            "Shafting.r1": math.hypot(shaft[2], shaft[3]),
-            "Shafting.r2": math.hypot(x2, y2),
-            "Shafting.reaction_torque": sm.reaction_torque(shaft, xdd, ydd) / sm.params.M_gB,
+            "Shafting.r1": r1,
+            "Shafting.r2": r2,
+            "Shafting.reaction_torque": reaction,
         }
         return deriv, out
 

@@ -226,9 +226,19 @@ class ShaftingModel:
         cc = self.k2r * (-x * st + y * ct)
         tau = self.driving_torque(speed, torque, load_torque)
         thdd = (tau - cc + self.Ue * (rx * st - ry * ct) / self.Ms) / self.J_reduced
-        xdd = (rx + self.Ue * thdd * st) / self.Ms
-        ydd = (ry - self.Ue * thdd * ct) / self.Ms
+        xdd, ydd = self.lateral_accelerations(rx, ry, thdd, ct, st)
         return thdd, xdd, ydd
+
+    def lateral_accelerations(
+        self, rx: float, ry: float, theta_ddot: float, cos_theta: float, sin_theta: float
+    ) -> tuple[float, float]:
+        """(x1'', y1'') [m/s^2] of the lateral Lagrange equations M_s x1'' - U_e sin(theta)
+        theta'' = R_x, M_s y1'' + U_e cos(theta) theta'' = R_y for a given theta'' [rad/s^2]
+        (docs/model.md, Equations of motion); (R_x, R_y) from :meth:`lateral_forces`."""
+        return (
+            (rx + self.Ue * theta_ddot * sin_theta) / self.Ms,
+            (ry - self.Ue * theta_ddot * cos_theta) / self.Ms,
+        )
 
     def derivatives(
         self,
@@ -266,6 +276,22 @@ class ShaftingModel:
         _, theta, x, y, _, _ = state
         ct, st = math.cos(theta), math.sin(theta)
         return self.Ue * (-st * xdd + ct * ydd) + self.k2r * (-x * st + y * ct)
+
+    # -- outputs ----------------------------------------------------------------------------
+    def runner_outputs(self, state: Sequence[float]) -> tuple[float, float, float, float]:
+        """The Shafting outputs of the state alone: the runner centre x2, y2 and the radial
+        displacements r1 = |(x1, y1)|, r2 = |(x2, y2)| [m]."""
+        x2, y2 = self.runner_position(state[1], state[2], state[3])
+        return x2, y2, math.hypot(state[2], state[3]), math.hypot(x2, y2)
+
+    def acceleration_outputs(
+        self, state: Sequence[float], thdd: float, xdd: float, ydd: float
+    ) -> tuple[float, float]:
+        """The Shafting outputs of the accelerations (:meth:`accelerations`): the angular
+        acceleration theta''/omega_r [pu/s] (dx/dt, dX/dt) and the reaction torque
+        tau_r/M_gB [pu] (:meth:`reaction_torque`)."""
+        p = self.params
+        return thdd / p.omega_r, self.reaction_torque(state, xdd, ydd) / p.M_gB
 
     def energy(self, state: Sequence[float]) -> float:
         """Mechanical energy T + U of the shaft [J] (docs/model.md, Lagrangian); conserved when all

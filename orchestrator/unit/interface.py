@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import Final, Literal
 
+from hydrocosim.fmus import interface as fmu_interface
+
 from ..cosim.connections import Connection, VariableRef
 from ..cosim.stopping import ThresholdStop
 
@@ -25,35 +27,42 @@ BLOCKS: tuple[str, str, str] = (PENSTOCK_TURBINE, GOVERNOR_SERVO, SHAFTING)
 LOAD_TORQUE_INPUT = (SHAFTING, "load_torque")
 """The master-driven input: load torque m_g (deviation) or M_g (per-unit) [pu]."""
 
-UNIT_INTERFACE: dict[str, dict[str, tuple[str, str]]] = {
-    PENSTOCK_TURBINE: {
-        "speed": ("input", "pu"),
-        "opening": ("input", "pu"),
-        "torque": ("output", "pu"),
-        "flow": ("output", "pu"),
-        "head": ("output", "pu"),
-    },
-    GOVERNOR_SERVO: {
-        "speed": ("input", "pu"),
-        "angular_acceleration": ("input", "1/s"),
-        "opening": ("output", "pu"),
-    },
-    SHAFTING: {
-        "torque": ("input", "pu"),
-        "load_torque": ("input", "pu"),
-        "flow": ("input", "pu"),
-        "head": ("input", "pu"),
-        "speed": ("output", "pu"),
-        "angular_acceleration": ("output", "1/s"),
-        "omega": ("output", "rad/s"),
-        "x1": ("output", "m"),
-        "y1": ("output", "m"),
-        "x2": ("output", "m"),
-        "y2": ("output", "m"),
-    },
+REQUIRED_VARIABLES: dict[str, tuple[str, ...]] = {
+    PENSTOCK_TURBINE: ("speed", "opening", "torque", "flow", "head"),
+    GOVERNOR_SERVO: ("speed", "angular_acceleration", "opening"),
+    SHAFTING: (
+        "torque",
+        "load_torque",
+        "flow",
+        "head",
+        "speed",
+        "angular_acceleration",
+        "omega",
+        "x1",
+        "y1",
+        "x2",
+        "y2",
+    ),
 }
-"""The documented interface of each block (README): variable -> (causality, unit). Besides
-the exchanged signals it holds the outputs the metrics and the standstill stop read."""
+"""The variables an FMU of each block must have (a foreign FMU too): the exchanged signals
+and the outputs the metrics and the standstill stop read."""
+
+
+def _declared(block: str) -> dict[str, tuple[str, str]]:
+    """Variable -> (causality, unit) of the inputs and outputs hydrocosim's FMUs of ``block``
+    declare (:mod:`hydrocosim.fmus.interface`)."""
+    return {
+        **{name: ("input", unit) for name, unit, *_ in fmu_interface.INPUTS[block]},
+        **{name: ("output", unit) for name, unit, _ in fmu_interface.OUTPUTS[block]},
+    }
+
+
+UNIT_INTERFACE: dict[str, dict[str, tuple[str, str]]] = {
+    block: {name: _declared(block)[name] for name in names}
+    for block, names in REQUIRED_VARIABLES.items()
+}
+"""The documented interface of each block: variable -> (causality, unit) of
+:data:`REQUIRED_VARIABLES`, as hydrocosim's FMUs declare them (:mod:`hydrocosim.fmus.interface`)."""
 
 DERIVATIVE_OUTPUTS: dict[VariableRef, str] = {
     VariableRef(SHAFTING, "speed"): "angular_acceleration",

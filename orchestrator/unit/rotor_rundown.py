@@ -71,12 +71,8 @@ def run_down(
     def f(t: float, s: Sequence[float]) -> list[float]:
         theta, w = w0 * t - 0.5 * rate * t * t, w0 - rate * t
         rx, ry = model.lateral_forces(theta, w, s[0], s[1], s[2], s[3], flow_pu, head_pu)
-        return [
-            s[2],
-            s[3],
-            (rx - model.Ue * math.sin(theta) * rate) / model.Ms,
-            (ry + model.Ue * math.cos(theta) * rate) / model.Ms,
-        ]
+        xdd, ydd = model.lateral_accelerations(rx, ry, -rate, math.cos(theta), math.sin(theta))
+        return [s[2], s[3], xdd, ydd]
 
     shaft = rl.linearise(model, start)  # start state at rated flow and head: a guess
     z = shaft.response()
