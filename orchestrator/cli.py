@@ -26,6 +26,8 @@ from .errors import (
     printable,
 )
 from .fmus.version import __version__
+from .overrides import command_line_overrides as _overrides
+from .overrides import parameter_set_name as _set_name
 
 PROG = "hydrocosim"
 
@@ -34,60 +36,6 @@ def _say(*parts: object, file: Any = None, sep: str = " ") -> None:
     """``print`` with every character a terminal would act on escaped (:func:`printable`):
     text from scenario files and FMUs reaches the terminal as text."""
     print(printable(sep.join(str(p) for p in parts)), file=file or sys.stdout)
-
-
-def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    """Dotted scenario overrides from ``--step``, ``--rtol``, ``--atol``, ``--min-step``,
-    ``--max-step``, ``--error``, ``--scheme``, ``--end``, ``--extrapolation``, ``--fmus``,
-    ``--fmi``, ``--waterway``, ``--parameter-set`` and ``--set NAME=VALUE``, each remembering
-    its option
-    (a bad value is then blamed on the command line, not on the scenario file)."""
-    from .unit.scenario import Overrides, parse_value
-
-    out = Overrides()
-    for option, dest, key in (
-        ("--step", "step", "coupling.step"),
-        ("--rtol", "rtol", "coupling.rtol"),
-        ("--atol", "atol", "coupling.atol"),
-        ("--min-step", "min_step", "coupling.min_step"),
-        ("--max-step", "max_step", "coupling.max_step"),
-        ("--error", "error", "coupling.error"),
-        ("--scheme", "scheme", "coupling.scheme"),
-        ("--extrapolation", "extrapolation", "coupling.extrapolation"),
-        ("--end", "end", "scenario.end_time"),
-        ("--fmus", "fmus", "fmus.kind"),
-        ("--fmi", "fmi", "fmus.fmi"),
-        ("--waterway", "waterway", "fmus.waterway"),
-    ):
-        if getattr(args, dest, None) is not None:
-            out.set(key, getattr(args, dest), "command line", option)
-    parameter_set = getattr(args, "parameter_set", None)
-    if parameter_set is not None:
-        out.set(
-            "scenario.parameter_set", _set_name(parameter_set), "command line", "--parameter-set"
-        )
-    for item in args.set or []:
-        name, sep, text = item.partition("=")
-        if not sep or not name.strip():
-            raise ScenarioError("command line", "--set", f"expected NAME=VALUE, got {item!r}")
-        try:
-            value = parse_value(text)
-        except ValueError:
-            raise ScenarioError(
-                "command line",
-                f"--set {name.strip()}",
-                f"expected a number or true/false, got {text!r}",
-            ) from None
-        out.set(f"parameters.{name.strip()}", value, "command line", f"--set {name.strip()}")
-    return out
-
-
-def _set_name(text: str) -> str:
-    """A ``--parameter-set``: a bundled set's name, or a file made absolute (relative to the
-    current folder)."""
-    from hydrocosim.fmus.physics.parameters import is_parameter_set_file
-
-    return str(Path(text).absolute()) if is_parameter_set_file(text) else text
 
 
 def format_summary(s: dict[str, Any]) -> str:

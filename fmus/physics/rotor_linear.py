@@ -39,6 +39,9 @@ from .formulation import PER_UNIT
 from .shafting import ShaftingModel, ShaftingParameters
 from .turbine import SurfaceCluster, turbine_torque
 
+RPM = 60.0 / (2.0 * math.pi)
+"""Revolutions per minute of one rad/s: rad/s -> r/min."""
+
 ANGLES = 8
 """Rotation angles per revolution for the averages and the 1x harmonic."""
 POSITION_STEP = 1e-9

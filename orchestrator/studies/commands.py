@@ -22,9 +22,9 @@ def _client(args: argparse.Namespace) -> Any:
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     """Dotted overrides of the base scenario from ``--set``, ``--end``, ``--step``, ..."""
-    from ..cli import _overrides as cli_overrides
+    from ..overrides import command_line_overrides
 
-    return cli_overrides(args)
+    return command_line_overrides(args)
 
 
 def _records(frame: Any) -> list[dict[str, Any]]:

@@ -28,11 +28,11 @@ def _code_digest() -> str:
     """Digest of the sources the critical speeds come from (a change computes them anew)."""
     from hydrocosim.fmus.physics import rotor_linear, shaft_forces, shafting, turbine
 
-    from . import rotor
-
     digest = hashlib.sha256()
-    for module in (rotor, rotor_linear, shafting, shaft_forces, turbine):
-        digest.update(Path(str(module.__file__)).read_bytes())
+    rotor = Path(__file__).with_name("rotor.py")  # read, not imported: rotor imports this module
+    physics = (rotor_linear, shafting, shaft_forces, turbine)
+    for path in (rotor, *(Path(str(m.__file__)) for m in physics)):
+        digest.update(path.read_bytes())
     return digest.hexdigest()
 
 

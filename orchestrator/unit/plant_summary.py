@@ -21,10 +21,7 @@ from matplotlib.figure import Figure
 
 from . import metrics
 from .plant_scenario import WATERWAY, PlantScenario
-from .summary import _num, run_keys, summarize
-
-UNITS_KEY = "units"
-"""Summary and record key of the units' summaries (records), by unit name (in order)."""
+from .summary import UNITS_KEY, _num, run_keys, summarize
 
 WATERWAY_COLUMNS = ("tank_level", "manifold_head", "tunnel_flow", "tank_flow", "outflow")
 
@@ -206,29 +203,13 @@ def format_plant_summary(summary: dict[str, Any], format_unit) -> str:
     return "\n".join(lines)
 
 
-def plant_record(summary: dict[str, Any], unit_record) -> dict[str, Any]:
-    """The ``--json`` additions of a plant's record: the formulation, the units' records
-    (``unit``, their governor ``mode``, speed and head minima besides the unit keys) and the
-    Waterway's metrics."""
-    units = []
-    for name, u in summary[UNITS_KEY].items():
-        rec = {"unit": name, **unit_record(u)}
-        rec["mode"] = "law" if u.get("closing_time") is not None else "pid"
-        rec["speed_min"], rec["head_min"] = u.get("speed_min"), u.get("head_min")
-        units.append(rec)
-    return {
-        "formulation": summary.get("formulation"),
-        UNITS_KEY: units,
-        WATERWAY: summary.get(WATERWAY),
-    }
-
-
 def save_plant_plots(
     frame: pd.DataFrame, scenario: PlantScenario, out_dir: Path
 ) -> dict[str, Path]:
     """Every unit's plots (``<unit>-timeseries.png``, ...) and the Waterway's
     (``waterway.png``: tank level, manifold head, flows)."""
-    from .plotting import save_figure, save_run_plots
+    from .figures import save_figure
+    from .plotting import save_run_plots
 
     files: dict[str, Path] = {}
     for name, unit in zip(scenario.unit_names, scenario.unit_scenarios(), strict=True):
@@ -244,7 +225,7 @@ def save_plant_plots(
 def plot_waterway(frame: pd.DataFrame, title: str = "") -> Figure:
     """The Waterway over time: tank level [m], manifold head [pu], tunnel, tank and outflow
     [m^3/s]."""
-    from .plotting import _figure
+    from .figures import figure as _figure
 
     fig, axes = _figure(None, 3, 1, (8.0, 6.0))
     t = frame["time"].to_numpy()

@@ -18,7 +18,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from ..errors import printable
-from ..results import atomic_write
+from .figures import figure as _figure
+from .figures import save_figure as save_figure
 from .orbit_plots import orbit_windows as orbit_windows  # the shaft's plots, re-exported
 from .orbit_plots import plot_orbits as plot_orbits
 from .orbit_plots import plot_spectrogram as plot_spectrogram
@@ -40,15 +41,6 @@ SHAFT_PANELS = (
     ("Shafting.y2", "runner y2"),
 )
 """Displacements plotted over time [mm]."""
-
-
-def _figure(
-    fig: Figure | None, rows: int, cols: int, size: tuple[float, float]
-) -> tuple[Figure, np.ndarray]:
-    if fig is None:
-        fig = Figure(figsize=size, layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
-    return fig, axes
 
 
 def plot_time_series(
@@ -205,13 +197,6 @@ def _case_key(case: str) -> tuple:
         return (0, tuple(int(p) for p in case.split(".")))
     except ValueError:
         return (1, case)
-
-
-def save_figure(fig: Figure, path: Path, dpi: int = 110) -> Path:
-    """Write ``fig`` as PNG, atomically."""
-    path = Path(path)
-    atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=dpi, metadata={"Software": None}))
-    return path
 
 
 def plot_tank_level(

@@ -40,7 +40,7 @@ shaft)."""
 WHIRLS = ("forward", "backward")
 PREFIX = {"forward": "fw", "backward": "bw"}
 MM = 1e3
-RPM = 60.0 / (2.0 * math.pi)
+RPM = rl.RPM
 """rad/s → r/min."""
 
 
@@ -232,7 +232,7 @@ class RotorAnalysis:
         """Write ``campbell.csv``, ``critical_speeds.csv``, ``summary.json`` and (with
         ``plots``) ``campbell.png``, ``stability.png``, ``unbalance.png`` into ``out_dir``."""
         from ..results import write_json
-        from .plotting import save_figure
+        from .figures import save_figure
 
         out_dir = Path(out_dir)
         crit = pd.DataFrame([c.as_dict() for c in self.critical_speeds])

@@ -4,12 +4,15 @@ the analysis and an optional figure and returns the figure."""
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from .rotor import RPM, RotorAnalysis
+from hydrocosim.fmus.physics.rotor_linear import RPM
+
+if TYPE_CHECKING:  # rotor imports this module in its plot methods
+    from .rotor import RotorAnalysis
 
 
 def _mark_speeds(a: RotorAnalysis, ax: Any) -> None:

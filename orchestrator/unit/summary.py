@@ -21,7 +21,11 @@ from hydrocosim.fmus.physics import turbine
 from hydrocosim.fmus.physics.turbine import SurfaceCluster
 
 from . import metrics
+from .plant_scenario import WATERWAY
 from .scenario import Scenario
+
+UNITS_KEY = "units"
+"""Summary and record key of a plant's units' summaries (records), by unit name (in order)."""
 
 SPEED = "Shafting.speed"
 OPENING = "GovernorServo.opening"
@@ -371,7 +375,22 @@ def record(summary: dict[str, Any]) -> dict[str, Any]:
             rec[key] = list(value)  # critical passage times, validity warnings
     rec["paper"] = dict(summary.get("paper") or {})
     if summary.get("units"):  # a plant: its units' records and the Waterway (docs/plant.md)
-        from .plant_summary import plant_record
-
         rec.update(plant_record(summary, record))
     return rec
+
+
+def plant_record(summary: dict[str, Any], unit_record) -> dict[str, Any]:
+    """The ``--json`` additions of a plant's record: the formulation, the units' records
+    (``unit``, their governor ``mode``, speed and head minima besides the unit keys) and the
+    Waterway's metrics."""
+    units = []
+    for name, u in summary[UNITS_KEY].items():
+        rec = {"unit": name, **unit_record(u)}
+        rec["mode"] = "law" if u.get("closing_time") is not None else "pid"
+        rec["speed_min"], rec["head_min"] = u.get("speed_min"), u.get("head_min")
+        units.append(rec)
+    return {
+        "formulation": summary.get("formulation"),
+        UNITS_KEY: units,
+        WATERWAY: summary.get(WATERWAY),
+    }
