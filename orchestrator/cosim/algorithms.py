@@ -53,10 +53,9 @@ from .coupling import (
     Link,
     Pairs,
     _checker,
-    check_outputs_finite,
 )
 from .manipulators import Manipulator
-from .simulator import Simulator
+from .simulator import Simulator, check_outputs_finite
 
 __all__ = [
     "ALGORITHMS",

@@ -13,12 +13,10 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
-import numpy as np
-
 from ..errors import FMUError
 from .connections import Connection, VariableRef
 from .manipulators import Manipulator
-from .simulator import Simulator
+from .simulator import Simulator, check_outputs_finite
 
 Extrapolation = Literal["none", "linear"]
 EXTRAPOLATIONS: tuple[str, ...] = ("none", "linear")
@@ -45,19 +43,6 @@ class Link:
     """Position in ``target.inputs``."""
     derivative_index: int = -1
     """Position of the source's derivative output in ``source.outputs``, or -1."""
-
-
-def check_outputs_finite(sim: Simulator, time: float) -> None:
-    """Raise :class:`FMUError` naming the first NaN/Inf output of ``sim`` at ``time`` [s]."""
-    out = sim.outputs
-    # the sum is NaN/Inf if any value is; only then look closer (a Python sum of the few
-    # values costs a fraction of a numpy reduction)
-    if out.size and not math.isfinite(sum(out.tolist())):
-        bad = [n for n, v in zip(sim.output_names, out, strict=True) if not np.isfinite(v)]
-        if bad:
-            raise FMUError(
-                sim.name, time, f"output is {out[sim.output_index(bad[0])]}", variable=bad[0]
-            )
 
 
 def _checker(sim: Simulator, indices: Sequence[int] | None = None) -> Callable[[float], None]:

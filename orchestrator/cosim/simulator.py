@@ -14,13 +14,14 @@ any number of ``write_inputs``/``read_outputs`` → ``exit_initialization`` →
 from __future__ import annotations
 
 import ctypes
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import FMUError, ModelError
 from .model import ModelInfo
 
 ParameterValue = float | int | bool | str | tuple[float, ...]
@@ -145,3 +146,16 @@ class Simulator(ABC):
         """Go back to the state kept by the last :meth:`save_state` (the slot is kept, so a
         step may be repeated more than once)."""
         raise NotImplementedError(f"{self.name} cannot restore its state")
+
+
+def check_outputs_finite(sim: Simulator, time: float) -> None:
+    """Raise :class:`FMUError` naming the first NaN/Inf output of ``sim`` at ``time`` [s]."""
+    out = sim.outputs
+    # the sum is NaN/Inf if any value is; only then look closer (a Python sum of the few
+    # values costs a fraction of a numpy reduction)
+    if out.size and not math.isfinite(sum(out.tolist())):
+        bad = [n for n, v in zip(sim.output_names, out, strict=True) if not np.isfinite(v)]
+        if bad:
+            raise FMUError(
+                sim.name, time, f"output is {out[sim.output_index(bad[0])]}", variable=bad[0]
+            )

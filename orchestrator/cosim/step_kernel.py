@@ -355,7 +355,7 @@ class KernelPlan:
         sim = self.sims[p.fail_block]
         kind = KINDS[p.fail_kind]
         if kind == "nan":
-            from .algorithms import check_outputs_finite
+            from .simulator import check_outputs_finite
 
             check_outputs_finite(sim, time)
             return  # (only a value that is finite after all: nothing to raise)

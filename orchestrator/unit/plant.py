@@ -2,7 +2,7 @@
 
 Each unit is its three FMUs under the unit's name (``unit1.PenstockTurbine``,
 ``unit1.GovernorServo``, ``unit1.Shafting``), loaded and checked as a unit alone
-(:func:`~hydrocosim.unit.runner.load_unit`); the Waterway is one more FMU. The plant is data
+(:func:`~hydrocosim.unit.unit_execution.load_unit`); the Waterway is one more FMU. The plant is data
 for the master: the units' connections under their prefixes, the Waterway's (each unit's
 penstock flow to an outlet, the manifold head to each unit's ``inlet_head``), a load-torque
 manipulator per unit whose load changes (a constant load is the input's start value), a
@@ -39,8 +39,8 @@ from .interface import (
 )
 from .loads import LoadTorqueManipulator
 from .plant_scenario import WATERWAY, PlantScenario
-from .runner import SimulatorFactory, check_output_variables, load_unit
 from .scenario import FMU_KINDS, Scenario
+from .unit_execution import SimulatorFactory, check_output_variables, load_unit
 
 INLET_HEAD = "inlet_head"
 """The PenstockTurbine input that takes the manifold head."""
@@ -176,7 +176,7 @@ def build_plant_execution(
     factory: SimulatorFactory | None = None,
 ) -> Execution:
     """The execution of a plant (simulators loaded, nothing instantiated yet): every unit's
-    blocks checked as :func:`~hydrocosim.unit.runner.load_unit` checks a unit's, the Waterway's
+    blocks checked as :func:`~.unit_execution.load_unit` checks a unit's, the Waterway's
     interface, parameters and the plant's connections, before any FMU starts."""
     from ..cosim.simulators import FMUSimulator
 

@@ -281,7 +281,7 @@ def run_report_html(folder: Path) -> str:
 
 def suite_report_html(folder: Path) -> str:
     """The report of the suite whose tables folder is ``folder``."""
-    from . import suite as suite_module
+    from . import suite_tables as suite_module
 
     data = _read_json(folder / SUITE_RECORDS, folder)
     records = data.get("records") or []
@@ -352,7 +352,7 @@ def write_report(folder: Path | str, into: Path | str | None = None) -> Path:
     folder = Path(folder)
     if not folder.is_dir():
         raise ScenarioError(str(folder), "(report)", "expected a result folder")
-    from .suite import TABLES_FOLDER
+    from .result_paths import TABLES_FOLDER
 
     if not (folder / "summary.json").is_file() and is_suite_folder(folder / TABLES_FOLDER):
         folder = folder / TABLES_FOLDER  # a suite's results root: its tables folder

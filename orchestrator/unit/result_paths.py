@@ -16,6 +16,9 @@ from typing import Any
 
 from .scenario import Scenario, ScenarioLike, origins_of
 
+TABLES_FOLDER = "suite"
+"""Sub-folder of the results root with the suite's tables and figures."""
+
 SCENARIOS_FOLDER = "scenarios"
 """A scenario's results path starts below the nearest enclosing folder of this name."""
 
