@@ -58,12 +58,15 @@ FMU_PARAMETERS = ("substep", "start_on_rated_orbit", "surge_tank", "moc_step")
 
 
 def dotted_overrides(
-    keywords: Mapping[str, Any], overrides: Mapping[str, Any] | None = None
+    keywords: Mapping[str, Any],
+    overrides: Mapping[str, Any] | None = None,
+    parameters: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Dotted scenario overrides from keyword arguments (see the module docstring) and an
-    explicit mapping of dotted names, each remembering where it came from (a bad value is
-    blamed on ``keyword argument: T_w``, not on the scenario file); :class:`ScenarioError`
-    for an unknown keyword."""
+    """Dotted scenario overrides from keyword arguments (see the module docstring), an
+    explicit mapping of dotted names and a mapping of model or FMU parameters, each remembering
+    where it came from (a bad value is blamed on ``keyword argument: T_w`` or ``parameters:
+    T_w``, not on the scenario file); :class:`ScenarioError` for an unknown keyword or
+    parameter, or a parameter given twice."""
     from hydrocosim.fmus.physics.parameters import catalogue, is_parameter_set_file
 
     from .unit.scenario import Overrides
@@ -91,6 +94,21 @@ def dotted_overrides(
                 f"({', '.join(list(names)[:4])}, ...) or {', '.join(FMU_PARAMETERS)}; "
                 "other fields through overrides={'section.field': value}" + hint,
             )
+    for key, value in (parameters or {}).items():
+        if key not in names and key not in FMU_PARAMETERS:
+            from .unit.hints import did_you_mean
+
+            fields = "; scenario fields are keyword arguments" if key in SHORT_OVERRIDES else ""
+            raise ScenarioError(
+                "parameters",
+                key,
+                f"expected a model parameter ({', '.join(list(names)[:4])}, ...) or one of "
+                f"{', '.join(FMU_PARAMETERS)}{fields}"
+                + did_you_mean(key, [*names, *FMU_PARAMETERS]),
+            )
+        if key in keywords:
+            raise ScenarioError("parameters", key, "given twice: also as a keyword argument")
+        out.set(f"parameters.{key}", value, "parameters", key)
     return out
 
 
@@ -103,6 +121,7 @@ def run(
     progress: ProgressCallback | None = None,
     fmu_paths: Mapping[str, Path] | None = None,
     overrides: Mapping[str, Any] | None = None,
+    parameters: Mapping[str, float] | None = None,
     force: bool = False,
     **keywords: Any,
 ) -> RunOutput:
@@ -126,6 +145,9 @@ def run(
     progress : ``progress(k, n_steps)``, called now and then during the run
     fmu_paths : an FMU file per block, used instead of the built ones
     overrides : dotted scenario fields, e.g. ``{"output.interval": 0.1}``
+    parameters : model parameters of the catalogue and FMU parameters (``[parameters]``), e.g.
+        ``{"T_w": 2.0, "k_p": 2.5}``: names and values checked (the catalogue's ranges) before
+        anything runs, as are the same given as keywords
     force : replace an ``out`` folder that holds another scenario's results (without it,
         :class:`~hydrocosim.results.OutputError`, exit status 2 on the command line), and run
         past the cost and step-stability guards (:mod:`hydrocosim.unit.guards`)
@@ -146,11 +168,11 @@ def run(
             progress,
             fmu_paths,
             force,
-            dotted_overrides(keywords, overrides),
+            dotted_overrides(keywords, overrides, parameters),
         )
     return run_scenario(
         scenario,
-        dotted_overrides(keywords, overrides),
+        dotted_overrides(keywords, overrides, parameters),
         Path(out) if out is not None else None,
         fmu_paths=fmu_paths,
         progress=progress,

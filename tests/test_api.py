@@ -38,6 +38,28 @@ def test_keyword_overrides_reach_the_scenario():
     assert out.scenario.scenario.case == "load-5"
 
 
+def test_model_parameters_as_a_mapping_are_checked_before_anything_runs(tmp_path):
+    """``parameters={...}`` sets ``[parameters]`` beside the keywords for scenario fields; an
+    unknown name, a scenario field, a name given twice or a value out of the catalogue's range
+    is a one-line error naming ``parameters`` before any FMU is built or a folder written."""
+    scenario = Scenario.load_step(-0.05, end_time=1.0, time=0.5)
+    out = hydrocosim.run(
+        scenario, parameters={"T_w": 1.0, "k_p": 2.5}, end_time=0.2, fmu_paths=real_fmus()
+    )
+    assert out.scenario.parameters == {"T_w": 1.0, "k_p": 2.5}
+    assert out.summary["end_time"] == 0.2
+    bad = [
+        ({"T_ww": 1.0}, {}, r"^parameters: T_ww: expected a model parameter .*did you mean T_w"),
+        ({"step": 0.01}, {}, r"^parameters: step: .*scenario fields are keyword arguments"),
+        ({"T_w": 1.0}, {"T_w": 2.0}, r"^parameters: T_w: given twice"),
+        ({"T_w": -1.0}, {}, r"^parameters: T_w: expected a number in \(0, 100\] s, got -1"),
+    ]
+    for parameters, keywords, message in bad:
+        with pytest.raises(ScenarioError, match=message):
+            hydrocosim.run(scenario, out=tmp_path / "o", parameters=parameters, **keywords)
+        assert not (tmp_path / "o").exists()
+
+
 def test_an_unknown_keyword_is_a_one_line_error():
     with pytest.raises(ScenarioError, match=r"keyword argument: stpe: expected one of step"):
         hydrocosim.run(SCENARIOS / "load" / "steady.toml", stpe=0.005)
