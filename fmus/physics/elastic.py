@@ -150,15 +150,7 @@ class ElasticPenstockParameters:
 
     def tank(self) -> SurgeTankParameters:
         """Tunnel and tank as :class:`~.surge_tank.SurgeTankParameters`."""
-        return surge_tank.SurgeTankParameters(
-            reservoir_level=self.reservoir_level,
-            tunnel_inertance=surge_tank.tunnel_inertance(self.L_t, self.tunnel_area, self.g),
-            tunnel_loss=self.tunnel_loss,
-            tank_area=self.A_s,
-            throttle_loss=self.k_s,
-            level_min=self.z_min,
-            level_max=self.z_max,
-        )
+        return surge_tank.tank_parameters(self)
 
     def check(self) -> None:
         """Raise ``ValueError`` naming the first parameter out of its range."""

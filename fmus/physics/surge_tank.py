@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 from .errors import ModelRangeError
 from .moc import GRAVITY
@@ -67,6 +68,43 @@ class SurgeTankParameters:
     """Lowest admissible level z_min [m]: the tunnel crown at the tank."""
     level_max: float
     """Highest admissible level z_max [m]: the overflow (top of the tank)."""
+
+
+class TunnelAndTank(Protocol):
+    """Parameters of a headrace tunnel and surge tank (those of the elastic penstock's upstream
+    end and of a plant's Waterway): lengths [m], areas [m^2], levels [m above the tailwater]."""
+
+    @property
+    def L_t(self) -> float: ...
+    @property
+    def tunnel_area(self) -> float: ...
+    @property
+    def g(self) -> float: ...
+    @property
+    def tunnel_loss(self) -> float: ...
+    @property
+    def reservoir_level(self) -> float: ...
+    @property
+    def A_s(self) -> float: ...
+    @property
+    def k_s(self) -> float: ...
+    @property
+    def z_min(self) -> float: ...
+    @property
+    def z_max(self) -> float: ...
+
+
+def tank_parameters(p: TunnelAndTank) -> SurgeTankParameters:
+    """The tunnel and tank of ``p`` as :class:`SurgeTankParameters`."""
+    return SurgeTankParameters(
+        reservoir_level=p.reservoir_level,
+        tunnel_inertance=tunnel_inertance(p.L_t, p.tunnel_area, p.g),
+        tunnel_loss=p.tunnel_loss,
+        tank_area=p.A_s,
+        throttle_loss=p.k_s,
+        level_min=p.z_min,
+        level_max=p.z_max,
+    )
 
 
 @dataclass(frozen=True)
