@@ -29,87 +29,15 @@ import pandas as pd
 
 from .cosim.execution import ProgressCallback
 from .errors import ModelError, ScenarioError
+from .overrides import FMU_PARAMETERS as FMU_PARAMETERS  # re-exported: the API's keywords
+from .overrides import SHORT_OVERRIDES as SHORT_OVERRIDES
+from .overrides import dotted_overrides as dotted_overrides
 from .phases import BUILD_FMUS, PLOTS, phase
 from .unit.runner import RunOutput, run_scenario
 from .unit.scenario import ScenarioLike
 
 if TYPE_CHECKING:
     from .unit.turbine_report import FitOutput
-
-SHORT_OVERRIDES: dict[str, str] = {
-    "step": "coupling.step",
-    "rtol": "coupling.rtol",
-    "atol": "coupling.atol",
-    "min_step": "coupling.min_step",
-    "max_step": "coupling.max_step",
-    "scheme": "coupling.scheme",
-    "extrapolation": "coupling.extrapolation",
-    "order": "coupling.order",
-    "end_time": "scenario.end_time",
-    "parameter_set": "scenario.parameter_set",
-    "stop_at_standstill": "scenario.stop_at_standstill",
-    "fmus": "fmus.kind",
-    "fmi": "fmus.fmi",
-    "waterway": "fmus.waterway",
-}
-"""Keyword arguments that set a scenario field other than a parameter."""
-FMU_PARAMETERS = ("substep", "start_on_rated_orbit", "surge_tank", "moc_step")
-"""FMU parameters that are not model parameters of the catalogue."""
-
-
-def dotted_overrides(
-    keywords: Mapping[str, Any],
-    overrides: Mapping[str, Any] | None = None,
-    parameters: Mapping[str, Any] | None = None,
-) -> dict[str, Any]:
-    """Dotted scenario overrides from keyword arguments (see the module docstring), an
-    explicit mapping of dotted names and a mapping of model or FMU parameters, each remembering
-    where it came from (a bad value is blamed on ``keyword argument: T_w`` or ``parameters:
-    T_w``, not on the scenario file); :class:`ScenarioError` for an unknown keyword or
-    parameter, or a parameter given twice."""
-    from hydrocosim.fmus.physics.parameters import catalogue, is_parameter_set_file
-
-    from .unit.scenario import Overrides
-
-    out = Overrides(overrides)
-    for key in overrides or {}:
-        out.origins.setdefault(key, ("overrides", key))
-    names = catalogue()
-    for key, value in keywords.items():
-        if key == "parameter_set" and is_parameter_set_file(str(value)):
-            # a set file relative to the current folder, as --parameter-set
-            out.set(SHORT_OVERRIDES[key], str(Path(value).absolute()), "keyword argument", key)
-        elif key in SHORT_OVERRIDES:
-            out.set(SHORT_OVERRIDES[key], value, "keyword argument", key)
-        elif key in names or key in FMU_PARAMETERS:
-            out.set(f"parameters.{key}", value, "keyword argument", key)
-        else:
-            from .unit.hints import did_you_mean
-
-            hint = did_you_mean(key, [*SHORT_OVERRIDES, *names, *FMU_PARAMETERS])
-            raise ScenarioError(
-                "keyword argument",
-                key,
-                f"expected one of {', '.join(SHORT_OVERRIDES)}, a model parameter "
-                f"({', '.join(list(names)[:4])}, ...) or {', '.join(FMU_PARAMETERS)}; "
-                "other fields through overrides={'section.field': value}" + hint,
-            )
-    for key, value in (parameters or {}).items():
-        if key not in names and key not in FMU_PARAMETERS:
-            from .unit.hints import did_you_mean
-
-            fields = "; scenario fields are keyword arguments" if key in SHORT_OVERRIDES else ""
-            raise ScenarioError(
-                "parameters",
-                key,
-                f"expected a model parameter ({', '.join(list(names)[:4])}, ...) or one of "
-                f"{', '.join(FMU_PARAMETERS)}{fields}"
-                + did_you_mean(key, [*names, *FMU_PARAMETERS]),
-            )
-        if key in keywords:
-            raise ScenarioError("parameters", key, "given twice: also as a keyword argument")
-        out.set(f"parameters.{key}", value, "parameters", key)
-    return out
 
 
 def run(

@@ -1,18 +1,97 @@
-"""Scenario overrides from the command line's options, which every verb that runs a scenario
-shares (``hydrocosim run``, ``suite``, ``steps``, ``export``, ``rotor`` and the study verbs of
-:mod:`hydrocosim.studies.commands`): each override remembers its option, so that a bad value is
-blamed on the command line, not on the scenario file."""
+"""Scenario overrides from the API's keywords (:func:`dotted_overrides`, for every function of
+:mod:`hydrocosim.api`) and from the command line's options (:func:`command_line_overrides`,
+for every verb that runs a scenario: ``hydrocosim run``, ``suite``, ``steps``, ``export``,
+``rotor`` and the study verbs of :mod:`hydrocosim.studies.commands`): each override remembers
+where it came from, so that a bad value is blamed on the keyword or the option, not on the
+scenario file."""
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from .errors import ScenarioError
 
 if TYPE_CHECKING:
     from .unit.scenario import Overrides
+
+
+SHORT_OVERRIDES: dict[str, str] = {
+    "step": "coupling.step",
+    "rtol": "coupling.rtol",
+    "atol": "coupling.atol",
+    "min_step": "coupling.min_step",
+    "max_step": "coupling.max_step",
+    "scheme": "coupling.scheme",
+    "extrapolation": "coupling.extrapolation",
+    "order": "coupling.order",
+    "end_time": "scenario.end_time",
+    "parameter_set": "scenario.parameter_set",
+    "stop_at_standstill": "scenario.stop_at_standstill",
+    "fmus": "fmus.kind",
+    "fmi": "fmus.fmi",
+    "waterway": "fmus.waterway",
+}
+"""Keyword arguments that set a scenario field other than a parameter."""
+FMU_PARAMETERS = ("substep", "start_on_rated_orbit", "surge_tank", "moc_step")
+"""FMU parameters that are not model parameters of the catalogue."""
+
+
+def dotted_overrides(
+    keywords: Mapping[str, Any],
+    overrides: Mapping[str, Any] | None = None,
+    parameters: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Dotted scenario overrides from keyword arguments (see the module docstring), an
+    explicit mapping of dotted names and a mapping of model or FMU parameters, each remembering
+    where it came from (a bad value is blamed on ``keyword argument: T_w`` or ``parameters:
+    T_w``, not on the scenario file); :class:`ScenarioError` for an unknown keyword or
+    parameter, or a parameter given twice."""
+    from hydrocosim.fmus.physics.parameters import catalogue, is_parameter_set_file
+
+    from .unit.scenario import Overrides
+
+    out = Overrides(overrides)
+    for key in overrides or {}:
+        out.origins.setdefault(key, ("overrides", key))
+    names = catalogue()
+    for key, value in keywords.items():
+        if key == "parameter_set" and is_parameter_set_file(str(value)):
+            # a set file relative to the current folder, as --parameter-set
+            out.set(SHORT_OVERRIDES[key], str(Path(value).absolute()), "keyword argument", key)
+        elif key in SHORT_OVERRIDES:
+            out.set(SHORT_OVERRIDES[key], value, "keyword argument", key)
+        elif key in names or key in FMU_PARAMETERS:
+            out.set(f"parameters.{key}", value, "keyword argument", key)
+        else:
+            from .unit.hints import did_you_mean
+
+            hint = did_you_mean(key, [*SHORT_OVERRIDES, *names, *FMU_PARAMETERS])
+            raise ScenarioError(
+                "keyword argument",
+                key,
+                f"expected one of {', '.join(SHORT_OVERRIDES)}, a model parameter "
+                f"({', '.join(list(names)[:4])}, ...) or {', '.join(FMU_PARAMETERS)}; "
+                "other fields through overrides={'section.field': value}" + hint,
+            )
+    for key, value in (parameters or {}).items():
+        if key not in names and key not in FMU_PARAMETERS:
+            from .unit.hints import did_you_mean
+
+            fields = "; scenario fields are keyword arguments" if key in SHORT_OVERRIDES else ""
+            raise ScenarioError(
+                "parameters",
+                key,
+                f"expected a model parameter ({', '.join(list(names)[:4])}, ...) or one of "
+                f"{', '.join(FMU_PARAMETERS)}{fields}"
+                + did_you_mean(key, [*names, *FMU_PARAMETERS]),
+            )
+        if key in keywords:
+            raise ScenarioError("parameters", key, "given twice: also as a keyword argument")
+        out.set(f"parameters.{key}", value, "parameters", key)
+    return out
 
 
 def command_line_overrides(args: argparse.Namespace) -> Overrides:

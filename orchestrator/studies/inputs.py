@@ -44,7 +44,7 @@ def canonical_name(name: str) -> str:
     :class:`ScenarioError` for an unknown name."""
     from hydrocosim.fmus.physics.parameters import catalogue
 
-    from ..api import FMU_PARAMETERS
+    from ..overrides import FMU_PARAMETERS
 
     name = name.strip()
     name = ALIASES.get(name, name)
