@@ -18,13 +18,9 @@ from pathlib import Path
 from hydrocosim.fmus.interface import FORMULATION
 from hydrocosim.fmus.physics.parameters import ParameterError, parameter_values
 
-from ..cosim.adaptive import check_state_support
-from ..cosim.algorithms import make_algorithm
 from ..cosim.connections import Connection, VariableRef, check_interface
 from ..cosim.execution import Execution, ProgressCallback
 from ..cosim.model import ModelInfo
-from ..cosim.observers import TimeSeriesObserver
-from ..cosim.ordering import transfer_order
 from ..cosim.simulators import ParameterValue, Simulator
 from ..errors import InterfaceMismatch, InvalidConnectionError, ModelError, ScenarioError
 from .fmu_sets import built_fmus, resolve_fmu_paths
@@ -40,7 +36,7 @@ from .interface import (
 from .loads import LoadTorqueManipulator
 from .plant_scenario import WATERWAY, PlantScenario
 from .scenario import FMU_KINDS, Scenario
-from .unit_execution import SimulatorFactory, check_output_variables, load_unit
+from .unit_execution import SimulatorFactory, coupled_execution, load_unit
 
 INLET_HEAD = "inlet_head"
 """The PenstockTurbine input that takes the manifold head."""
@@ -236,33 +232,18 @@ def build_plant_execution(
             raise InterfaceMismatch(file, "waterway.fmu", f"expected a Waterway: {exc}") from None
         params[WATERWAY] = waterway_parameters(scenario, model, scenario_file)
         connections += waterway_connections(names, penstocks)
-    models = {n: s.model for n, s in sims.items()}
-    variables = check_output_variables(scenario, scenario_file, models)
-    c = scenario.coupling
-    control = scenario.step_control()
-    if control is not None:
-        try:  # before anything is instantiated, naming the FMU that cannot
-            check_state_support(sims)
-        except ModelError as exc:
-            raise ScenarioError(file, "coupling.step", str(exc)) from None
     # ties in the order of the units' blocks, as a unit alone lists them, the Waterway last
     listed = [f"{n}.{b}" for n in names for b in BLOCKS] + [WATERWAY]
-    order = transfer_order(models, connections, listed)
-    return Execution(
+    return coupled_execution(
+        scenario,
+        scenario_file,
+        file,
         sims,
+        params,
         connections,
-        make_algorithm(c.scheme, order, c.extrapolation, derivatives),
-        start=0.0,
-        stop=scenario.scenario.end_time,
-        step=control if control is not None else c.fixed_step,
-        manipulators=manipulators,
-        observer=TimeSeriesObserver(
-            variables,
-            scenario.output_steps,
-            interval=scenario.output.interval if control is not None else None,
-        ),
-        parameters=params,
-        progress=progress,
-        stop_conditions=stops,
-        output_interval=scenario.output.interval if control is not None else None,
+        listed,
+        derivatives,
+        manipulators,
+        stops,
+        progress,
     )

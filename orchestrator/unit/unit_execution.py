@@ -5,7 +5,7 @@ a plant builds its units with the same functions (:mod:`.plant`)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from hydrocosim.fmus.integrity import content_problem
@@ -22,13 +22,16 @@ from hydrocosim.fmus.tables import closure_law_parameters
 
 from ..cosim.adaptive import check_state_support
 from ..cosim.algorithms import make_algorithm
-from ..cosim.connections import VariableRef, check_connections, check_interface
+from ..cosim.connections import Connection, VariableRef, check_connections, check_interface
+from ..cosim.events import Crossing
 from ..cosim.execution import Execution, ProgressCallback
 from ..cosim.fmu_simulator import FMUSimulator
+from ..cosim.manipulators import Manipulator
 from ..cosim.model import ModelInfo
 from ..cosim.observers import TimeSeriesObserver
 from ..cosim.ordering import transfer_order
 from ..cosim.simulator import ParameterValue, Simulator
+from ..cosim.stopping import StopCondition
 from ..errors import (
     InterfaceMismatch,
     InvalidConnectionError,
@@ -304,6 +307,46 @@ def build_execution(
     ``[coupling] order``, by default in the order of their FMUs' declared direct feedthrough
     (:func:`~hydrocosim.cosim.ordering.transfer_order`; an algebraic loop is refused)."""
     sims, params = load_unit(scenario, scenario_file, fmu_paths, factory)
+    return coupled_execution(
+        scenario,
+        scenario_file,
+        _name(scenario_file),
+        sims,
+        params,
+        unit_connections(),
+        BLOCKS,
+        DERIVATIVE_OUTPUTS,
+        [LoadTorqueManipulator(scenario.load.schedule())],
+        [standstill_stop()] if scenario.stops_at_standstill else [],
+        progress,
+        order=scenario.coupling.order,
+        events=event_times(scenario),
+        crossings=crossings(scenario),
+    )
+
+
+def coupled_execution(
+    scenario: Scenario,
+    scenario_file: Path | None,
+    name: str,
+    sims: Mapping[str, Simulator],
+    params: Mapping[str, Mapping[str, ParameterValue]],
+    connections: Sequence[Connection],
+    listed: Sequence[str],
+    derivatives: Mapping[VariableRef, str],
+    manipulators: Sequence[Manipulator],
+    stop_conditions: Sequence[StopCondition],
+    progress: ProgressCallback | None,
+    order: Sequence[str] | None = None,
+    events: Sequence[float] = (),
+    crossings: Sequence[Crossing] = (),
+) -> Execution:
+    """The execution of loaded simulators (nothing instantiated yet) under the scenario's
+    coupling, step and output (a unit's or a plant's, :mod:`.plant`), after the checks of
+    :func:`check_output_variables` and, for adaptive steps, of the FMUs' state support (an
+    error names ``name``). The blocks transfer in ``order``, by default in the order of their
+    FMUs' declared direct feedthrough, ties in the order ``listed``
+    (:func:`~hydrocosim.cosim.ordering.transfer_order`; an algebraic loop is refused)."""
     models = {b: s.model for b, s in sims.items()}
     variables = check_output_variables(scenario, scenario_file, models)
     c = scenario.coupling
@@ -312,16 +355,16 @@ def build_execution(
         try:  # before anything is instantiated, naming the FMU that cannot
             check_state_support(sims)
         except ModelError as exc:
-            raise ScenarioError(_name(scenario_file), "coupling.step", str(exc)) from None
-    order = c.order or transfer_order(models, unit_connections(), BLOCKS)
+            raise ScenarioError(name, "coupling.step", str(exc)) from None
+    order = order or transfer_order(models, connections, listed)
     return Execution(
         sims,
-        unit_connections(),
-        make_algorithm(c.scheme, order, c.extrapolation, DERIVATIVE_OUTPUTS),
+        connections,
+        make_algorithm(c.scheme, order, c.extrapolation, derivatives),
         start=0.0,
         stop=scenario.scenario.end_time,
         step=control if control is not None else c.fixed_step,
-        manipulators=[LoadTorqueManipulator(scenario.load.schedule())],
+        manipulators=manipulators,
         observer=TimeSeriesObserver(
             variables,
             scenario.output_steps,
@@ -329,8 +372,8 @@ def build_execution(
         ),
         parameters=params,
         progress=progress,
-        stop_conditions=[standstill_stop()] if scenario.stops_at_standstill else [],
-        events=event_times(scenario),
-        crossings=crossings(scenario),
+        stop_conditions=stop_conditions,
+        events=events,
+        crossings=crossings,
         output_interval=scenario.output.interval if control is not None else None,
     )
