@@ -142,9 +142,6 @@ def test_the_graph_sees_imports_inside_functions():
 
 
 ALLOWED_CYCLES: list[list[str]] = [
-    # export_ssp (the package of any scenario) hands a plant to system_from_plant, which builds
-    # on the package's components that ssp defines: one import inside export_ssp
-    ["hydrocosim.interop.plant_ssp", "hydrocosim.interop.ssp"],
     # validate_scenario (any scenario file) hands a plant's data to PlantScenario, a subclass of
     # Scenario: one import inside validate_scenario
     ["hydrocosim.unit.plant_scenario", "hydrocosim.unit.scenario"],

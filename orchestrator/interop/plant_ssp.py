@@ -17,7 +17,7 @@ from ..cosim.simulators import ParameterValue
 from ..errors import ModelError
 from ..unit.interface import BLOCKS, LOAD_TORQUE_INPUT
 from ..unit.plant_scenario import PlantScenario
-from .ssp import (
+from .ssp_system import (
     LOAD_SCHEDULE,
     SspComponent,
     SspSystem,
