@@ -29,69 +29,15 @@ import pandas as pd
 
 from .cosim.execution import ProgressCallback
 from .errors import ModelError, ScenarioError
+from .overrides import FMU_PARAMETERS as FMU_PARAMETERS  # re-exported: the API's keywords
+from .overrides import SHORT_OVERRIDES as SHORT_OVERRIDES
+from .overrides import dotted_overrides as dotted_overrides
 from .phases import BUILD_FMUS, PLOTS, phase
 from .unit.runner import RunOutput, run_scenario
 from .unit.scenario import ScenarioLike
 
 if TYPE_CHECKING:
     from .unit.turbine_report import FitOutput
-
-SHORT_OVERRIDES: dict[str, str] = {
-    "step": "coupling.step",
-    "rtol": "coupling.rtol",
-    "atol": "coupling.atol",
-    "min_step": "coupling.min_step",
-    "max_step": "coupling.max_step",
-    "scheme": "coupling.scheme",
-    "extrapolation": "coupling.extrapolation",
-    "order": "coupling.order",
-    "end_time": "scenario.end_time",
-    "parameter_set": "scenario.parameter_set",
-    "stop_at_standstill": "scenario.stop_at_standstill",
-    "fmus": "fmus.kind",
-    "fmi": "fmus.fmi",
-    "waterway": "fmus.waterway",
-}
-"""Keyword arguments that set a scenario field other than a parameter."""
-FMU_PARAMETERS = ("substep", "start_on_rated_orbit", "surge_tank", "moc_step")
-"""FMU parameters that are not model parameters of the catalogue."""
-
-
-def dotted_overrides(
-    keywords: Mapping[str, Any], overrides: Mapping[str, Any] | None = None
-) -> dict[str, Any]:
-    """Dotted scenario overrides from keyword arguments (see the module docstring) and an
-    explicit mapping of dotted names, each remembering where it came from (a bad value is
-    blamed on ``keyword argument: T_w``, not on the scenario file); :class:`ScenarioError`
-    for an unknown keyword."""
-    from hydrocosim.fmus.physics.parameters import catalogue, is_parameter_set_file
-
-    from .unit.scenario import Overrides
-
-    out = Overrides(overrides)
-    for key in overrides or {}:
-        out.origins.setdefault(key, ("overrides", key))
-    names = catalogue()
-    for key, value in keywords.items():
-        if key == "parameter_set" and is_parameter_set_file(str(value)):
-            # a set file relative to the current folder, as --parameter-set
-            out.set(SHORT_OVERRIDES[key], str(Path(value).absolute()), "keyword argument", key)
-        elif key in SHORT_OVERRIDES:
-            out.set(SHORT_OVERRIDES[key], value, "keyword argument", key)
-        elif key in names or key in FMU_PARAMETERS:
-            out.set(f"parameters.{key}", value, "keyword argument", key)
-        else:
-            from .unit.hints import did_you_mean
-
-            hint = did_you_mean(key, [*SHORT_OVERRIDES, *names, *FMU_PARAMETERS])
-            raise ScenarioError(
-                "keyword argument",
-                key,
-                f"expected one of {', '.join(SHORT_OVERRIDES)}, a model parameter "
-                f"({', '.join(list(names)[:4])}, ...) or {', '.join(FMU_PARAMETERS)}; "
-                "other fields through overrides={'section.field': value}" + hint,
-            )
-    return out
 
 
 def run(
@@ -103,15 +49,19 @@ def run(
     progress: ProgressCallback | None = None,
     fmu_paths: Mapping[str, Path] | None = None,
     overrides: Mapping[str, Any] | None = None,
+    parameters: Mapping[str, float] | None = None,
     force: bool = False,
     **keywords: Any,
 ) -> RunOutput:
     """Run one scenario: the co-simulation of its FMUs, or with ``monolithic`` the monolithic
-    reference (scipy DOP853 over the same physics).
+    reference (scipy DOP853 over the same physics); or an SSP package (``*.ssp``) with the
+    master, as ``hydrocosim run x.ssp`` does (:func:`hydrocosim.interop.run.run_ssp`).
 
     Parameters
     ----------
-    scenario : a scenario file (TOML) or a :class:`~hydrocosim.unit.scenario.Scenario`
+    scenario : a scenario file (TOML), an SSP package (``*.ssp``: its own FMUs, the only
+        override ``end_time``; not ``monolithic`` nor ``fmu_paths``) or a
+        :class:`~hydrocosim.unit.scenario.Scenario`
     out : folder to write ``results.csv``, ``results.json``, ``results.parquet``,
         ``summary.json`` and the plots into; nothing is written if ``None``. The folder is
         checked and locked before anything runs and written as a whole: the new set replaces
@@ -123,6 +73,9 @@ def run(
     progress : ``progress(k, n_steps)``, called now and then during the run
     fmu_paths : an FMU file per block, used instead of the built ones
     overrides : dotted scenario fields, e.g. ``{"output.interval": 0.1}``
+    parameters : model parameters of the catalogue and FMU parameters (``[parameters]``), e.g.
+        ``{"T_w": 2.0, "k_p": 2.5}``: names and values checked (the catalogue's ranges) before
+        anything runs, as are the same given as keywords
     force : replace an ``out`` folder that holds another scenario's results (without it,
         :class:`~hydrocosim.results.OutputError`, exit status 2 on the command line), and run
         past the cost and step-stability guards (:mod:`hydrocosim.unit.guards`)
@@ -134,15 +87,54 @@ def run(
         ``.frame`` (pandas), ``.summary`` (every metric), ``.record`` (the ``--json`` record),
         ``.complete``, ``.error``, ``.files``.
     """
+    if isinstance(scenario, str | Path) and Path(scenario).suffix.lower() == ".ssp":
+        return _run_package(
+            Path(scenario),
+            out,
+            plots,
+            monolithic,
+            progress,
+            fmu_paths,
+            force,
+            dotted_overrides(keywords, overrides, parameters),
+        )
     return run_scenario(
         scenario,
-        dotted_overrides(keywords, overrides),
+        dotted_overrides(keywords, overrides, parameters),
         Path(out) if out is not None else None,
         fmu_paths=fmu_paths,
         progress=progress,
         plots=plots,
         write=out is not None,
         monolithic=monolithic,
+        force=force,
+    )
+
+
+def _run_package(
+    package: Path,
+    out: Path | str | None,
+    plots: bool,
+    monolithic: bool,
+    progress: ProgressCallback | None,
+    fmu_paths: Mapping[str, Path] | None,
+    force: bool,
+    overrides: Mapping[str, Any],
+) -> RunOutput:
+    """:func:`run` of an SSP package: the master over the package's own FMUs."""
+    from .interop.run import run_ssp
+
+    if monolithic:
+        raise ScenarioError(str(package), "monolithic", "expected a scenario file, not a package")
+    if fmu_paths:
+        raise ScenarioError(str(package), "fmu_paths", "a package runs the FMUs it holds")
+    return run_ssp(
+        package,
+        Path(out) if out is not None else None,
+        progress=progress,
+        plots=plots,
+        write=out is not None,
+        overrides=overrides,
         force=force,
     )
 
