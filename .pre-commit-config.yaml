@@ -23,6 +23,11 @@ repos:
         types: [python]
         pass_filenames: false
         require_serial: true
+      - id: clang-format
+        name: clang-format (.clang-format)
+        entry: clang-format -i
+        language: system
+        files: '^(fmus/native/c|tests/native_host)/.*\.[ch]$'
       - id: trailing-whitespace
         name: no trailing whitespace
         entry: '[ \t]+$'

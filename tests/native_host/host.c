@@ -207,11 +207,11 @@ static int parse_items(int argc, char **argv)
     return 1;
 }
 
-#define LOAD(T, name)                                                   \
-    T name = (T)symbol(lib, #name);                                     \
-    if (name == NULL) {                                                 \
-        printf("FAIL load %s\n", #name);                                \
-        return 3;                                                       \
+#define LOAD(T, name)                                                                           \
+    T name = (T)symbol(lib, #name);                                                             \
+    if (name == NULL) {                                                                         \
+        printf("FAIL load %s\n", #name);                                                        \
+        return 3;                                                                               \
     }
 
 static int run2(Library lib, const char *token, double stop, double step)
@@ -243,10 +243,10 @@ static int run2(Library lib, const char *token, double stop, double step)
     int i, restored = 0, reloaded = 0, odd = 0;
     size_t size = 0;
     char *buffer = NULL;
-#define CALL(f, ...)                                                   \
-    if ((status = f(__VA_ARGS__)) > fmi2Warning) {                     \
-        printf("FAIL %s %d\n", #f, (int)status);                       \
-        goto END;                                                      \
+#define CALL(f, ...)                                                                            \
+    if ((status = f(__VA_ARGS__)) > fmi2Warning) {                                              \
+        printf("FAIL %s %d\n", #f, (int)status);                                                \
+        goto END;                                                                               \
     }
     if (c == NULL) {
         printf("FAIL fmi2Instantiate 3\n");
@@ -341,19 +341,19 @@ static int run3(Library lib, const char *token, double stop, double step)
     LOAD(fmi3SerializedFMUStateSizeTYPE *, fmi3SerializedFMUStateSize)
     LOAD(fmi3SerializeFMUStateTYPE *, fmi3SerializeFMUState)
     LOAD(fmi3DeserializeFMUStateTYPE *, fmi3DeserializeFMUState)
-    fmi3Instance c = fmi3InstantiateCoSimulation("host", token, resources3, fmi3False, fmi3False,
-                                                 fmi3False, fmi3False, NULL, 0, NULL, logger3,
-                                                 NULL);
+    fmi3Instance c =
+        fmi3InstantiateCoSimulation("host", token, resources3, fmi3False, fmi3False, fmi3False,
+                                    fmi3False, NULL, 0, NULL, logger3, NULL);
     fmi3FMUState state = NULL, copy = NULL, foreign = NULL;
     fmi3Status status = fmi3OK;
     long n = (long)(stop / step + 0.5), k;
     int i, restored = 0, reloaded = 0, odd = 0;
     size_t size = 0;
     char *buffer = NULL;
-#define CALL(f, ...)                                                   \
-    if ((status = f(__VA_ARGS__)) > fmi3Warning) {                     \
-        printf("FAIL %s %d\n", #f, (int)status);                       \
-        goto END;                                                      \
+#define CALL(f, ...)                                                                            \
+    if ((status = f(__VA_ARGS__)) > fmi3Warning) {                                              \
+        printf("FAIL %s %d\n", #f, (int)status);                                                \
+        goto END;                                                                               \
     }
     if (c == NULL) {
         printf("FAIL fmi3InstantiateCoSimulation 3\n");

@@ -16,7 +16,7 @@
 
 /* the catalogue parameters in the kernel's order (HC_ELASTIC_PARAMETER_NAMES) */
 static const unsigned PARAMETERS[HC_ELASTIC_N_PARAMETERS] = {
-    VR_T_w, VR_L_p, VR_a_p, VR_f_p, VR_N_p, VR_H_r, VR_Q_r,
+    VR_T_w, VR_L_p, VR_a_p, VR_f_p, VR_N_p, VR_H_r,   VR_Q_r,
     VR_L_t, VR_D_t, VR_f_t, VR_A_s, VR_k_s, VR_z_max, VR_z_min};
 /* the runner's catalogue parameters in the kernel's order (HC_SURFACE_CLUSTER_NAMES) */
 static const unsigned RUNNER[HC_SURFACE_CLUSTER_N] = {
@@ -72,7 +72,8 @@ Status model_reset(Instance *S)
     hc_surface_cluster_from_values(&runner, runner_values);
     m->characteristic = S->booleans[VR_characteristic_turbine];
     if (hc_elastic_init(&m->elastic, values, &runner, S->booleans[VR_surge_tank],
-                        S->reals[VR_moc_step], S->integers[VR_formulation], S->start_time, &err)) {
+                        S->reals[VR_moc_step], S->integers[VR_formulation], S->start_time,
+                        &err)) {
         hc_log(S, Error, "ElasticPenstockTurbine: %s", err.message);
         return Error;
     }
@@ -90,12 +91,8 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
         case VR_torque: k = 0; break;
         case VR_flow: k = 1; break;
         case VR_head: k = 2; break;
-        case VR_tank_level:
-            *value = hc_elastic_tank_level(&m->elastic);
-            return OK;
-        case VR_inlet_flow:
-            *value = hc_elastic_inlet_flow(&m->elastic);
-            return OK;
+        case VR_tank_level: *value = hc_elastic_tank_level(&m->elastic); return OK;
+        case VR_inlet_flow: *value = hc_elastic_inlet_flow(&m->elastic); return OK;
         default:
             hc_log(S, Error, "ElasticPenstockTurbine: %u is not an output", vr);
             return Error;

@@ -31,12 +31,12 @@ static void log_fmi2(Instance *S, Status status, const char *category, const cha
 }
 
 #define INSTANCE Instance *S = (Instance *)c
-#define CHECK_ARRAY(p)                                                                   \
-    do {                                                                                 \
-        if (nvr > 0 && (vr == NULL || (p) == NULL)) {                                    \
-            hc_log(S, Error, "%s: %s called with a NULL array", MODEL_NAME, __func__); \
-            return fmi2Error;                                                            \
-        }                                                                                \
+#define CHECK_ARRAY(p)                                                                          \
+    do {                                                                                        \
+        if (nvr > 0 && (vr == NULL || (p) == NULL)) {                                           \
+            hc_log(S, Error, "%s: %s called with a NULL array", MODEL_NAME, __func__);          \
+            return fmi2Error;                                                                   \
+        }                                                                                       \
     } while (0)
 #define WORST(s, t) ((s) > (t) ? (s) : (t))
 
@@ -75,8 +75,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     /* keep the logger and environment, not the caller's struct (it may not outlive the call) */
     resources = hc_resource_path_from_uri(fmuResourceLocation);
-    S = hc_instantiate(instanceName, fmuGUID, resources, log_fmi2, (AnyFunction)functions->logger,
-                       functions->componentEnvironment, loggingOn != fmi2False);
+    S = hc_instantiate(instanceName, fmuGUID, resources, log_fmi2,
+                       (AnyFunction)functions->logger, functions->componentEnvironment,
+                       loggingOn != fmi2False);
     free(resources);
     return S;
 }
@@ -272,17 +273,18 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     return fmi2OK;
 }
 
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
-                                 size_t size)
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
+                                 fmi2Byte serializedState[], size_t size)
 {
     INSTANCE;
     Status status = hc_serialize(FMUstate, serializedState, size);
-    if (status != OK) hc_log(S, Error, "%s: the buffer for the FMU state is too small", MODEL_NAME);
+    if (status != OK)
+        hc_log(S, Error, "%s: the buffer for the FMU state is too small", MODEL_NAME);
     return (fmi2Status)status;
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
-                                   fmi2FMUstate *FMUstate)
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
+                                   size_t size, fmi2FMUstate *FMUstate)
 {
     INSTANCE;
     void *state;
@@ -317,8 +319,9 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     return unsupported(c, "fmi2GetDirectionalDerivative");
 }
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                       const fmi2Integer order[], const fmi2Real value[])
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                       size_t nvr, const fmi2Integer order[],
+                                       const fmi2Real value[])
 {
     (void)vr;
     (void)nvr;
@@ -338,10 +341,12 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
-                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+                      fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     (void)noSetFMUStatePriorToCurrentPoint;
-    return (fmi2Status)hc_do_step((Instance *)c, currentCommunicationPoint, communicationStepSize);
+    return (fmi2Status)hc_do_step((Instance *)c, currentCommunicationPoint,
+                                  communicationStepSize);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) { return unsupported(c, "fmi2CancelStep"); }

@@ -59,15 +59,12 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     return fmi3OK;
 }
 
-fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
-                                         fmi3String resourcePath, fmi3Boolean visible,
-                                         fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
-                                         fmi3Boolean earlyReturnAllowed,
-                                         const fmi3ValueReference requiredIntermediateVariables[],
-                                         size_t nRequiredIntermediateVariables,
-                                         fmi3InstanceEnvironment instanceEnvironment,
-                                         fmi3LogMessageCallback logMessage,
-                                         fmi3IntermediateUpdateCallback intermediateUpdate)
+fmi3Instance fmi3InstantiateCoSimulation(
+    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+    fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
+    size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate)
 {
     Instance *S;
     (void)visible;
@@ -150,35 +147,38 @@ fmi3Status fmi3Terminate(fmi3Instance instance)
     return (fmi3Status)hc_terminate((Instance *)instance);
 }
 
-fmi3Status fmi3Reset(fmi3Instance instance) { return (fmi3Status)hc_reset((Instance *)instance); }
+fmi3Status fmi3Reset(fmi3Instance instance)
+{
+    return (fmi3Status)hc_reset((Instance *)instance);
+}
 
 /* the loop over the variables of a get or set: each takes hc_values_at() values (an array's
    elements are its value reference and the ones after it), nValues must be their sum */
-#define VALUES_LOOP(TYPES, FUNCTION, BODY)                                                    \
-    do {                                                                                      \
-        size_t i, j, k = 0;                                                                   \
-        for (i = 0; i < nvr && status <= Warning; ++i) {                                      \
-            size_t n = hc_values_at(S, vr[i], TYPES, FUNCTION);                               \
-            if (n == 0 || k + n > nValues) {                                                  \
-                if (n != 0) values_mismatch(S, FUNCTION, nValues);                            \
-                return fmi3Error;                                                             \
-            }                                                                                 \
-            for (j = 0; j < n && status <= Warning; ++j, ++k) {                               \
-                const unsigned at = vr[i] + (unsigned)j;                                      \
-                Status s = BODY;                                                              \
-                status = WORST(status, s);                                                    \
-            }                                                                                 \
-        }                                                                                     \
-        if (status <= Warning && k != nValues) {                                              \
-            values_mismatch(S, FUNCTION, nValues);                                            \
-            return fmi3Error;                                                                 \
-        }                                                                                     \
+#define VALUES_LOOP(TYPES, FUNCTION, BODY)                                                      \
+    do {                                                                                        \
+        size_t i, j, k = 0;                                                                     \
+        for (i = 0; i < nvr && status <= Warning; ++i) {                                        \
+            size_t n = hc_values_at(S, vr[i], TYPES, FUNCTION);                                 \
+            if (n == 0 || k + n > nValues) {                                                    \
+                if (n != 0) values_mismatch(S, FUNCTION, nValues);                              \
+                return fmi3Error;                                                               \
+            }                                                                                   \
+            for (j = 0; j < n && status <= Warning; ++j, ++k) {                                 \
+                const unsigned at = vr[i] + (unsigned)j;                                        \
+                Status s = BODY;                                                                \
+                status = WORST(status, s);                                                      \
+            }                                                                                   \
+        }                                                                                       \
+        if (status <= Warning && k != nValues) {                                                \
+            values_mismatch(S, FUNCTION, nValues);                                              \
+            return fmi3Error;                                                                   \
+        }                                                                                       \
     } while (0)
 
 static void values_mismatch(Instance *S, const char *function, size_t nValues)
 {
-    hc_log(S, Error, "%s: %s: nValues = %lu is not the number of values of the variables", MODEL_NAME,
-           function, (unsigned long)nValues);
+    hc_log(S, Error, "%s: %s: nValues = %lu is not the number of values of the variables",
+           MODEL_NAME, function, (unsigned long)nValues);
 }
 
 static fmi3Status pointers(Instance *S, const fmi3ValueReference vr[], size_t nvr,
@@ -336,17 +336,17 @@ fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], s
 }
 
 /* the variable types this FMU does not have: an empty call is fine, any variable an error */
-#define NO_VARIABLES(NAME, T, CONST)                                                          \
-    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,         \
-                    CONST T values[], size_t nValues)                                         \
-    {                                                                                         \
-        (void)vr;                                                                             \
-        (void)values;                                                                         \
-        (void)nValues;                                                                        \
-        return nvr == 0 ? fmi3OK : unsupported(instance, #NAME " (no variable of this type)"); \
+#define NO_VARIABLES(NAME, T, CONST)                                                            \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,           \
+                    CONST T values[], size_t nValues)                                           \
+    {                                                                                           \
+        (void)vr;                                                                               \
+        (void)values;                                                                           \
+        (void)nValues;                                                                          \
+        return nvr == 0 ? fmi3OK : unsupported(instance, #NAME " (no variable of this type)");  \
     }
-#define GET_SET(T, TYPE)                     \
-    NO_VARIABLES(fmi3Get##T, TYPE, )        \
+#define GET_SET(T, TYPE)                                                                        \
+    NO_VARIABLES(fmi3Get##T, TYPE, )                                                            \
     NO_VARIABLES(fmi3Set##T, TYPE, const)
 
 GET_SET(Float32, fmi3Float32)
@@ -457,7 +457,8 @@ fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
 {
     INSTANCE;
     Status status = hc_serialize(FMUState, (char *)serializedState, size);
-    if (status != OK) hc_log(S, Error, "%s: the buffer for the FMU state is too small", MODEL_NAME);
+    if (status != OK)
+        hc_log(S, Error, "%s: the buffer for the FMU state is too small", MODEL_NAME);
     return (fmi3Status)status;
 }
 
@@ -476,9 +477,10 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
 
 /* ---- not provided: derivatives, configuration, clocks, model exchange ------------------- */
 
-fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
-                                        size_t nUnknowns, const fmi3ValueReference knowns[],
-                                        size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance,
+                                        const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                        const fmi3ValueReference knowns[], size_t nKnowns,
+                                        const fmi3Float64 seed[], size_t nSeed,
                                         fmi3Float64 sensitivity[], size_t nSensitivity)
 {
     (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed;
@@ -574,7 +576,8 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *terminateSimulation,
                                     fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged,
-                                    fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime)
+                                    fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime)
 {
     (void)discreteStatesNeedUpdate, (void)terminateSimulation;
     (void)nominalsOfContinuousStatesChanged, (void)valuesOfContinuousStatesChanged;

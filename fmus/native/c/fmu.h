@@ -13,11 +13,23 @@
 
 #include <stddef.h>
 
-typedef enum { OK = 0, Warning = 1, Discard = 2, Error = 3, Fatal = 4 } Status; /* = fmi2/3Status */
+typedef enum {
+    OK = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4
+} Status; /* = fmi2/3Status */
 
 /* TYPE_INTEGER: FMI 2.0 Integer, FMI 3.0 Int32; TYPE_ENUMERATION: FMI 2.0 Enumeration (set as
    Integer), FMI 3.0 Enumeration (set as Int64) */
-typedef enum { TYPE_REAL, TYPE_BOOLEAN, TYPE_STRING, TYPE_INTEGER, TYPE_ENUMERATION } VariableType;
+typedef enum {
+    TYPE_REAL,
+    TYPE_BOOLEAN,
+    TYPE_STRING,
+    TYPE_INTEGER,
+    TYPE_ENUMERATION
+} VariableType;
 typedef enum { PARAMETER, INPUT, OUTPUT, INDEPENDENT } Causality;
 
 /* One row per value reference of FMI 2.0's view: an array's elements are rows of their own

@@ -51,7 +51,8 @@ static int set_defaults(Instance *S)
     for (vr = 0; vr < N_VARIABLES; ++vr) {
         const VariableInfo *v = &VARIABLES[vr];
         S->reals[vr] = v->type == TYPE_REAL ? v->start : 0.0;
-        S->integers[vr] = v->type == TYPE_INTEGER || v->type == TYPE_ENUMERATION ? (int)v->start : 0;
+        S->integers[vr] =
+            v->type == TYPE_INTEGER || v->type == TYPE_ENUMERATION ? (int)v->start : 0;
         S->booleans[vr] = v->boolean_start;
         free(S->strings[vr]);
         S->strings[vr] = NULL;
@@ -371,8 +372,8 @@ Status hc_set_real(Instance *S, unsigned vr, double value)
     if (v == NULL) return Error;
     if ((status = settable(S, v)) != OK) return status;
     if (in_range(v, value) != OK) {
-        hc_log(S, Error, "%s: %s = %s is %s its range %c%s, %s%c (parameters.toml)",
-               MODEL_NAME, v->name, hc_repr(value, buf, 32),
+        hc_log(S, Error, "%s: %s = %s is %s its range %c%s, %s%c (parameters.toml)", MODEL_NAME,
+               v->name, hc_repr(value, buf, 32),
                v->integer && isfinite(value) && value != floor(value) ? "not a whole number in"
                                                                       : "outside",
                v->has_min && !v->min_exclusive ? '[' : '(',
@@ -456,13 +457,17 @@ Status hc_do_step(Instance *S, double t, double h)
     Status status = require(S, IN(STEPPING), "doStep");
     if (status != OK) return status;
     if (!(h >= 0.0 && isfinite(h)) || !isfinite(t)) {
-        hc_log(S, Error, "%s: doStep needs a finite time and a finite step >= 0, got t = %g s, "
-               "step %g s", MODEL_NAME, t, h);
+        hc_log(S, Error,
+               "%s: doStep needs a finite time and a finite step >= 0, got t = %g s, "
+               "step %g s",
+               MODEL_NAME, t, h);
         return Error;
     }
     status = model_do_step(S, t, h);
-    if (status <= Warning) S->time = t + h;
-    else if (status >= Error) S->phase = FAILED;
+    if (status <= Warning)
+        S->time = t + h;
+    else if (status >= Error)
+        S->phase = FAILED;
     return status;
 }
 
@@ -673,8 +678,10 @@ void *hc_deserialize(Instance *S, const char *buffer, size_t size)
         need += s->string_size[vr];
     }
     if (vr < N_VARIABLES || need != size) {
-        hc_log(S, Error, "%s: a corrupt serialised FMU state: its texts do not fill its %lu "
-               "bytes", MODEL_NAME, (unsigned long)size);
+        hc_log(S, Error,
+               "%s: a corrupt serialised FMU state: its texts do not fill its %lu "
+               "bytes",
+               MODEL_NAME, (unsigned long)size);
         free(s);
         return NULL;
     }

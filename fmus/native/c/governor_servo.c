@@ -42,9 +42,9 @@ Status model_reset(Instance *S)
     HcError err;
     int mode = S->integers[VR_mode];
     /* the shell builds the law from its arrays in mode law only (2), then the model */
-    if ((mode == 2 && hc_law_from_points(&S->reals[VR_closure_law_time],
-                                         &S->reals[VR_closure_law_opening],
-                                         S->integers[VR_closure_law_points], &law, &err)) ||
+    if ((mode == 2 &&
+         hc_law_from_points(&S->reals[VR_closure_law_time], &S->reals[VR_closure_law_opening],
+                            S->integers[VR_closure_law_points], &law, &err)) ||
         hc_governor_init(&m->governor, S->reals[VR_k_p], S->reals[VR_k_i], S->reals[VR_k_d],
                          S->reals[VR_T_y], S->integers[VR_formulation], mode, &law, &err)) {
         hc_log(S, Error, "GovernorServo: %s", err.message);
@@ -58,16 +58,12 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
 {
     Model *m = (Model *)S->model;
     switch (vr) {
-        case VR_opening:
-            *value = hc_governor_opening(&m->governor);
-            return OK;
+        case VR_opening: *value = hc_governor_opening(&m->governor); return OK;
         case VR_opening_rate:
             *value = hc_governor_opening_rate(&m->governor, S->reals[VR_speed],
                                               S->reals[VR_angular_acceleration]);
             return OK;
-        default:
-            hc_log(S, Error, "GovernorServo: %u is not an output", vr);
-            return Error;
+        default: hc_log(S, Error, "GovernorServo: %u is not an output", vr); return Error;
     }
 }
 

@@ -125,8 +125,8 @@ static int monotone_root(const RootFn *f, double guess, const char *what, double
     return hc_fail(err, "the %s did not converge near %.6g", what, x);
 }
 
-int hc_char_column_step(const HcSuter *t, double q, double n, double opening,
-                        double inlet_head, double T_w, double h, double *q_new, HcError *err)
+int hc_char_column_step(const HcSuter *t, double q, double n, double opening, double inlet_head,
+                        double T_w, double h, double *q_new, HcError *err)
 {
     const double gamma = 1.0 - 1.0 / sqrt(2.0); /* SDIRK_GAMMA */
     const char *what = "flow of the rigid column";

@@ -101,8 +101,8 @@ long hc_substeps(double step, double max_substep, double *h, HcError *err)
     }
     ratio = ceil(step / max_substep - 1e-9);
     if (!(ratio < HC_MAX_SUBSTEPS)) { /* also NaN: integrators.substeps refuses it too */
-        hc_invalid(err, "substep %.6g s gives too many substeps for a step of %.6g s", max_substep,
-                step);
+        hc_invalid(err, "substep %.6g s gives too many substeps for a step of %.6g s",
+                   max_substep, step);
         return -1;
     }
     n = ratio < 1.0 ? 1.0 : ratio;

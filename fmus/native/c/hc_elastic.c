@@ -31,7 +31,7 @@ int hc_moc_check_grid(double length, double wave_speed, double reaches, double t
         return hc_invalid(err, "number of reaches N_p must be a whole number >= 1, got %s",
                           hc_repr(reaches, a, 32));
     *dt = length / (reaches * wave_speed); /* moc_time_step */
-    if (time_step != 0.0) {                 /* Python: "if time_step:" (NaN is true) */
+    if (time_step != 0.0) {                /* Python: "if time_step:" (NaN is true) */
         double cr = wave_speed * time_step / (length / reaches); /* courant_number */
         if (!(fabs(cr - 1.0) <= 1e-6))
             return hc_invalid(err,
@@ -149,7 +149,7 @@ void hc_tank_step(const HcTankState *s, double b0, double b1, double dt,
     double tank_flow = signed_quadratic_root(p->throttle_loss, beta + 1.0 / b1,
                                              b0 / b1 - s->level - beta * s->tank_flow);
     out[0] = tank_flow;
-    out[1] = (b0 - tank_flow) / b1;                      /* head */
+    out[1] = (b0 - tank_flow) / b1;                        /* head */
     out[2] = s->level + beta * (s->tank_flow + tank_flow); /* level */
 }
 
@@ -161,7 +161,7 @@ double hc_tank_junction_step(const HcTankState *s, double c_minus, double B, dou
     double old_rhs = p->reservoir_level - s->junction_head -
                      p->tunnel_loss * s->tunnel_flow * fabs(s->tunnel_flow);
     double a0 = (s->tunnel_flow + alpha * (old_rhs + p->reservoir_level)) / lin; /* Q_t' = */
-    double a1 = alpha / lin;                                                    /* a0 - a1 H_j' */
+    double a1 = alpha / lin; /* a0 - a1 H_j' */
     double tank[3], head;
     hc_tank_step(s, a0 + c_minus / B, a1 + 1.0 / B, dt, p, tank); /* Q_s' = b0 - b1 H_j' */
     head = tank[1];
@@ -180,10 +180,11 @@ int hc_tank_check_level(double level, double time, const HcTankParameters *p, Hc
                        "level z_max = %g m",
                        time, level, p->level_max);
     if (!(level >= p->level_min)) /* also NaN */
-        return hc_fail(err,
-                       "surge tank drains at t = %.6g s: level z = %.4f m below the tunnel crown "
-                       "z_min = %g m (air would enter the tunnel)",
-                       time, level, p->level_min);
+        return hc_fail(
+            err,
+            "surge tank drains at t = %.6g s: level z = %.4f m below the tunnel crown "
+            "z_min = %g m (air would enter the tunnel)",
+            time, level, p->level_min);
     return HC_OK;
 }
 
@@ -241,23 +242,23 @@ int hc_elastic_init(HcElastic *m, const double v[HC_ELASTIC_N_PARAMETERS],
     m->surge_tank = surge_tank != 0;
     m->moc_step = moc_step;
     /* check() */
-    if (hc_positive("T_w", m->T_w, "s", err) || hc_positive("rated head H_r", m->H_r, "m", err) ||
+    if (hc_positive("T_w", m->T_w, "s", err) ||
+        hc_positive("rated head H_r", m->H_r, "m", err) ||
         hc_positive("rated flow Q_r", m->Q_r, "m^3/s", err) ||
         hc_non_negative("friction factor f_p", m->f_p, "", err) ||
         hc_non_negative("moc_step", m->moc_step, "s", err) ||
         hc_moc_check_grid(m->L_p, m->a_p, (double)m->N_p, m->moc_step, &m->dt, err))
         return HC_INVALID;
-    if (m->surge_tank &&
-        (hc_positive("tunnel length L_t", m->L_t, "m", err) ||
-         hc_positive("tunnel diameter D_t", m->D_t, "m", err) ||
-         hc_non_negative("tunnel friction factor f_t", m->f_t, "", err) ||
-         hc_positive("surge tank area A_s", m->A_s, "m^2", err) ||
-         hc_non_negative("throttle loss k_s", m->k_s, "s^2/m^5", err)))
+    if (m->surge_tank && (hc_positive("tunnel length L_t", m->L_t, "m", err) ||
+                          hc_positive("tunnel diameter D_t", m->D_t, "m", err) ||
+                          hc_non_negative("tunnel friction factor f_t", m->f_t, "", err) ||
+                          hc_positive("surge tank area A_s", m->A_s, "m^2", err) ||
+                          hc_non_negative("throttle loss k_s", m->k_s, "s^2/m^5", err)))
         return HC_INVALID;
     /* the properties: area, diameter, impedance, reach resistance, tunnel, reservoir level */
     area = m->L_p * m->Q_r / (HC_GRAVITY * m->H_r * m->T_w); /* area_for_water_starting_time */
-    diameter = sqrt(4.0 * area / HC_PI);                      /* area_diameter */
-    m->B = m->a_p / (HC_GRAVITY * area);                      /* characteristic_impedance */
+    diameter = sqrt(4.0 * area / HC_PI);                     /* area_diameter */
+    m->B = m->a_p / (HC_GRAVITY * area);                     /* characteristic_impedance */
     m->R = hc_friction_coefficient(m->f_p, m->L_p / (double)m->N_p, diameter, area);
     tunnel_area = HC_PI * hc_pow(m->D_t, 2.0) / 4.0;
     m->tank_params.tunnel_loss =

@@ -19,7 +19,8 @@ double hc_pid_output(double x, double z, double acceleration, double k_p, double
 
 double hc_servo_rate(double u, double y, double T_y) { return (u - y) / T_y; }
 
-/* governor_exact_step: x and dx/dt held, so u(s) = u0 + u1 s and the servo lag has a closed form */
+/* governor_exact_step: x and dx/dt held, so u(s) = u0 + u1 s and the servo lag has a closed form
+ */
 void hc_governor_exact_step(double z, double y, double x, double acceleration, double k_p,
                             double k_i, double k_d, double T_y, double dt, double out[2])
 {
@@ -92,8 +93,10 @@ static int segment(const HcLaw *law, double t)
     int lo = 0, hi = law->n;
     while (lo < hi) {
         int mid = (lo + hi) / 2;
-        if (t < law->times[mid]) hi = mid;
-        else lo = mid + 1;
+        if (t < law->times[mid])
+            hi = mid;
+        else
+            lo = mid + 1;
     }
     lo -= 1;
     if (lo > law->n - 2) lo = law->n - 2; /* only for t = NaN, where Python fails */
@@ -138,8 +141,10 @@ int hc_governor_init(HcGovernor *m, double k_p, double k_i, double k_d, double T
         return hc_invalid(err, "unknown governor mode %d; expected 1 (pid) or 2 (law)", mode);
     if (!(T_y > 0.0)) return hc_invalid(err, "T_y must be > 0 s, got %s", hc_repr(T_y, buf, 32));
     if (hc_formulation(formulation, &per_unit, err)) return HC_INVALID;
-    if (law_mode) m->law = *law;
-    else m->law.n = 0;
+    if (law_mode)
+        m->law = *law;
+    else
+        m->law.n = 0;
     m->k_p = k_p;
     m->k_i = k_i;
     m->k_d = k_d;

@@ -4,11 +4,11 @@
  * This is the second (and last) implementation of the model equations; the first, readable one
  * is the Python of fmus/physics/ (turbine.py, penstock.py, governor.py, shaft_forces.py,
  * shafting.py, initial_state.py, integrators.py, blocks.py, moc.py, surge_tank.py, elastic.py,
- * waterway.py, load_schedule.py). Each function names its Python counterpart, and every floating-point
- * expression is written in the order Python evaluates it (left to right, the same intermediate
- * products), so that without fused multiply-adds and without -ffast-math the results agree
- * with Python to the last bit or two (math.hypot is CPython's own and may differ from the C
- * library's in the last bit). tests/test_native_kernel.py holds the two together.
+ * waterway.py, load_schedule.py). Each function names its Python counterpart, and every
+ * floating-point expression is written in the order Python evaluates it (left to right, the same
+ * intermediate products), so that without fused multiply-adds and without -ffast-math the
+ * results agree with Python to the last bit or two (math.hypot is CPython's own and may differ
+ * from the C library's in the last bit). tests/test_native_kernel.py holds the two together.
  *
  * Nothing here knows FMI. Functions return HC_OK (0), or HC_RANGE / HC_INVALID and fill an
  * HcError with the message the Python function would raise; nothing aborts or exits.
@@ -87,7 +87,7 @@ HC_API int hc_rk4_integrate(HcRhs f, const void *ctx, double t, double *y, int n
 /* turbine.SurfaceCluster: one runner's transfer coefficients of Eq. 2 and its region limits,
    the catalogue parameters of the same names in this order (HC_SURFACE_CLUSTER_NAMES) */
 #define HC_SURFACE_CLUSTER_N 14
-#define HC_SURFACE_CLUSTER_NAMES                                                             \
+#define HC_SURFACE_CLUSTER_NAMES                                                                \
     "e_x1 e_x0 e_h1 c_y1 c_y2 c_y3 c_yx y_b1 y_b2 e_qx e_qy0 e_qy1 e_qh0 e_qh1"
 typedef struct {
     double e_x1, e_x0;       /* e_x = e_x1 x + e_x0 */
@@ -106,7 +106,7 @@ HC_API void hc_surface_cluster_from_values(HcSurfaceCluster *p,
 /* SurfaceCluster.problem: HC_INVALID with its message (the parameter first) */
 HC_API int hc_surface_cluster_check(const HcSurfaceCluster *p, int per_unit, HcError *err);
 HC_API int hc_opening_region(const HcSurfaceCluster *p, double opening);
-HC_API double hc_region_limit(const HcSurfaceCluster *p, int index);       /* 0 or 1 */
+HC_API double hc_region_limit(const HcSurfaceCluster *p, int index);        /* 0 or 1 */
 HC_API double hc_region_coefficient(const HcSurfaceCluster *p, int region); /* 0, 1, 2 */
 HC_API double hc_head_flow_coefficient(const HcSurfaceCluster *p, double opening);
 HC_API double hc_flow_at_rated_head(const HcSurfaceCluster *p, double speed, double opening);
@@ -138,16 +138,15 @@ HC_API void hc_turbine_update_region(HcTurbine *m, double speed, double opening)
 /* outputs(): torque, flow, head (updates the region first, as Python does) */
 HC_API int hc_turbine_outputs(HcTurbine *m, double speed, double opening, double out[3],
                               HcError *err);
-HC_API int hc_turbine_step(HcTurbine *m, double speed, double opening, double dt,
-                           double substep, double inlet_head, HcError *err);
+HC_API int hc_turbine_step(HcTurbine *m, double speed, double opening, double dt, double substep,
+                           double inlet_head, HcError *err);
 
 /* ---- governor.py ---------------------------------------------------------------------- */
 HC_API double hc_pid_output(double x, double z, double acceleration, double k_p, double k_i,
                             double k_d);
 HC_API double hc_servo_rate(double u, double y, double T_y);
-HC_API void hc_governor_exact_step(double z, double y, double x, double acceleration,
-                                   double k_p, double k_i, double k_d, double T_y, double dt,
-                                   double out[2]);
+HC_API void hc_governor_exact_step(double z, double y, double x, double acceleration, double k_p,
+                                   double k_i, double k_d, double T_y, double dt, double out[2]);
 
 /* a closure law of GovernorServo's arrays; HC_LAW_MAX_POINTS (hc_limits.h) is their size */
 typedef struct { /* ClosureLaw, fixed capacity (limits.law_points) so that an FMU state is a
@@ -205,8 +204,8 @@ HC_API int hc_seal_force(double x, double y, double vx, double vy, double omega,
 /* ---- shafting.py: ShaftingParameters and ShaftingModel -------------------------------- */
 #define HC_SHAFT_N_PARAMETERS 41
 /* the fields of ShaftingParameters, in order: hc_shaft_init takes the values in this order */
-#define HC_SHAFT_PARAMETER_NAMES                                                             \
-    "T_ab e_n M_gB omega_r k1 k2 m1 m2 e1 e2 c k_r f delta k_j I_j mu0 delta0 R L mu h_oil " \
+#define HC_SHAFT_PARAMETER_NAMES                                                                \
+    "T_ab e_n M_gB omega_r k1 k2 m1 m2 e1 e2 c k_r f delta k_j I_j mu0 delta0 R L mu h_oil "    \
     "R_b L_b K_h B0 C_y C_x alpha_b k_w xi K0 D0 m_f tau0 n_seal b_seal c_s d l a"
 typedef struct {
     double T_ab, e_n, M_gB, omega_r, k1, k2, m1, m2, e1, e2, c, k_r, f, delta, k_j, I_j, mu0,
@@ -366,9 +365,8 @@ HC_API int hc_char_turbine_init(HcCharTurbine *m, double T_w, int per_unit, HcEr
 HC_API void hc_char_turbine_outputs(const HcCharTurbine *m, const HcSuter *t, double speed,
                                     double opening, double out[3]);
 /* inlet_head: per-unit head at the column's inlet, 1 from a reservoir */
-HC_API int hc_char_turbine_step(HcCharTurbine *m, const HcSuter *t, double speed,
-                                double opening, double dt, double substep, double inlet_head,
-                                HcError *err);
+HC_API int hc_char_turbine_step(HcCharTurbine *m, const HcSuter *t, double speed, double opening,
+                                double dt, double substep, double inlet_head, HcError *err);
 
 /* ---- elastic.ElasticPenstockTurbineModel ---------------------------------------------- */
 #define HC_ELASTIC_N_PARAMETERS 14

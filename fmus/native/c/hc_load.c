@@ -28,7 +28,8 @@ int hc_load_from_arrays(double initial, const double *times, const double *value
     table->initial = initial;
     table->n = 0;
     if (n < 0 || n > HC_LOAD_MAX_CHANGES)
-        return hc_invalid(err, "the load schedule has more than %d changes", HC_LOAD_MAX_CHANGES);
+        return hc_invalid(err, "the load schedule has more than %d changes",
+                          HC_LOAD_MAX_CHANGES);
     for (i = 0; i < n; ++i) {
         double t = times[i], v = values[i], r = ramps[i];
         char a[32], b[32];
@@ -57,8 +58,10 @@ double hc_load_value(const HcLoadTable *table, double time)
     int lo = 0, hi = table->n, i;
     while (lo < hi) { /* bisect.bisect_right(times, reached) */
         int mid = (lo + hi) / 2;
-        if (reached < table->times[mid]) hi = mid;
-        else lo = mid + 1;
+        if (reached < table->times[mid])
+            hi = mid;
+        else
+            lo = mid + 1;
     }
     i = lo;
     if (i == 0) return table->initial;

@@ -78,7 +78,8 @@ void hc_shaft_linear_estimate(const HcShaft *m, double out[4])
     stiffness = m->k12 - kappa0 + m->K0;
     damping = m->c + m->D0 + 2.0 * HC_PI * m->sigma_per_omega * w;
     complex_divide(force, 0.0, stiffness - m->Ms * w * w, damping * w, &zr, &zi);
-    /* (1j * w) * z with complex products as Python forms them: 1j * w = (0*w - 1*0, 0*0 + 1*w) */
+    /* (1j * w) * z with complex products as Python forms them: 1j * w = (0*w - 1*0, 0*0 + 1*w)
+     */
     ar = 0.0 * w - 1.0 * 0.0;
     ai = 0.0 * 0.0 + 1.0 * w;
     out[0] = zr;
@@ -129,8 +130,8 @@ int hc_solve4(const double a[16], const double b[4], double x[4])
 }
 
 /* periodic_orbit: (x1, y1, dx1/dt, dy1/dt) at theta = 0 on the rated orbit */
-int hc_shaft_periodic_orbit(const HcShaft *m, double max_substep, double tol,
-                            int max_iterations, double out[4], HcError *err)
+int hc_shaft_periodic_orbit(const HcShaft *m, double max_substep, double tol, int max_iterations,
+                            double out[4], HcError *err)
 {
     double w = m->omega_r, s[4], scale[4], fs[4], jac[16], step[4];
     double n_real = ceil(2.0 * HC_PI / w / max_substep);

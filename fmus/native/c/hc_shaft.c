@@ -1,7 +1,8 @@
 /*
  * Block C: the external shaft forces and the Lagrange equations of the rotor with the speed
  * equation (fmus/physics/shaft_forces.py, shafting.py, blocks.ShaftingBlock; paper Eq. 9-27;
- * docs/model.md, Shaft forces; Equations of motion). Forces in N on the generator-rotor node (x1, y1) [m].
+ * docs/model.md, Shaft forces; Equations of motion). Forces in N on the generator-rotor node
+ * (x1, y1) [m].
  */
 #include <math.h>
 #include <string.h>
@@ -142,7 +143,8 @@ int hc_seal_coefficients(double r1, double head_pu, double K0, double D0, double
     double e = r1 / c_s, w, hp, tau;
     char buf[32];
     if (e >= 1.0)
-        return hc_fail(err, "seal eccentricity e = r1/c_s = %.6g reaches 1 (r1 = %.6g m, c_s = %s m)",
+        return hc_fail(err,
+                       "seal eccentricity e = r1/c_s = %.6g reaches 1 (r1 = %.6g m, c_s = %s m)",
                        e, r1, hc_repr(c_s, buf, sizeof buf));
     w = hc_pow(1.0 - e * e, -n_seal);
     if (overflowed(w, err)) return HC_RANGE;
@@ -188,11 +190,12 @@ size_t hc_shaft_size(void) { return sizeof(HcShaft); }
 void hc_shaft_init(HcShaft *m, const double v[HC_SHAFT_N_PARAMETERS], int per_unit)
 {
     double *fields[HC_SHAFT_N_PARAMETERS] = {
-        &m->T_ab, &m->e_n, &m->M_gB, &m->omega_r, &m->k1, &m->k2, &m->m1, &m->m2, &m->e1,
-        &m->e2, &m->c, &m->k_r, &m->f, &m->delta, &m->k_j, &m->I_j, &m->mu0, &m->delta0,
-        &m->R, &m->L, &m->mu, &m->h_oil, &m->R_b, &m->L_b, &m->K_h, &m->B0, &m->C_y, &m->C_x,
-        &m->alpha_b, &m->k_w, &m->xi, &m->K0, &m->D0, &m->m_f, &m->tau0, &m->n_seal,
-        &m->b_seal, &m->c_s, &m->d, &m->l, &m->a};
+        &m->T_ab,    &m->e_n,    &m->M_gB, &m->omega_r, &m->k1,  &m->k2,  &m->m1,
+        &m->m2,      &m->e1,     &m->e2,   &m->c,       &m->k_r, &m->f,   &m->delta,
+        &m->k_j,     &m->I_j,    &m->mu0,  &m->delta0,  &m->R,   &m->L,   &m->mu,
+        &m->h_oil,   &m->R_b,    &m->L_b,  &m->K_h,     &m->B0,  &m->C_y, &m->C_x,
+        &m->alpha_b, &m->k_w,    &m->xi,   &m->K0,      &m->D0,  &m->m_f, &m->tau0,
+        &m->n_seal,  &m->b_seal, &m->c_s,  &m->d,       &m->l,   &m->a};
     int i;
     memset(m, 0, sizeof *m);
     for (i = 0; i < HC_SHAFT_N_PARAMETERS; ++i) *fields[i] = v[i];

@@ -251,15 +251,15 @@ static int add_row(Parse *p, int number, char fields[4][FIELD_SIZE], HcError *er
     char s1[32], s2[32];
     for (c = 0; c < 4; ++c) {
         if (hc_parse_double(fields[c], &v[c]))
-            return table_error(err, p->file, p->n_rows + 1, number, COLUMNS[c], "expected a number, got '%s'",
-                               fields[c]);
+            return table_error(err, p->file, p->n_rows + 1, number, COLUMNS[c],
+                               "expected a number, got '%s'", fields[c]);
         if (!isfinite(v[c]))
             return table_error(err, p->file, p->n_rows + 1, number, COLUMNS[c],
                                "expected a finite number, got %s", hc_repr(v[c], s1, 32));
     }
     if (!(v[0] > 0.0))
-        return table_error(err, p->file, p->n_rows + 1, number, "opening", "expected an opening > 0, got %s",
-                           hc_repr(v[0], s1, 32));
+        return table_error(err, p->file, p->n_rows + 1, number, "opening",
+                           "expected an opening > 0, got %s", hc_repr(v[0], s1, 32));
     if (p->n_open && v[0] < p->y[p->n_rows - 1])
         return table_error(err, p->file, p->n_rows + 1, number, "opening",
                            "non-monotone opening column: expected the openings in increasing "
@@ -302,7 +302,8 @@ static int add_row(Parse *p, int number, char fields[4][FIELD_SIZE], HcError *er
                                p->first_len, hc_repr(v[1], s2, 32));
         }
     }
-    if (p->n_rows == p->capacity && !grow(p)) return hc_invalid(err, "%s: out of memory", p->file);
+    if (p->n_rows == p->capacity && !grow(p))
+        return hc_invalid(err, "%s: out of memory", p->file);
     p->y[p->n_rows] = v[0];
     p->x[p->n_rows] = v[1];
     p->wh[p->n_rows] = v[2];
@@ -483,7 +484,8 @@ int hc_suter_read_file(const char *path, HcSuter **table, HcError *err)
     }
     if (size > MAX_TABLE_BYTES) {
         fclose(f);
-        return table_error(err, path, 0, 0, "file", "expected at most %ld MiB, the file is larger",
+        return table_error(err, path, 0, 0, "file",
+                           "expected at most %ld MiB, the file is larger",
                            MAX_TABLE_BYTES >> 20);
     }
     if ((text = (char *)malloc((size_t)size + 1)) == NULL) {

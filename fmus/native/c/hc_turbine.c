@@ -10,7 +10,8 @@
 
 const char *hc_surface_cluster_names(void) { return HC_SURFACE_CLUSTER_NAMES; }
 
-void hc_surface_cluster_from_values(HcSurfaceCluster *p, const double values[HC_SURFACE_CLUSTER_N])
+void hc_surface_cluster_from_values(HcSurfaceCluster *p,
+                                    const double values[HC_SURFACE_CLUSTER_N])
 {
     p->e_x1 = values[0];
     p->e_x0 = values[1];
@@ -34,10 +35,11 @@ int hc_surface_cluster_check(const HcSurfaceCluster *p, int per_unit, HcError *e
 {
     double top = p->e_qh0 + p->e_qh1;
     if (!(p->y_b1 < p->y_b2))
-        return hc_invalid(err,
-                          "y_b2: expected a region limit above y_b1 = %g (the opening regions of "
-                          "Eq. 2 in order), got %g",
-                          p->y_b1, p->y_b2);
+        return hc_invalid(
+            err,
+            "y_b2: expected a region limit above y_b1 = %g (the opening regions of "
+            "Eq. 2 in order), got %g",
+            p->y_b1, p->y_b2);
     if (!(top > 0.0))
         return hc_invalid(err,
                           "e_qh1: expected e_qh = e_qh0 + e_qh1 y > 0 over the openings [0, 1] "
@@ -62,7 +64,10 @@ int hc_opening_region(const HcSurfaceCluster *p, double opening)
     return 2;
 }
 
-double hc_region_limit(const HcSurfaceCluster *p, int index) { return index ? p->y_b2 : p->y_b1; }
+double hc_region_limit(const HcSurfaceCluster *p, int index)
+{
+    return index ? p->y_b2 : p->y_b1;
+}
 
 double hc_region_coefficient(const HcSurfaceCluster *p, int region)
 {
@@ -110,7 +115,8 @@ double hc_turbine_torque(const HcSurfaceCluster *p, double speed, double opening
     double g = hc_opening_term_factor(p, speed, opening, per_unit);
     double half = 0.5 * p->e_x1; /* the paper's -0.08 (exact: halving is) */
     if (!per_unit)
-        return half * speed * speed + p->e_x0 * speed + p->e_h1 * opening * head + c * g + offset;
+        return half * speed * speed + p->e_x0 * speed + p->e_h1 * opening * head + c * g +
+               offset;
     return 1.0 + half * (speed * speed - 1.0) + p->e_x0 * (speed - 1.0) +
            p->e_h1 * (opening * head - 1.0) + c * g + offset;
 }

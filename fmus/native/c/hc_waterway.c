@@ -39,10 +39,11 @@ static int check(const HcWaterway *m, HcError *err)
     if (hc_positive("surge tank area A_s", m->A_s, "m^2", err)) return HC_INVALID;
     if (hc_non_negative("throttle loss k_s", m->k_s, "s^2/m^5", err)) return HC_INVALID;
     if (!(m->z_min < m->H_r && m->H_r < m->z_max))
-        return hc_invalid(err,
-                          "the rated tank level %.4g m must lie between the tunnel crown z_min = "
-                          "%g m and the overflow level z_max = %g m",
-                          m->H_r, m->z_min, m->z_max);
+        return hc_invalid(
+            err,
+            "the rated tank level %.4g m must lie between the tunnel crown z_min = "
+            "%g m and the overflow level z_max = %g m",
+            m->H_r, m->z_min, m->z_max);
     return HC_OK;
 }
 
@@ -101,7 +102,7 @@ int hc_waterway_init(HcWaterway *m, const double v[HC_WATERWAY_N_PARAMETERS], do
     m->level_index = 0;
     hc_tank_steady_state(&m->tank_params, q, &m->tank);
     if (m->elastic_tunnel) {
-        m->dt = m->L_t / ((double)m->N_t * m->a_t);         /* moc_time_step */
+        m->dt = m->L_t / ((double)m->N_t * m->a_t);    /* moc_time_step */
         m->B = m->a_t / (HC_GRAVITY * m->tunnel_area); /* characteristic_impedance */
         for (i = 0; i <= m->N_t; ++i) {                /* moc.steady_state */
             m->H[i] = m->tank_params.reservoir_level - (double)i * m->R * q * fabs(q);

@@ -93,9 +93,7 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
             case VR_torque: *value = out[0]; return OK;
             case VR_flow: *value = out[1]; return OK;
             case VR_head: *value = out[2]; return OK;
-            default:
-                hc_log(S, Error, "PenstockTurbine: %u is not an output", vr);
-                return Error;
+            default: hc_log(S, Error, "PenstockTurbine: %u is not an output", vr); return Error;
         }
     }
     switch (vr) {
@@ -104,17 +102,13 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
                 return undefined(S, "torque", &err, value);
             *value = out[0];
             return OK;
-        case VR_flow:
-            *value = m->turbine.flow;
-            return OK;
+        case VR_flow: *value = m->turbine.flow; return OK;
         case VR_head:
             if (hc_turbine_head(&m->turbine.runner, m->turbine.flow, speed, opening,
                                 m->turbine.per_unit, value, &err))
                 return undefined(S, "head", &err, value);
             return OK;
-        default:
-            hc_log(S, Error, "PenstockTurbine: %u is not an output", vr);
-            return Error;
+        default: hc_log(S, Error, "PenstockTurbine: %u is not an output", vr); return Error;
     }
 }
 
@@ -148,8 +142,8 @@ Status model_do_step(Instance *S, double t, double h)
         return Error;
     }
     if (!(isfinite(flow) && isfinite(offset))) {
-        hc_log(S, Discard, "PenstockTurbine: flow is %s at t = %.6g s", hc_repr(flow, buf, sizeof buf),
-               t_end);
+        hc_log(S, Discard, "PenstockTurbine: flow is %s at t = %.6g s",
+               hc_repr(flow, buf, sizeof buf), t_end);
         return Discard;
     }
     return OK;

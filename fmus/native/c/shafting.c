@@ -12,10 +12,11 @@
 
 /* the catalogue parameters in the kernel's order (HC_SHAFT_PARAMETER_NAMES) */
 static const unsigned PARAMETERS[HC_SHAFT_N_PARAMETERS] = {
-    VR_T_ab, VR_e_n, VR_M_gB, VR_omega_r, VR_k1, VR_k2, VR_m1, VR_m2, VR_e1, VR_e2, VR_c,
-    VR_k_r, VR_f, VR_delta, VR_k_j, VR_I_j, VR_mu0, VR_delta0, VR_R, VR_L, VR_mu, VR_h_oil,
-    VR_R_b, VR_L_b, VR_K_h, VR_B0, VR_C_y, VR_C_x, VR_alpha_b, VR_k_w, VR_xi, VR_K0, VR_D0,
-    VR_m_f, VR_tau0, VR_n_seal, VR_b_seal, VR_c_s, VR_d, VR_l, VR_a};
+    VR_T_ab,   VR_e_n,     VR_M_gB, VR_omega_r, VR_k1,    VR_k2,  VR_m1,  VR_m2,   VR_e1,
+    VR_e2,     VR_c,       VR_k_r,  VR_f,       VR_delta, VR_k_j, VR_I_j, VR_mu0,  VR_delta0,
+    VR_R,      VR_L,       VR_mu,   VR_h_oil,   VR_R_b,   VR_L_b, VR_K_h, VR_B0,   VR_C_y,
+    VR_C_x,    VR_alpha_b, VR_k_w,  VR_xi,      VR_K0,    VR_D0,  VR_m_f, VR_tau0, VR_n_seal,
+    VR_b_seal, VR_c_s,     VR_d,    VR_l,       VR_a};
 
 typedef struct {
     HcShaft shaft;
@@ -112,7 +113,8 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
     switch (vr) {
         case VR_speed: *value = s[0]; return OK;
         case VR_angular_acceleration:
-            if (accelerations(S, m, &err)) return undefined(S, "angular_acceleration", &err, value);
+            if (accelerations(S, m, &err))
+                return undefined(S, "angular_acceleration", &err, value);
             *value = m->acc[0] / p->omega_r;
             return OK;
         case VR_omega: *value = p->omega_r * (s[0] + p->speed_offset); return OK;
@@ -122,16 +124,12 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
         case VR_x2: *value = s[2] + p->r * cos(s[1]); return OK;
         case VR_y2: *value = s[3] + p->r * sin(s[1]); return OK;
         case VR_r1: *value = hypot(s[2], s[3]); return OK;
-        case VR_r2:
-            *value = hypot(s[2] + p->r * cos(s[1]), s[3] + p->r * sin(s[1]));
-            return OK;
+        case VR_r2: *value = hypot(s[2] + p->r * cos(s[1]), s[3] + p->r * sin(s[1])); return OK;
         case VR_reaction_torque:
             if (accelerations(S, m, &err)) return undefined(S, "reaction_torque", &err, value);
             *value = hc_shaft_reaction_torque(p, s, m->acc[1], m->acc[2]) / p->M_gB;
             return OK;
-        default:
-            hc_log(S, Error, "Shafting: %u is not an output", vr);
-            return Error;
+        default: hc_log(S, Error, "Shafting: %u is not an output", vr); return Error;
     }
 }
 

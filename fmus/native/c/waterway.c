@@ -80,9 +80,7 @@ Status model_get_output(Instance *S, unsigned vr, double *value)
         case VR_tunnel_flow: k = 2; break;
         case VR_tank_flow: k = 3; break;
         case VR_outflow: k = 4; break;
-        default:
-            hc_log(S, Error, "Waterway: %u is not an output", vr);
-            return Error;
+        default: hc_log(S, Error, "Waterway: %u is not an output", vr); return Error;
     }
     flows(S, q);
     hc_waterway_outputs(&m->waterway, q, out);
