@@ -41,9 +41,41 @@ def pytest_configure(config):
     )
 
 
+_SKIPPED: list[tuple[str, str]] = []
+"""(test, reason) of every skip of this session, tests and whole modules."""
+
+
+def pytest_runtest_logreport(report: pytest.TestReport) -> None:
+    from skips import reason_of
+
+    if report.skipped and not hasattr(report, "wasxfail"):
+        _SKIPPED.append((report.nodeid, reason_of(report)))
+
+
+def pytest_collectreport(report: pytest.CollectReport) -> None:
+    from skips import reason_of
+
+    if report.skipped:
+        _SKIPPED.append((report.nodeid, reason_of(report)))
+
+
+def _unexpected_skips() -> list[tuple[str, str]]:
+    """The skips tests/allowed_skips.txt does not allow, where ``HYDROCOSIM_CHECK_SKIPS=1``."""
+    from skips import CHECK, allowed_reasons, unexpected
+
+    return unexpected(_SKIPPED, allowed_reasons()) if os.environ.get(CHECK) == "1" else []
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """An unexpected skip fails the run (``.ci/run``): a skip must never turn CI green."""
+    if _unexpected_skips() and session.exitstatus == pytest.ExitCode.OK:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
     """Name every extra whose absence skipped tests (tests/extras.py), with the count and the
-    command that installs it, so that a skip is never mistaken for a pass."""
+    command that installs it, so that a skip is never mistaken for a pass; and, where skips
+    are checked, every skip tests/allowed_skips.txt does not allow."""
     from extras import summary_lines
 
     reasons = [
@@ -52,6 +84,10 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
     ]
     for line in summary_lines(reasons):
         terminalreporter.write_line(line, yellow=True)
+    for node, reason in _unexpected_skips():
+        terminalreporter.write_line(
+            f"UNEXPECTED SKIP {node}: {reason} (not in tests/allowed_skips.txt)", red=True
+        )
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -69,22 +105,25 @@ def only_the_hydrocosim_namespace():
 
 
 @pytest.fixture(scope="session")
-def built_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """The three FMUs built from the current sources (once per session)."""
-    from hydrocosim.fmus.build import build_fmus
+def built_fmus() -> dict[str, Path]:
+    """The pythonfmu FMI 2.0 FMUs built from the current sources, once per session, into the
+    session's FMU cache (where a run without ``fmu_paths`` finds them too). The one way the tests
+    get them: a build error is an error of every test that needs them, never a skip."""
+    from hydrocosim.fmus.build import ensure_fmus
 
-    return build_fmus(tmp_path_factory.mktemp("fmus"))
+    return ensure_fmus()
 
 
 @pytest.fixture(scope="session")
-def built_fmus3(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """The three pythonfmu3 (FMI 3.0) FMUs built from the current sources (once per session)."""
+def built_fmus3() -> dict[str, Path]:
+    """The pythonfmu3 (FMI 3.0) FMUs, as :func:`built_fmus`; they need the extra ``interop``
+    (skipped without it, failing under ``HYDROCOSIM_REQUIRE_EXTRAS=1``, tests/extras.py)."""
     from extras import importorskip
 
     importorskip("pythonfmu3", "interop")
-    from hydrocosim.fmus.build import build_fmus
+    from hydrocosim.fmus.build import ensure_fmus
 
-    return build_fmus(tmp_path_factory.mktemp("fmus3"), fmi_version=3)
+    return ensure_fmus(fmi_version=3)
 
 
 @pytest.fixture(scope="session")

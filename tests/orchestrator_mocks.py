@@ -348,23 +348,3 @@ def mock_factory(
 
 MOCK_PATHS = {name: Path(f"/nonexistent/{name}.fmu") for name in MOCK_BLOCKS}
 """Placeholder FMU paths for runs with :func:`mock_factory`."""
-
-
-# -- the real FMUs ------------------------------------------------------------------------
-_BUILT: dict[str, Path] | None = None
-
-
-def real_fmus() -> dict[str, Path]:
-    """Paths of the real FMUs (built once per test session by ``ensure_fmus``);
-    skips the test if they cannot be had."""
-    global _BUILT
-    import pytest
-
-    if _BUILT is None:
-        try:
-            from hydrocosim.fmus.build import ensure_fmus
-
-            _BUILT = {k: Path(v) for k, v in ensure_fmus().items()}
-        except Exception as exc:
-            pytest.skip(f"FMUs not available: {exc}")
-    return _BUILT

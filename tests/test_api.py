@@ -6,7 +6,6 @@ import importlib.metadata
 from pathlib import Path
 
 import pytest
-from orchestrator_mocks import real_fmus
 
 import hydrocosim
 from hydrocosim import Scenario, ScenarioError
@@ -16,11 +15,11 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 
 
-def test_run_a_scenario_built_in_code_writes_nothing(tmp_path, monkeypatch):
+def test_run_a_scenario_built_in_code_writes_nothing(built_fmus, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     law = [(0.0, 1.0), (4.0, 0.7), (20.0, 0.0)]
     scenario = Scenario.closure_law(law, case="my-law", end_time=2.0)
-    out = hydrocosim.run(scenario, fmu_paths=real_fmus())
+    out = hydrocosim.run(scenario, fmu_paths=built_fmus)
     assert out.complete and out.error is None
     assert out.frame.columns[0] == "time" and "Shafting.speed" in out.frame.columns
     assert out.frame["time"].iloc[-1] == pytest.approx(2.0)
@@ -30,9 +29,9 @@ def test_run_a_scenario_built_in_code_writes_nothing(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []  # nothing written unless asked
 
 
-def test_keyword_overrides_reach_the_scenario():
+def test_keyword_overrides_reach_the_scenario(built_fmus):
     scenario = Scenario.load_step(-0.05, end_time=1.0, time=0.5)
-    out = hydrocosim.run(scenario, step=0.02, T_w=1.0, fmu_paths=real_fmus(), end_time=0.4)
+    out = hydrocosim.run(scenario, step=0.02, T_w=1.0, fmu_paths=built_fmus, end_time=0.4)
     assert out.summary["step"] == 0.02 and out.summary["end_time"] == 0.4
     assert out.scenario.parameters == {"T_w": 1.0}
     assert out.scenario.scenario.case == "load-5"
@@ -43,13 +42,13 @@ def test_an_unknown_keyword_is_a_one_line_error():
         hydrocosim.run(SCENARIOS / "load" / "steady.toml", stpe=0.005)
 
 
-def test_run_a_file_into_a_folder(tmp_path):
+def test_run_a_file_into_a_folder(built_fmus, tmp_path):
     out = hydrocosim.run(
         SCENARIOS / "load" / "steady.toml",
         out=tmp_path / "o",
         end_time=0.5,
         plots=False,
-        fmu_paths=real_fmus(),
+        fmu_paths=built_fmus,
     )
     assert out.out_dir == tmp_path / "o"
     assert {"csv", "parquet", "summary"} <= set(out.files)
@@ -66,9 +65,9 @@ def test_suite_of_files_without_out_writes_nothing(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_export_of_an_in_code_scenario(tmp_path):
+def test_export_of_an_in_code_scenario(built_fmus, tmp_path):
     scenario = Scenario.load_step(-0.05, end_time=1.0, time=0.5)
-    path = hydrocosim.export(scenario, tmp_path / "s.ssp", fmu_paths=real_fmus())
+    path = hydrocosim.export(scenario, tmp_path / "s.ssp", fmu_paths=built_fmus)
     assert path.is_file() and path.stat().st_size > 0
 
 

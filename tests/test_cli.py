@@ -7,7 +7,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-from orchestrator_mocks import real_fmus
 
 from hydrocosim import cli
 from hydrocosim.results import read_parquet
@@ -17,8 +16,8 @@ ROOT = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 @pytest.fixture(autouse=True)
-def _fmus(monkeypatch):
-    paths = real_fmus()
+def _fmus(built_fmus, monkeypatch):
+    paths = built_fmus
     import hydrocosim.fmus.build
 
     monkeypatch.setattr(hydrocosim.fmus.build, "ensure_fmus", lambda *a, **k: dict(paths))

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from extras import importorskip
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
@@ -198,11 +197,8 @@ def test_ssp_export_carries_the_elastic_geometry(built_fmus, tmp_path):
     assert "resources/PenstockTurbine.fmu" in names
 
 
-def test_fmi3_elastic_fmu_gives_the_fmi2_numbers(built_fmus, tmp_path_factory):
-    importorskip("pythonfmu3", "interop")
-    from hydrocosim.fmus.build import build_fmus
-
-    fmi3 = build_fmus(tmp_path_factory.mktemp("fmi3-elastic"), fmi_version=3)
+def test_fmi3_elastic_fmu_gives_the_fmi2_numbers(built_fmus, built_fmus3):
+    fmi3 = built_fmus3
     md = read_model_description(str(fmi3["ElasticPenstockTurbine"]))
     assert md.fmiVersion == "3.0" and md.modelName == "ElasticPenstockTurbine"
     overrides = {**ELASTIC, "scenario.end_time": 6.0}

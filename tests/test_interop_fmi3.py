@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from extras import importorskip
 from fmpy import read_model_description
 from interop_support import short_scenario
 
@@ -15,11 +14,8 @@ BLOCKS = ("PenstockTurbine", "GovernorServo", "Shafting", "ElasticPenstockTurbin
 
 
 @pytest.fixture(scope="module")
-def fmi3_fmus(tmp_path_factory):
-    importorskip("pythonfmu3", "interop")
-    from hydrocosim.fmus.build import build_fmus
-
-    return build_fmus(tmp_path_factory.mktemp("fmi3"), fmi_version=3)
+def fmi3_fmus(built_fmus3):
+    return built_fmus3
 
 
 @pytest.mark.parametrize("block", BLOCKS)

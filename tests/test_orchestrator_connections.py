@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
-from orchestrator_mocks import real_fmus, unit_mocks
+from orchestrator_mocks import unit_mocks
 
 from hydrocosim.cosim.connections import Connection, VariableRef, check_connections
 from hydrocosim.cosim.model import read_model_info
@@ -89,8 +89,8 @@ def test_variable_ref_parse():
         VariableRef.parse("speed")
 
 
-def test_real_model_descriptions():
-    paths = real_fmus()
+def test_real_model_descriptions(built_fmus):
+    paths = built_fmus
     models = {n: read_model_info(p) for n, p in paths.items()}
     check_connections(models, unit_connections(), [VariableRef("Shafting", "load_torque")])
     # the real FMUs declare 'pu' on the exchanged signals: change one unit and it is caught
@@ -105,7 +105,7 @@ def test_real_model_descriptions():
         check_connections(models, unit_connections())
 
 
-def test_real_fmu_parameter_is_not_an_output():
-    models = {n: read_model_info(p) for n, p in real_fmus().items()}
+def test_real_fmu_parameter_is_not_an_output(built_fmus):
+    models = {n: read_model_info(p) for n, p in built_fmus.items()}
     with pytest.raises(InvalidConnectionError, match="causality 'parameter'"):
         check_connections(models, [Connection.parse("Shafting.T_ab", "GovernorServo.speed")])

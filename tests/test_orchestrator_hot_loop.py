@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from orchestrator_mocks import oscillator, real_fmus
+from orchestrator_mocks import oscillator
 
 from hydrocosim.cosim.algorithms import check_outputs_finite
 from hydrocosim.cosim.connections import VariableRef
@@ -47,8 +47,10 @@ class WrappedCalls(FullReads):
         ("gauss-seidel", "linear"),
     ],
 )
-def test_partial_reads_and_direct_calls_give_bit_identical_results(scheme, extrapolation):
-    paths = real_fmus()
+def test_partial_reads_and_direct_calls_give_bit_identical_results(
+    built_fmus, scheme, extrapolation
+):
+    paths = built_fmus
     overrides = {**SHORT, "coupling.scheme": scheme, "coupling.extrapolation": extrapolation}
     frames = [
         run_scenario(
@@ -59,8 +61,8 @@ def test_partial_reads_and_direct_calls_give_bit_identical_results(scheme, extra
     assert frames[0].tobytes() == frames[1].tobytes() == frames[2].tobytes()
 
 
-def test_output_reader_refreshes_only_the_chosen_outputs():
-    paths = real_fmus()
+def test_output_reader_refreshes_only_the_chosen_outputs(built_fmus):
+    paths = built_fmus
     sim = FMUSimulator("Shafting", paths["Shafting"])
     outputs = [n for n in sim.model.names("output") if sim.model.variables[n].is_real]
     sim.bind([n for n in sim.model.names("input")], outputs)
@@ -84,8 +86,8 @@ def test_output_reader_refreshes_only_the_chosen_outputs():
 @pytest.mark.parametrize(
     ("slot", "function"), [(0, "fmi2GetReal"), (1, "fmi2SetReal"), (2, "fmi2DoStep")]
 )
-def test_direct_calls_fail_like_fmpy(slot, function):
-    paths = real_fmus()
+def test_direct_calls_fail_like_fmpy(built_fmus, slot, function):
+    paths = built_fmus
     sim = FMUSimulator("PenstockTurbine", paths["PenstockTurbine"])
     sim.bind(["speed", "opening"], ["torque", "flow", "head"])
     try:

@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import pandas as pd
-from orchestrator_mocks import real_fmus
 from reliability_support import CLOSURE, write
 
 from hydrocosim import results
@@ -22,8 +21,8 @@ SCENARIO = CLOSURE.replace("end_time = 0.1", "end_time = 0.3").replace(
 FILES = ("results.csv", "results.parquet", "summary.json")
 
 
-def _run(path: Path, out: Path) -> pd.DataFrame:
-    run = run_scenario(path, out_dir=out, plots=False, fmu_paths=real_fmus())
+def _run(fmus: dict[str, Path], path: Path, out: Path) -> pd.DataFrame:
+    run = run_scenario(path, out_dir=out, plots=False, fmu_paths=fmus)
     assert run.result.complete, run.result.message
     return run.result.frame
 
@@ -36,10 +35,10 @@ def _assert_identical(a: Path, b: Path) -> None:
     assert fa.to_numpy().tobytes() == fb.to_numpy().tobytes() and ma == mb
 
 
-def test_same_scenario_twice_in_one_process_is_bit_identical(tmp_path):
+def test_same_scenario_twice_in_one_process_is_bit_identical(built_fmus, tmp_path):
     path = write(tmp_path, SCENARIO)
-    first = _run(path, tmp_path / "a")
-    second = _run(path, tmp_path / "b")
+    first = _run(built_fmus, path, tmp_path / "a")
+    second = _run(built_fmus, path, tmp_path / "b")
     assert first.to_numpy().tobytes() == second.to_numpy().tobytes()
     pd.testing.assert_frame_equal(first, second, check_exact=True)
     _assert_identical(tmp_path / "a", tmp_path / "b")
@@ -55,10 +54,10 @@ def test_same_scenario_twice_in_one_process_is_bit_identical(tmp_path):
             assert marker not in text, (name, marker)
 
 
-def test_same_scenario_in_another_process_is_bit_identical(tmp_path):
+def test_same_scenario_in_another_process_is_bit_identical(built_fmus, tmp_path):
     path = write(tmp_path, SCENARIO)
-    _run(path, tmp_path / "here")
-    fmus = json.dumps({b: str(p) for b, p in real_fmus().items()})  # the same FMUs
+    _run(built_fmus, path, tmp_path / "here")
+    fmus = json.dumps({b: str(p) for b, p in built_fmus.items()})  # the same FMUs
     env = {**os.environ, "PYTHONHASHSEED": "12345", "MPLBACKEND": "Agg"}
     code = (
         "import json, sys; from pathlib import Path; "

@@ -16,7 +16,7 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from orchestrator_mocks import MOCK_PATHS, mock_factory, real_fmus, shafting
+from orchestrator_mocks import MOCK_PATHS, mock_factory, shafting
 from reliability_support import CLOSURE, LOAD_STEP, write
 
 from hydrocosim import results
@@ -91,7 +91,7 @@ def _patched_fmu_factory(block: str, patch):
 
 
 # -- Discard, Error, Fatal from doStep ------------------------------------------------------
-def test_discard_names_the_fmu_with_its_own_log_message(tmp_path, monkeypatch):
+def test_discard_names_the_fmu_with_its_own_log_message(built_fmus, tmp_path, monkeypatch):
     # the turbine's head equation becomes singular in the step from 0.03 s (as at a far too
     # large opening change): the PenstockTurbine FMU logs why and discards the step
     def patch(slave):
@@ -111,7 +111,7 @@ def test_discard_names_the_fmu_with_its_own_log_message(tmp_path, monkeypatch):
         write(tmp_path, LOAD_STEP),
         out_dir=tmp_path / "out",
         plots=False,
-        fmu_paths=real_fmus(),
+        fmu_paths=built_fmus,
         factory=_patched_fmu_factory("PenstockTurbine", patch),
     )
     err, frame = _assert_stopped_and_kept(out, "PenstockTurbine", 0.03)
@@ -186,7 +186,7 @@ class FaultyFMUSimulator(FMUSimulator):
     [("fmi2DoStep", 3, "error"), ("fmi2DoStep", 4, "fatal"), ("fmi2GetReal", 3, "error")],
 )
 def test_error_and_fatal_stop_the_run_with_the_fmu_log_and_keep_the_results(
-    tmp_path, function, status, label
+    built_fmus, tmp_path, function, status, label
 ):
     made = {}
 
@@ -201,7 +201,7 @@ def test_error_and_fatal_stop_the_run_with_the_fmu_log_and_keep_the_results(
         write(tmp_path, CLOSURE),
         out_dir=tmp_path / "out",
         plots=False,
-        fmu_paths=real_fmus(),
+        fmu_paths=built_fmus,
         factory=factory,
     )
     # doStep from 0.05 fails: 0.05 is the last good point; getReal at 0.05 fails: 0.04 is
@@ -217,7 +217,9 @@ def test_error_and_fatal_stop_the_run_with_the_fmu_log_and_keep_the_results(
     gc.collect()  # the interpreter survives the failed instance
 
 
-def test_python_exception_inside_an_fmu_is_fatal_with_the_exception_named(tmp_path, monkeypatch):
+def test_python_exception_inside_an_fmu_is_fatal_with_the_exception_named(
+    built_fmus, tmp_path, monkeypatch
+):
     def patch(slave):
         calls = {"n": 0}
         step = slave.ShaftingBlock.step
@@ -234,7 +236,7 @@ def test_python_exception_inside_an_fmu_is_fatal_with_the_exception_named(tmp_pa
         write(tmp_path, CLOSURE),
         out_dir=tmp_path / "out",
         plots=False,
-        fmu_paths=real_fmus(),
+        fmu_paths=built_fmus,
         factory=_patched_fmu_factory("Shafting", patch),
     )
     err, frame = _assert_stopped_and_kept(out, "Shafting", 0.03)
@@ -244,7 +246,7 @@ def test_python_exception_inside_an_fmu_is_fatal_with_the_exception_named(tmp_pa
 
 
 # -- NaN and Inf ----------------------------------------------------------------------------
-def test_nan_output_of_an_fmu_names_the_variable_and_the_time(tmp_path, monkeypatch):
+def test_nan_output_of_an_fmu_names_the_variable_and_the_time(built_fmus, tmp_path, monkeypatch):
     def patch(slave):
         steps = {"n": 0}
         model = slave.PenstockTurbineModel
@@ -265,7 +267,7 @@ def test_nan_output_of_an_fmu_names_the_variable_and_the_time(tmp_path, monkeypa
         write(tmp_path, CLOSURE),
         out_dir=tmp_path / "out",
         plots=False,
-        fmu_paths=real_fmus(),
+        fmu_paths=built_fmus,
         factory=_patched_fmu_factory("PenstockTurbine", patch),
     )
     err, frame = _assert_stopped_and_kept(out, "PenstockTurbine", 0.03, "torque")
@@ -330,13 +332,13 @@ def test_an_unexpected_exception_keeps_the_results_too(tmp_path):
 
 
 # -- the shaft model's singularities -----------------------------------------------------
-def test_seal_singularity_stops_the_run_at_the_step_that_reaches_it(tmp_path):
+def test_seal_singularity_stops_the_run_at_the_step_that_reaches_it(built_fmus, tmp_path):
     # started centred at rest, the rotor's whirl overshoots its 0.2 mm orbit: with a 0.3 mm
     # seal clearance the seal eccentricity reaches 1 within the first revolution
     path = write(
         tmp_path, LOAD_STEP + "\n[parameters]\nstart_on_rated_orbit = false\nc_s = 3.0e-4\n"
     )
-    out = run_scenario(path, out_dir=tmp_path / "out", plots=False, fmu_paths=real_fmus())
+    out = run_scenario(path, out_dir=tmp_path / "out", plots=False, fmu_paths=built_fmus)
     t = out.result.error.time
     err, frame = _assert_stopped_and_kept(out, "Shafting", t)
     assert err.status == "discard" and 0.0 < t < 0.5
@@ -372,9 +374,9 @@ def test_oil_film_singularity_of_a_numerical_blow_up(slave):
     assert math.hypot(slave.x1, slave.y1) < 1.0  # the step was undone
 
 
-def test_seal_clearance_below_the_orbit_fails_initialisation_naming_c_s(tmp_path):
+def test_seal_clearance_below_the_orbit_fails_initialisation_naming_c_s(built_fmus, tmp_path):
     path = write(tmp_path, CLOSURE + "\n[parameters]\nc_s = 2.0e-4\n")
-    out = run_scenario(path, out_dir=tmp_path / "out", plots=False, fmu_paths=real_fmus())
+    out = run_scenario(path, out_dir=tmp_path / "out", plots=False, fmu_paths=built_fmus)
     err = out.result.error
     assert isinstance(err, FMUError) and err.block == "Shafting" and err.time == 0.0
     assert err.status == "fatal" and len(str(err).splitlines()) == 1

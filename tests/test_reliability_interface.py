@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from orchestrator_mocks import MOCK_PATHS, MockSimulator, mock_factory, real_fmus
+from orchestrator_mocks import MOCK_PATHS, MockSimulator, mock_factory
 from reliability_support import CLOSURE, edit_fmu, variable_edit, write
 
 from hydrocosim import cli
@@ -52,9 +52,9 @@ SWAPS = {  # block, edit of its model description, what the error must say
 
 
 @pytest.fixture(scope="module")
-def swapped(tmp_path_factory) -> dict[str, Path]:
+def swapped(built_fmus, tmp_path_factory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("swapped")
-    fmus = real_fmus()
+    fmus = built_fmus
     out = {}
     for kind, (block, edit, _) in SWAPS.items():
         out[kind] = edit_fmu(fmus[block], folder / f"{kind.replace(' ', '-')}.fmu", edit)
@@ -73,14 +73,14 @@ def no_instantiation(monkeypatch):
 
 @pytest.mark.parametrize("kind", list(SWAPS))
 def test_swapped_fmu_with_another_interface_is_refused_before_the_run(
-    tmp_path, swapped, no_instantiation, kind
+    built_fmus, tmp_path, swapped, no_instantiation, kind
 ):
     block, _, expected = SWAPS[kind]
     fmu = swapped[kind]
     scenario = write(tmp_path, CLOSURE + f'\n[fmus]\n{block} = "{fmu}"\n')
     out = tmp_path / "out"
     with pytest.raises(InvalidConnectionError) as exc:
-        run_scenario(scenario, out_dir=out, fmu_paths=real_fmus())
+        run_scenario(scenario, out_dir=out, fmu_paths=built_fmus)
     text = str(exc.value)
     assert expected.format(fmu=fmu) in text, text
     # the scenario file and the field that named the FMU
@@ -91,11 +91,11 @@ def test_swapped_fmu_with_another_interface_is_refused_before_the_run(
 
 
 def test_cli_refuses_a_swapped_fmu_with_exit_2_and_one_line(
-    tmp_path, swapped, capsys, monkeypatch, no_instantiation
+    built_fmus, tmp_path, swapped, capsys, monkeypatch, no_instantiation
 ):
     import hydrocosim.fmus.build
 
-    monkeypatch.setattr(hydrocosim.fmus.build, "ensure_fmus", lambda *a, **k: dict(real_fmus()))
+    monkeypatch.setattr(hydrocosim.fmus.build, "ensure_fmus", lambda *a, **k: dict(built_fmus))
     scenario = write(tmp_path, CLOSURE + f'\n[fmus]\nShafting = "{swapped["wrong unit"]}"\n')
     assert cli.main(["run", str(scenario), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
     err = capsys.readouterr().err

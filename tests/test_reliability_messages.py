@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from orchestrator_mocks import real_fmus
 from reliability_support import CLOSURE, write
 
 from hydrocosim import cli
@@ -25,8 +24,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture
-def fmus(monkeypatch):
-    paths = real_fmus()
+def fmus(built_fmus, monkeypatch):
+    paths = built_fmus
     import hydrocosim.fmus.build
 
     monkeypatch.setattr(hydrocosim.fmus.build, "ensure_fmus", lambda *a, **k: dict(paths))

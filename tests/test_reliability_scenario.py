@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from orchestrator_mocks import MOCK_PATHS, mock_factory, real_fmus
+from orchestrator_mocks import MOCK_PATHS, mock_factory
 from reliability_support import (
     CLOSURE,
     LOAD_STEP,
@@ -155,7 +155,7 @@ def _model_exchange_only(xml: str) -> str:
 
 
 @pytest.fixture(scope="module")
-def bad_fmus(tmp_path_factory) -> Path:
+def bad_fmus(built_fmus, tmp_path_factory) -> Path:
     """A folder with a missing FMU, a text file, a zip without model description and a
     model-exchange-only FMU."""
     import zipfile
@@ -165,7 +165,7 @@ def bad_fmus(tmp_path_factory) -> Path:
     (folder / "folder.fmu").mkdir()
     with zipfile.ZipFile(folder / "empty.fmu", "w") as z:
         z.writestr("readme.txt", "no model description here")
-    edit_fmu(real_fmus()["PenstockTurbine"], folder / "me.fmu", _model_exchange_only)
+    edit_fmu(built_fmus["PenstockTurbine"], folder / "me.fmu", _model_exchange_only)
     return folder
 
 
@@ -185,10 +185,10 @@ def bad_fmus(tmp_path_factory) -> Path:
         ("me.fmu", "expected an FMI 2.0 or 3.0 co-simulation FMU: "),
     ],
 )
-def test_bad_fmu_file_is_a_scenario_error_on_its_field(bad_fmus, file, expected):
+def test_bad_fmu_file_is_a_scenario_error_on_its_field(built_fmus, bad_fmus, file, expected):
     path = write(bad_fmus, _with_fmu("PenstockTurbine", file), f"with-{file}.toml")
     with pytest.raises(ScenarioError) as exc:
-        run_scenario(path, write=False, fmu_paths=real_fmus())
+        run_scenario(path, write=False, fmu_paths=built_fmus)
     assert_one_line_error(exc.value, path, "fmus.PenstockTurbine", expected)
     if file == "me.fmu":
         assert "is not a co-simulation FMU" in exc.value.expected
@@ -206,8 +206,8 @@ def test_parameter_the_fmus_do_not_have(tmp_path):
 
 # -- the command line: exit 2, one line, no traceback unless --debug -----------------------
 @pytest.fixture
-def cli_fmus(monkeypatch):
-    paths = real_fmus()
+def cli_fmus(built_fmus, monkeypatch):
+    paths = built_fmus
     import hydrocosim.fmus.build
 
     monkeypatch.setattr(hydrocosim.fmus.build, "ensure_fmus", lambda *a, **k: dict(paths))

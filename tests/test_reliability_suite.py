@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 
 import pytest
-from orchestrator_mocks import real_fmus
 from reliability_support import CLOSURE, LOAD_STEP
 
 from hydrocosim import api, cli
@@ -14,8 +13,8 @@ from hydrocosim.errors import ScenarioError
 
 
 @pytest.fixture(autouse=True)
-def _fmus(monkeypatch):
-    paths = real_fmus()
+def _fmus(built_fmus, monkeypatch):
+    paths = built_fmus
     import hydrocosim.fmus.build
 
     monkeypatch.setattr(hydrocosim.fmus.build, "ensure_fmus", lambda *a, **k: dict(paths))

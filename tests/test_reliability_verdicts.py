@@ -10,7 +10,6 @@ import json
 from pathlib import Path
 
 import pytest
-from orchestrator_mocks import real_fmus
 from reliability_support import write
 
 from hydrocosim import cli
@@ -55,9 +54,9 @@ def test_a_limit_itself_passes_the_strict_check():
     assert metrics.guarantee_check(1.45, 1.3000001, 1.0, 0.45, 0.30, 0.0)[2] is False
 
 
-def test_case_1_3_stays_a_marginal_pass(tmp_path):
+def test_case_1_3_stays_a_marginal_pass(built_fmus, tmp_path):
     out = run_scenario(
-        SCENARIOS / "closure" / "fit5" / "case-1.3.toml", fmu_paths=real_fmus(), write=False
+        SCENARIOS / "closure" / "fit5" / "case-1.3.toml", fmu_paths=built_fmus, write=False
     )
     s = out.summary
     assert s["head_rise"] == pytest.approx(0.3006, abs=5e-5)
@@ -102,9 +101,11 @@ law = {law}
         ),
     ],
 )
-def test_a_run_that_cannot_support_a_verdict_is_not_judged(tmp_path, capsys, law, end, note):
+def test_a_run_that_cannot_support_a_verdict_is_not_judged(
+    built_fmus, tmp_path, capsys, law, end, note
+):
     path = write(tmp_path, LAW.format(law=law, end=end))
-    out = run_scenario(path, fmu_paths=real_fmus(), write=False)
+    out = run_scenario(path, fmu_paths=built_fmus, write=False)
     s = out.summary
     assert s["guarantee_pass"] is None and s["guarantee_note"].startswith("not judged: " + note)
     assert out.record["guarantee_pass"] is None
@@ -113,10 +114,10 @@ def test_a_run_that_cannot_support_a_verdict_is_not_judged(tmp_path, capsys, law
         assert s["speed_max_law"] < 1.6
 
 
-def test_the_cli_says_not_judged_instead_of_pass(tmp_path, monkeypatch, capsys):
+def test_the_cli_says_not_judged_instead_of_pass(built_fmus, tmp_path, monkeypatch, capsys):
     import hydrocosim.fmus.build
 
-    paths = real_fmus()
+    paths = built_fmus
     monkeypatch.setattr(hydrocosim.fmus.build, "ensure_fmus", lambda *a, **k: dict(paths))
     path = write(tmp_path, LAW.format(law="[[0.0, 1.0]]", end=30.0))
     args = ["run", str(path), "--out", str(tmp_path / "o"), "--json", str(tmp_path / "r.json")]
@@ -127,10 +128,10 @@ def test_the_cli_says_not_judged_instead_of_pass(tmp_path, monkeypatch, capsys):
     assert json.loads((tmp_path / "r.json").read_text())[0]["guarantee_pass"] is None
 
 
-def test_the_paper_cases_are_judged_on_the_whole_run(tmp_path):
+def test_the_paper_cases_are_judged_on_the_whole_run(built_fmus, tmp_path):
     for case, verdict in (("1.1", False), ("1.2", True)):
         out = run_scenario(
-            SCENARIOS / "closure" / "fit5" / f"case-{case}.toml", fmu_paths=real_fmus(), write=False
+            SCENARIOS / "closure" / "fit5" / f"case-{case}.toml", fmu_paths=built_fmus, write=False
         )
         s = out.summary
         assert s["guarantee_note"] is None and s["guarantee_pass"] is verdict

@@ -9,7 +9,6 @@ import json
 from pathlib import Path
 
 import pytest
-from orchestrator_mocks import real_fmus
 from reliability_support import CLOSURE, LOAD_STEP
 
 from hydrocosim import api, cli
@@ -21,8 +20,8 @@ SHORT = CLOSURE  # 10 steps
 
 
 @pytest.fixture(autouse=True)
-def _fmus(monkeypatch):
-    paths = real_fmus()
+def _fmus(built_fmus, monkeypatch):
+    paths = built_fmus
     import hydrocosim.fmus.build
 
     monkeypatch.setattr(hydrocosim.fmus.build, "ensure_fmus", lambda *a, **k: dict(paths))

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from orchestrator_mocks import real_fmus
 
 from hydrocosim.errors import ModelError, ScenarioError
 from hydrocosim.unit.runner import run_scenario
@@ -22,12 +21,12 @@ SHORT = 1.0
 
 @pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))
-def test_scenario_runs(path, scheme):
+def test_scenario_runs(built_fmus, path, scheme):
     out = run_scenario(
         path,
         {"scenario.end_time": SHORT, "coupling.scheme": scheme},
         write=False,
-        fmu_paths=real_fmus(),
+        fmu_paths=built_fmus,
     )
     assert out.result.complete, out.result.message
     frame = out.result.frame
@@ -40,7 +39,7 @@ def test_scenario_runs(path, scheme):
     assert 1e-4 < out.summary["rotor_amplitude_max"] < 1.0  # mm: on the rated orbit
 
 
-def test_load_step_with_both_schemes_and_extrapolation():
+def test_load_step_with_both_schemes_and_extrapolation(built_fmus):
     path = ROOT / "load" / "decrease-5.toml"
     speeds = []
     for scheme, extrapolation in (
@@ -57,7 +56,7 @@ def test_load_step_with_both_schemes_and_extrapolation():
                 "coupling.extrapolation": extrapolation,
             },
             write=False,
-            fmu_paths=real_fmus(),
+            fmu_paths=built_fmus,
         )
         assert out.result.complete
         speeds.append(out.summary["speed_max"])
@@ -65,8 +64,8 @@ def test_load_step_with_both_schemes_and_extrapolation():
     assert max(speeds) - min(speeds) < 1e-2 * max(speeds)  # same physics, O(dt) apart
 
 
-def test_copy_of_an_fmu_gives_identical_results(tmp_path):
-    paths = real_fmus()
+def test_copy_of_an_fmu_gives_identical_results(built_fmus, tmp_path):
+    paths = built_fmus
     copy = tmp_path / "copies" / "PT.fmu"
     copy.parent.mkdir()
     shutil.copy2(paths["PenstockTurbine"], copy)
@@ -84,7 +83,7 @@ def test_copy_of_an_fmu_gives_identical_results(tmp_path):
     assert a.result.frame.to_numpy().tobytes() == b.result.frame.to_numpy().tobytes()
 
 
-def test_missing_fmu_copy_is_bad_input(tmp_path):
+def test_missing_fmu_copy_is_bad_input(built_fmus, tmp_path):
     text = (
         (ROOT / "load" / "steady.toml")
         .read_text()
@@ -93,12 +92,12 @@ def test_missing_fmu_copy_is_bad_input(tmp_path):
     (tmp_path / "s.toml").write_text(text)
     expected = r"fmus\.Shafting: expected a kind \(pythonfmu, native\) or an existing FMU file"
     with pytest.raises(ScenarioError, match=expected):
-        run_scenario(tmp_path / "s.toml", write=False, fmu_paths=real_fmus())
+        run_scenario(tmp_path / "s.toml", write=False, fmu_paths=built_fmus)
 
 
-def test_parameters_are_checked_against_the_fmus():
+def test_parameters_are_checked_against_the_fmus(built_fmus):
     path = ROOT / "load" / "steady.toml"
-    fm = real_fmus()
+    fm = built_fmus
     with pytest.raises(ScenarioError, match=r"parameters\.T_x: expected a parameter of the FMUs"):
         run_scenario(path, {"parameters.T_x": 1.0}, write=False, fmu_paths=fm)
     with pytest.raises(ScenarioError, match=r"parameters.formulation: set through \[scenario\]"):
@@ -112,22 +111,22 @@ def test_parameters_are_checked_against_the_fmus():
     assert out.result.complete
 
 
-def test_not_an_fmu_is_bad_input(tmp_path):
+def test_not_an_fmu_is_bad_input(built_fmus, tmp_path):
     fake = tmp_path / "fake.fmu"
     fake.write_bytes(b"not a zip")
-    fm = {**real_fmus(), "Shafting": fake}
+    fm = {**built_fmus, "Shafting": fake}
     with pytest.raises(ModelError, match="cannot read the model description"):
         run_scenario(ROOT / "load" / "steady.toml", write=False, fmu_paths=fm)
 
 
-def test_fmu_discard_stops_the_run_and_keeps_the_last_good_step():
+def test_fmu_discard_stops_the_run_and_keeps_the_last_good_step(built_fmus):
     # past standstill after a full closure the oil film turns into negative damping and the
     # orbit grows into the seal clearance or the air gap, where the models are singular
     out = run_scenario(
         ROOT / "closure" / "fit5" / "case-1.2.toml",
         {"scenario.stop_at_standstill": False},
         write=False,
-        fmu_paths=real_fmus(),
+        fmu_paths=built_fmus,
     )
     assert not out.result.complete
     err = out.result.error
@@ -140,13 +139,13 @@ def test_fmu_discard_stops_the_run_and_keeps_the_last_good_step():
     assert out.summary["complete"] is False and out.summary["error"] == str(err)
 
 
-def test_fmu_failing_in_initialisation_is_a_run_failure_without_results():
+def test_fmu_failing_in_initialisation_is_a_run_failure_without_results(built_fmus):
     # a seal clearance below the rated orbit: the Shafting FMU cannot initialise
     out = run_scenario(
         ROOT / "load" / "steady.toml",
         {"parameters.c_s": 2.0e-4, "scenario.end_time": 1.0},
         write=False,
-        fmu_paths=real_fmus(),
+        fmu_paths=built_fmus,
     )
     assert not out.result.complete and out.result.error.block == "Shafting"
     assert out.result.error.status in ("error", "fatal")
@@ -157,8 +156,8 @@ def test_fmu_failing_in_initialisation_is_a_run_failure_without_results():
     gc.collect()
 
 
-def test_cosimulation_converges_to_the_monolithic_solution():
-    coupled = pytest.importorskip("hydrocosim.fmus.physics.coupled")
+def test_cosimulation_converges_to_the_monolithic_solution(built_fmus):
+    from hydrocosim.fmus.physics import coupled
     from hydrocosim.fmus.physics.governor import ClosureLaw
     from hydrocosim.fmus.physics.parameters import parameter_values
 
@@ -179,7 +178,7 @@ def test_cosimulation_converges_to_the_monolithic_solution():
                 "coupling.extrapolation": extrapolation,
             },
             write=False,
-            fmu_paths=real_fmus(),
+            fmu_paths=built_fmus,
         )
         f = out.result.frame
         assert np.allclose(f["time"].to_numpy(), t, rtol=0.0, atol=1e-12)
