@@ -81,13 +81,10 @@ def package_versions() -> dict[str, str]:
 
 
 def _source_version() -> str:
-    import tomllib
+    """The version of sources that are not installed as a distribution (fmus/version.py)."""
+    from .fmus.version import __version__
 
-    pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
-    try:
-        return str(tomllib.loads(pyproject.read_text())["project"]["version"]) + "+source"
-    except (OSError, KeyError, ValueError):
-        return "unknown"
+    return f"{__version__}+source"
 
 
 # -- permissions -----------------------------------------------------------------------------

@@ -81,3 +81,21 @@ def test_only_the_hydrocosim_package_is_installed_at_the_top_level():
             f.startswith(("hydrocosim/", "__editable__")) for f in installed
         ), installed
     assert hydrocosim.__version__ == importlib.metadata.version("hydrocosim")
+
+
+def test_the_version_is_the_changelogs_next_or_last_release():
+    """Between releases a development version of the release CHANGELOG.md's *Unreleased*
+    section names; at a release that version, its section dated."""
+    import re
+
+    from hydrocosim import results
+
+    changelog = (Path(__file__).parents[1] / "CHANGELOG.md").read_text()
+    top = re.search(r"^## \[([^\]]+)\] - (\S+)$", changelog, re.M)
+    assert top, "CHANGELOG.md has no version section"
+    version = hydrocosim.__version__
+    if top.group(1) == "Unreleased":
+        assert re.fullmatch(re.escape(top.group(2)) + r"\.dev\d+", version), version
+    else:
+        assert re.fullmatch(r"\d+\.\d+\.\d+", version) and version == top.group(1), version
+    assert results._source_version() == f"{hydrocosim.__version__}+source"
