@@ -153,6 +153,7 @@ def test_run_failure_exits_1_and_writes_partial_results(tmp_path, capsys):
     assert previous["complete"] is True and previous["scenario"] == "load/steady.toml"
 
 
+@pytest.mark.slow  # two worker processes: 19.5 s on a loaded machine
 def test_suite_runs_a_folder_in_parallel(tmp_path, capsys):
     folder = tmp_path / "scen"
     (folder / "sub").mkdir(parents=True)

@@ -183,6 +183,7 @@ def test_build_description_follows_the_fmi3_schema(fmus):
         assert schema.validate(doc), schema.error_log
 
 
+@pytest.mark.slow  # six models compiled twice, and the host: 16-18 s on a loaded machine
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_sources_compile_without_warnings_into_a_working_binary(fmus, fmi, tmp_path, native_host):
     """A source FMU: ``sources/`` alone (no define, no other header) compiles with -Wall

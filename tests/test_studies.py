@@ -245,6 +245,7 @@ def test_sweep_api_with_a_client(client, tmp_path):
     assert row["head_max"] == ref["head_max"] and row["speed_max"] == ref["speed_max"]
 
 
+@pytest.mark.slow  # three searches on a Dask cluster: 17 s on a loaded machine
 def test_optimize_is_seeded_and_reproducible(client, tmp_path):
     def search(seed: int, out):
         opt = Optimize(
