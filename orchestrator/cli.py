@@ -573,7 +573,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     _add_fmu_options(p)
     p.add_argument("--json", metavar="FILE", help="write the machine-readable records (a list)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar, no lines for the long phases")
+    p.add_argument(
+        "--no-progress", action="store_true", help="no progress bar, no lines for the long phases"
+    )
 
 
 def _add_parameter_options(p: argparse.ArgumentParser) -> None:
