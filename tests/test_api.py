@@ -37,13 +37,13 @@ def test_keyword_overrides_reach_the_scenario(built_fmus):
     assert out.scenario.scenario.case == "load-5"
 
 
-def test_model_parameters_as_a_mapping_are_checked_before_anything_runs(tmp_path):
+def test_model_parameters_as_a_mapping_are_checked_before_anything_runs(tmp_path, built_fmus):
     """``parameters={...}`` sets ``[parameters]`` beside the keywords for scenario fields; an
     unknown name, a scenario field, a name given twice or a value out of the catalogue's range
     is a one-line error naming ``parameters`` before any FMU is built or a folder written."""
     scenario = Scenario.load_step(-0.05, end_time=1.0, time=0.5)
     out = hydrocosim.run(
-        scenario, parameters={"T_w": 1.0, "k_p": 2.5}, end_time=0.2, fmu_paths=real_fmus()
+        scenario, parameters={"T_w": 1.0, "k_p": 2.5}, end_time=0.2, fmu_paths=built_fmus
     )
     assert out.scenario.parameters == {"T_w": 1.0, "k_p": 2.5}
     assert out.summary["end_time"] == 0.2
