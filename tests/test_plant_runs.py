@@ -140,6 +140,12 @@ BAD = {
     "no-units": ("[waterway]\n", [], "units: a plant needs its units"),
     "no-set": ("[waterway]\n", ["", 'parameter_set = "fit6"'], "units[2].parameter_set: expected"),
     "outlets": ("[waterway]\noutlets = 3\n", ["", ""], "waterway.outlets: expected one outlet per"),
+    "turbine": (
+        '[fmus]\nturbine = "characteristic"\n\n[turbine]\ncharacteristic = "francis.csv"\n'
+        "\n[waterway]\n",
+        ["", ""],
+        'fmus.turbine: a plant\'s units have the surface-cluster turbine; expected "surface-cluster"',
+    ),
 }
 
 
