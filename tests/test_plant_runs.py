@@ -144,7 +144,7 @@ BAD = {
         '[fmus]\nturbine = "characteristic"\n\n[turbine]\ncharacteristic = "francis.csv"\n'
         "\n[waterway]\n",
         ["", ""],
-        'fmus.turbine: a plant\'s units have the surface-cluster turbine; expected "surface-cluster"',
+        "fmus.turbine: a plant's units have the surface-cluster turbine",
     ),
 }
 
