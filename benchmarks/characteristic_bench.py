@@ -60,7 +60,7 @@ def turbine_step_us(fmu: Path, characteristic: bool, repeat: int, steps: int = 2
         )
         slave.instantiate()
         slave.setupExperiment(startTime=0.0)
-        slave.setString([vr["formulation"]], ["per-unit"])
+        slave.setInteger([vr["formulation"]], [2])  # per-unit
         slave.setBoolean([vr["characteristic_turbine"]], [characteristic])
         slave.enterInitializationMode()
         slave.exitInitializationMode()

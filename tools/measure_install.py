@@ -116,13 +116,42 @@ def readme_tests(clone: Path) -> dict[str, object]:
     }
 
 
+def readme_only(path: Path) -> int:
+    """The README's commands 1 and 2 in a fresh clone of HEAD, written into ``path`` (the
+    extras measured before are kept, with their own commit)."""
+    results = json.loads(path.read_text()) if path.exists() else {"extras": []}
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+    ).stdout.strip()
+    with tempfile.TemporaryDirectory(prefix="hydrocosim-install-") as tmp:
+        clone = Path(tmp) / "hydrocosim"
+        subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
+        load = os.getloadavg() if hasattr(os, "getloadavg") else None
+        results["readme_commit"] = commit
+        results["readme_load_average_at_start"] = load
+        results["readme_command_1"] = readme_command(clone)
+        print(f"README command 1: {results['readme_command_1']}", flush=True)
+        results["readme_command_2"] = readme_tests(clone)
+        print(f"README command 2: {results['readme_command_2']}", flush=True)
+    path.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"written to {path}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", required=True, metavar="FILE")
     parser.add_argument(
         "--tests", action="store_true", help="also run the README's test command (30+ min)"
     )
+    parser.add_argument(
+        "--readme-only",
+        action="store_true",
+        help="only the README's two commands, into FILE's readme keys (its extras kept)",
+    )
     args = parser.parse_args(argv)
+    if args.readme_only:
+        return readme_only(Path(args.json))
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
     ).stdout.strip()

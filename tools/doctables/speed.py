@@ -129,13 +129,21 @@ def install_extras(install: dict[str, Any]) -> str:
 def install_conditions(install: dict[str, Any]) -> str:
     load = install.get("load_average_at_start")
     r = install["readme_command_1"]
-    return (
+    text = (
         f"Measured at commit {install['commit']} in a fresh clone, Python {install['python']}, "
         f"{install['cores']} cores, a warm pip cache (pip {r['pip']}), load average "
         f"{load[0]:.1f} at the start (other work on the machine: the times are upper bounds)."
         if load
         else f"Measured at commit {install['commit']} in a fresh clone."
     )
+    if install.get("readme_commit"):  # the README's commands measured again, later
+        again = install.get("readme_load_average_at_start")
+        text += (
+            f" The README's two commands were measured again at commit "
+            f"{install['readme_commit']}"
+            + (f", load average {again[0]:.1f} at the start." if again else ".")
+        )
+    return text
 
 
 @table("install-readme", "install.json")
