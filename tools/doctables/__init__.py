@@ -235,6 +235,9 @@ def refresh(names: Sequence[str], data: Path = DATA) -> None:
         with tempfile.TemporaryDirectory(prefix="doc-tables-") as tmp:
             out = Path(tmp) / name
             argv = [a.format(out=out, tmp=Path(tmp) / "results") for a in source.command]
+            if argv[0] == "hydrocosim":  # the command of this interpreter's environment
+                command = Path(sys.executable).with_name("hydrocosim")
+                argv[0] = str(command) if command.exists() else argv[0]
             print(f"{name}: {' '.join(argv)} (about {source.minutes:g} min)", flush=True)
             done = subprocess.run(argv, cwd=ROOT, check=False)
             if not out.is_file():
