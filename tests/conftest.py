@@ -35,7 +35,23 @@ if not os.environ.get("HYPOTHESIS_STORAGE_DIRECTORY"):
     atexit.register(shutil.rmtree, _HYPOTHESIS, ignore_errors=True)
 
 
+def _interrupts_as_in_a_terminal() -> None:
+    """Started in the background (``nohup``, ``cmd &`` of a script), a process inherits
+    SIGINT and SIGHUP ignored, and hydrocosim rightly leaves an ignored signal ignored: the
+    tests of Ctrl-C, SIGHUP and the studies' interrupts need Python's handlers of a process
+    started in a terminal, so the session begins with them."""
+    import signal
+
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    for name in ("SIGHUP", "SIGTERM"):
+        number = getattr(signal, name, None)
+        if number is not None and signal.getsignal(number) is signal.SIG_IGN:
+            signal.signal(number, signal.SIG_DFL)
+
+
 def pytest_configure(config):
+    _interrupts_as_in_a_terminal()
     config.addinivalue_line(
         "markers", "extra(name): needs the optional extra hydrocosim[name] (tests/extras.py)"
     )

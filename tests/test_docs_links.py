@@ -27,8 +27,9 @@ FENCED = re.compile(r"^```.*?^```", re.MULTILINE | re.DOTALL)
 
 
 def slug(heading: str) -> str:
-    """GitHub's anchor of a heading: lower case, punctuation dropped, spaces to hyphens."""
-    text = re.sub(r"[`*_]", "", heading.strip().lower())
+    """GitHub's anchor of a heading: lower case, punctuation dropped (not ``_``, which GitHub
+    keeps: ``run_ssp``), spaces to hyphens."""
+    text = re.sub(r"[`*]", "", heading.strip().lower())
     text = re.sub(r"[^\w\- ]", "", text)
     return text.replace(" ", "-")
 
@@ -43,6 +44,9 @@ def test_slug_follows_github():
         "coupling-step-how-much-co-simulation-costs-in-accuracy"
     )
     assert slug("Running a scenario: `hydrocosim.run`") == "running-a-scenario-hydrocosimrun"
+    assert slug("SSP packages: `hydrocosim.export` and `run_ssp`") == (
+        "ssp-packages-hydrocosimexport-and-run_ssp"
+    )
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))

@@ -304,6 +304,7 @@ def test_steps_on_a_plant_file_converge_at_each_schemes_order(tmp_path, native_f
     study = api.steps(
         path,
         "5,10,20,40ms",
+        rtols=(),  # fixed steps only: their orders
         overrides={"scenario.end_time": 4.0, "fmus.kind": "native"},
         out=tmp_path / "steps",
         plots=False,
