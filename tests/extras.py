@@ -20,7 +20,7 @@ import pytest
 EXTRAS: dict[str, tuple[str, ...]] = {
     "crosscheck": ("ross", "rthym_moc"),
     "studies": ("dask", "distributed", "pymoo", "tomli_w"),
-    "interop": ("pythonfmu3", "libcosimpy", "ecospy"),
+    "interop": ("pythonfmu3", "libcosimpy", "ecospy", "fmu_manipulation_toolbox"),
 }
 """The import names each extra of pyproject.toml provides (the ones its tests use)."""
 REASON = "needs hydrocosim[{extra}] (pip install '.[{extra}]'): {missing} not installed"

@@ -42,6 +42,7 @@ def test_libcosim_that_cannot_be_imported_is_reported_with_the_reason(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.extra("studies")  # section (e) runs a study on Dask
 def test_quick_benchmark_writes_every_key(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert run.main(["--quick", "--no-loadstep", "--no-libcosim", "--json", str(out)]) == 0

@@ -17,6 +17,8 @@ from hydrocosim.fmus.native.build import ensure_characteristic_native_fmus
 from hydrocosim.fmus.physics import suter_file
 from hydrocosim.unit.characteristic import RESOURCE_COMMENT
 
+pytestmark = pytest.mark.extra("interop")  # the FMUs are built for FMI 3.0 too (pythonfmu3)
+
 MODELS = ("PenstockTurbine", "ElasticPenstockTurbine")
 OUTPUTS = ["torque", "flow", "head"]
 

@@ -100,7 +100,7 @@ def _typed(root: ET.Element, fmi: int) -> dict[str, ET.Element]:
     return {v.get("name"): v for v in root.find("ModelVariables")}
 
 
-@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("fmi", [2, pytest.param(3, marks=pytest.mark.extra("interop"))])
 def test_the_pythonfmu_shells_write_and_serve_enumerations(enumerations, fmi):
     if fmi == 2:
         from hydrocosim.fmus.slaves.hydrocosim_governor_servo import GovernorServo

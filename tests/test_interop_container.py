@@ -22,6 +22,8 @@ from hydrocosim.interop.tools import (
 )
 from hydrocosim.unit.runner import run_scenario
 
+pytestmark = pytest.mark.extra("interop")  # the FMU Container of fmu-manipulation-toolbox
+
 ROOT = Path(__file__).parents[1]
 CASES = {
     "case 1.1": (ROOT / "scenarios/closure/fit5/case-1.1.toml", 10.0),

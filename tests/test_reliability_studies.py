@@ -24,6 +24,8 @@ from hydrocosim.studies.dataset import RunStore
 from hydrocosim.studies.engine import local_workers
 from hydrocosim.studies.study import load_base, make_tasks, metric_list
 
+pytestmark = pytest.mark.extra("studies")  # Dask clusters and studies
+
 SHORT = {"scenario.end_time": 0.5}
 
 

@@ -138,10 +138,9 @@ def install_conditions(install: dict[str, Any]) -> str:
     )
     if install.get("readme_commit"):  # the README's commands measured again, later
         again = install.get("readme_load_average_at_start")
-        text += (
-            f" The README's two commands were measured again at commit "
-            f"{install['readme_commit']}"
-            + (f", load average {again[0]:.1f} at the start." if again else ".")
+        which = "two commands were" if install.get("readme_command_2") else "first command was"
+        text += f" The README's {which} measured again at commit {install['readme_commit']}" + (
+            f", load average {again[0]:.1f} at the start." if again else "."
         )
     return text
 
